@@ -1,0 +1,76 @@
+#pragma once
+/// \file
+/// The settings of the perception pipeline, with defaults suited to Kinect/Xtion-class
+/// RGB-D data (VGA, fx ~ 525 px) of a tabletop 0.5-2 m from the sensor.
+
+#include <cstdint>
+#include <string>
+
+namespace sati::perception {
+
+/// How surface normals are estimated (pcl::IntegralImageNormalEstimation methods).
+enum class NormalMethod { kAverage3dGradient, kCovarianceMatrix, kSimple3dGradient, kAverageDepthChange };
+
+/// How object points are grouped into objects.
+enum class ClusteringMethod {
+  kOrganized,  ///< pcl::EuclideanClusterComparator + OrganizedConnectedComponentSegmentation
+  kKdTree,     ///< pcl::EuclideanClusterExtraction over a kd-tree
+};
+
+/// Every setting of Segment(). Pixel counts are at the cloud's full resolution unless said
+/// otherwise; lengths in metres, angles in radians.
+struct SegmentParams {
+  /// Normals and planes are computed on the cloud sub-sampled by this factor in each image
+  /// direction (1 = full resolution). Objects are always extracted at full resolution.
+  int plane_decimation = 2;
+  NormalMethod normal_method = NormalMethod::kAverage3dGradient;
+  /// Integral-image smoothing window, full-resolution pixels (divided by plane_decimation).
+  double normal_smoothing_size = 20.0;
+  /// Depth change (relative to depth) beyond which neighbours are not smoothed together.
+  double max_depth_change_factor = 0.02;
+  /// Smallest planar region, in full-resolution points (divided by plane_decimation^2).
+  int plane_min_inliers = 4000;
+  /// Largest angle between the normals of neighbouring points of one plane.
+  double plane_angular_threshold = 0.07;
+  /// Largest difference of plane offset between neighbouring points of one plane (at 1 m;
+  /// scaled with depth squared as PCL does).
+  double plane_distance_threshold = 0.02;
+  /// Largest curvature (smallest eigenvalue / trace of the covariance) of a planar region.
+  double plane_max_curvature = 0.01;
+  /// With a sensor pose: the table's normal must lie within this angle of world +z.
+  double up_max_angle = 0.35;
+  /// Object points lie between these heights above the table plane.
+  double object_min_height = 0.005;
+  double object_max_height = 0.5;
+  ClusteringMethod clustering = ClusteringMethod::kOrganized;
+  /// Largest distance between neighbouring points of one object, at 1 m depth. Must stay
+  /// below the gap between objects that should be told apart (2 cm at 1 m in the tests).
+  double cluster_tolerance = 0.01;
+  /// Organized clustering only: scale the tolerance with depth^2 beyond 1 m (sensor noise
+  /// and pixel spacing grow with depth), i.e. tolerance * max(1, z^2), z in metres.
+  bool cluster_depth_scaled = true;
+  /// Smallest and largest object, in full-resolution points.
+  int min_cluster_size = 150;
+  int max_cluster_size = 300000;
+  /// Grid cell for the boxes' 2D PCA (FitPseudo2dBox); 0 = plain PCA of all points.
+  double box_pca_cell_size = 0.005;
+  /// Fraction of points ignored at each end when taking a box's extents (noise outliers);
+  /// 0 = strict minimum and maximum as in the paper.
+  double box_extent_quantile = 0.01;
+  /// Return each object's point indices (row-major pixel indices of the input cloud).
+  bool return_indices = false;
+};
+
+/// Parses "average_3d_gradient", "covariance_matrix", "simple_3d_gradient",
+/// "average_depth_change". \throws std::invalid_argument on any other name.
+NormalMethod ParseNormalMethod(const std::string& name);
+/// Parses "organized" or "kdtree". \throws std::invalid_argument on any other name.
+ClusteringMethod ParseClusteringMethod(const std::string& name);
+const char* ToString(NormalMethod method);
+const char* ToString(ClusteringMethod method);
+
+/// Checks ranges (decimation 1..16, positive sizes, min < max, ...).
+/// \throws std::invalid_argument naming the first bad field.
+void ValidateParams(const SegmentParams& params);
+
+}  // namespace sati::perception

@@ -1,0 +1,94 @@
+#pragma once
+/// \file
+/// Collision checking of robot states against themselves and the scene, with FCL.
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sati/planning/allowed_collisions.h"
+#include "sati/planning/robot_model.h"
+#include "sati/planning/scene.h"
+
+namespace sati::planning {
+
+/// How link meshes are represented in FCL.
+enum class CollisionShape {
+  /// The convex hull of each mesh's vertices (fcl::Convex, GJK). pybullet also collides moving
+  /// bodies as convex hulls; the Panda's collision meshes are convex already.
+  kConvex,
+  /// The triangle mesh itself (fcl::BVHModel<OBBRSS>): exact for concave meshes, slower.
+  kMesh,
+};
+
+struct CollisionParams {
+  CollisionShape shape = CollisionShape::kConvex;
+};
+
+/// A colliding pair, named for messages: a link name, "object 'id'" or "attached 'id'".
+using NamedPair = std::pair<std::string, std::string>;
+
+/// Checks full robot states (one position per RobotModel variable) for collisions between
+/// robot links (pairs the AllowedCollisions does not disable), robot links and world boxes,
+/// and attached boxes and both.
+///
+/// Not thread-safe: a check updates internal object poses. Use one checker per thread.
+class CollisionChecker {
+ public:
+  /// Loads every collision mesh of the model.
+  /// \throws RobotLoadError naming the mesh file when one cannot be read.
+  CollisionChecker(std::shared_ptr<const RobotModel> model, const CollisionParams& params);
+  ~CollisionChecker();
+  CollisionChecker(const CollisionChecker&) = delete;
+  CollisionChecker& operator=(const CollisionChecker&) = delete;
+
+  const RobotModel& model() const;
+  /// Sets the self-collision pairs that are not checked (every pair is checked by default).
+  void SetAllowedCollisions(const AllowedCollisions& acm);
+  const AllowedCollisions& allowed_collisions() const;
+  /// Takes the scene's boxes, attached boxes and padding (no-op if its revision is unchanged).
+  void SetScene(const Scene& scene);
+
+  /// True when q collides.
+  /// \param[in] q a full state vector.
+  /// \param[in] group when given, only pairs in which at least one body moves with the group's
+  ///   variables are checked (the rest cannot change while planning that group).
+  bool InCollision(const Eigen::VectorXd& q, const Group* group = nullptr) const;
+  /// The colliding pairs of q (at most max_pairs), for messages and tests.
+  std::vector<NamedPair> CollidingPairs(const Eigen::VectorXd& q, std::size_t max_pairs = 16) const;
+  /// Every pair of robot links in contact at q, ignoring the allowed collisions and the scene
+  /// (used to compute the disabled pairs). Pairs are (lower index, higher index).
+  std::vector<std::pair<int, int>> CollidingLinkPairs(const Eigen::VectorXd& q) const;
+  /// True when the link has at least one collision geometry.
+  bool HasGeometry(int link) const;
+  /// Number of fcl collision calls made so far (for benchmarks).
+  std::uint64_t narrowphase_calls() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sati::planning
+
+namespace sati::planning {
+
+/// True when the straight joint-space motion from a to b collides, checked at states spaced
+/// at most resolution apart (joint-space Euclidean distance, rad), endpoints included, in
+/// bisection order (so a collision in the middle is found early).
+/// \param[in] base full state that supplies every variable outside group.
+/// \param[in] a,b the group's variables at both ends.
+bool MotionInCollision(const CollisionChecker& checker, const Group& group,
+                       const Eigen::VectorXd& base, const Eigen::VectorXd& a,
+                       const Eigen::VectorXd& b, double resolution);
+
+/// The full state: base with the group's variables replaced by values.
+Eigen::VectorXd WithGroup(const Eigen::VectorXd& base, const Group& group,
+                          const Eigen::VectorXd& values);
+/// The group's variables of a full state.
+Eigen::VectorXd GroupValues(const Eigen::VectorXd& state, const Group& group);
+
+}  // namespace sati::planning

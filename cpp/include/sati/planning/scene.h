@@ -1,0 +1,62 @@
+#pragma once
+/// \file
+/// The collision scene around the robot: world boxes (the table and perceived objects, as
+/// perception reports them) and boxes attached to robot links (a grasped object, a tool).
+/// Updated incrementally by id; every change bumps revision() so checkers resync cheaply.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace sati::planning {
+
+/// A box fixed in the world.
+struct SceneBox {
+  std::string id;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();            ///< full edge lengths, m
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();    ///< box centre in the world frame
+};
+
+/// A box that moves with a robot link.
+struct AttachedBox {
+  std::string id;
+  int link = -1;                                             ///< robot link it is attached to
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();            ///< full edge lengths, m
+  Eigen::Isometry3d pose_in_link = Eigen::Isometry3d::Identity();  ///< box centre in the link frame
+  /// Robot links the box may touch (the fingers holding it); the attach link is always allowed.
+  std::vector<int> touch_links;
+};
+
+class Scene {
+ public:
+  /// Adds a world box or moves / resizes the one with the same id. An attached box of that id
+  /// is detached first. \throws std::invalid_argument if size has a negative or non-finite entry.
+  void Upsert(const SceneBox& box);
+  /// Removes the world or attached box id. \returns false if there was none.
+  bool Remove(const std::string& id);
+  /// Attaches box (new, or replacing any world / attached box of that id).
+  void Attach(const AttachedBox& box);
+  /// Turns attached box id back into a world box at world_pose. \returns false if not attached.
+  bool Detach(const std::string& id, const Eigen::Isometry3d& world_pose);
+  void Clear();
+
+  /// Extra distance every world and attached box is grown by on each side, m (default 0.01).
+  /// \throws std::invalid_argument if negative or not finite.
+  void set_padding(double padding);
+  double padding() const { return padding_; }
+
+  const std::map<std::string, SceneBox>& boxes() const { return boxes_; }
+  const std::map<std::string, AttachedBox>& attached() const { return attached_; }
+  /// Increases on every change.
+  std::uint64_t revision() const { return revision_; }
+
+ private:
+  std::map<std::string, SceneBox> boxes_;
+  std::map<std::string, AttachedBox> attached_;
+  double padding_ = 0.01;
+  std::uint64_t revision_ = 1;
+};
+
+}  // namespace sati::planning

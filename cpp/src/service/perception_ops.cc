@@ -1,0 +1,4 @@
+#include "sati/service/op_registry.h"
+namespace sati::service {
+void RegisterPerceptionOps(OpRegistry&) {}
+}

@@ -1,0 +1,42 @@
+"""``sati bench NAME [--json]``: benchmarks that measure SATI beside a named peer."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+
+#: Benchmark modules under sati.bench; each exposes add_arguments(parser) (optional),
+#: run(args) -> dict and format(result) -> str.
+BENCHMARKS = ("bridge", "perception", "planning", "actions", "gui")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    bench = subparsers.add_parser("bench", help="run a benchmark (see docs/performance.md)")
+    sub = bench.add_subparsers(dest="bench_name", metavar="NAME", required=True)
+    for name in BENCHMARKS:
+        try:
+            module = importlib.import_module(f"sati.bench.{name}")
+        except ModuleNotFoundError as e:
+            if e.name == f"sati.bench.{name}":
+                continue
+            raise
+        parser = sub.add_parser(name, help=(module.__doc__ or "").strip().splitlines()[0])
+        parser.add_argument("--json", action="store_true", help="print the result as JSON")
+        if hasattr(module, "add_arguments"):
+            module.add_arguments(parser)
+        parser.set_defaults(func=_runner(module))
+
+
+def _runner(module):  # noqa: ANN001, ANN202
+    def run(args: argparse.Namespace) -> int:
+        result = module.run(args)
+        if args.json:
+            json.dump(result, sys.stdout, indent=2)
+            sys.stdout.write("\n")
+        else:
+            print(module.format(result) if hasattr(module, "format") else json.dumps(result, indent=2))
+        return 0
+
+    return run
