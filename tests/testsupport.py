@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
+from typing import Any
 from pathlib import Path
 
 import pytest
@@ -48,3 +50,23 @@ def wait_until(condition: Callable[[], bool], timeout: float, interval: float = 
             return True
         time.sleep(interval)
     return condition()
+
+
+def perceived(session: Any, sim_name: str) -> Any:
+    """The perceived object nearest to a simulated object's true position (ground truth is
+    used here only to pick the object a test means; the engine never sees it)."""
+    (x, y, _), _ = session.sim.object_pose(sim_name)
+    best = min(session.objects(), key=lambda o: math.dist(o.position[:2], (x, y)))
+    assert math.dist(best.position[:2], (x, y)) < 0.03, f"{sim_name} is not among the perceived objects"
+    return best
+
+
+def true_xy_yaw(session: Any, sim_name: str) -> tuple[float, float, float]:
+    (x, y, _), (qx, qy, qz, qw) = session.sim.object_pose(sim_name)
+    return x, y, math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+
+
+def yaw_error(a: float, b: float, symmetry: float) -> float:
+    """|a - b| modulo the object's rotational symmetry (rad)."""
+    d = (a - b) % symmetry
+    return min(d, symmetry - d)

@@ -1,2 +1,12 @@
-add_library(sati_perception STATIC perception_placeholder.cc)
+# sati_perception: table, objects and oriented boxes from one organized cloud (PCL).
+add_library(sati_perception STATIC
+  segment_params.cc
+  organized_cloud.cc
+  table_detection.cc
+  object_extraction.cc
+  oriented_box.cc
+  segmenter.cc)
 target_include_directories(sati_perception PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
+target_include_directories(sati_perception SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_compile_definitions(sati_perception PUBLIC ${PCL_DEFINITIONS})
+target_link_libraries(sati_perception PUBLIC ${PCL_LIBRARIES} Eigen3::Eigen)

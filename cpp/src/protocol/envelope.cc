@@ -53,6 +53,33 @@ void Unpack(const char* data, std::size_t size, const Limits& limits, msgpack::o
   }
 }
 
+/* Packs straight into the reply string, so a large result is not copied again afterwards. */
+struct StringStream {
+  std::string* out;
+  void write(const char* data, std::size_t size) { out->append(data, size); }
+};
+
+std::string EncodeReply(const Schema& schema, const Value& id, bool ok, const Value& body) {
+  std::string out;
+  StringStream stream{&out};
+  msgpack::packer<StringStream> pk(stream);
+  pk.pack_map(4);
+  pk.pack("protocol");
+  pk.pack(schema.protocol_version());
+  pk.pack("id");
+  id.pack(pk);
+  pk.pack("ok");
+  if (ok) {
+    pk.pack_true();
+    pk.pack("result");
+  } else {
+    pk.pack_false();
+    pk.pack("error");
+  }
+  body.pack(pk);
+  return out;
+}
+
 }  // namespace
 
 void DecodeRequest(const char* data, std::size_t size, const Schema& schema, Request& request) {
@@ -103,35 +130,13 @@ void DecodeRequest(const char* data, std::size_t size, const Schema& schema, Req
 }
 
 std::string EncodeResult(const Schema& schema, const Value& id, const Value& result) {
-  msgpack::sbuffer buffer;
-  msgpack::packer<msgpack::sbuffer> pk(buffer);
-  pk.pack_map(4);
-  pk.pack("protocol");
-  pk.pack(schema.protocol_version());
-  pk.pack("id");
-  id.pack(pk);
-  pk.pack("ok");
-  pk.pack_true();
-  pk.pack("result");
-  result.pack(pk);
-  return std::string(buffer.data(), buffer.size());
+  return EncodeReply(schema, id, true, result);
 }
 
 std::string EncodeError(const Schema& schema, const Value& id, const std::string& code, const std::string& message) {
   Value error = Value::MakeMap();
   error.set("code", code).set("message", message);
-  msgpack::sbuffer buffer;
-  msgpack::packer<msgpack::sbuffer> pk(buffer);
-  pk.pack_map(4);
-  pk.pack("protocol");
-  pk.pack(schema.protocol_version());
-  pk.pack("id");
-  id.pack(pk);
-  pk.pack("ok");
-  pk.pack_false();
-  pk.pack("error");
-  error.pack(pk);
-  return std::string(buffer.data(), buffer.size());
+  return EncodeReply(schema, id, false, error);
 }
 
 }  // namespace sati::protocol

@@ -108,11 +108,12 @@ void Serve(const ServerParams& params, const protocol::Schema& schema, const OpR
       continue;
     }
     const zmq::message_t& body = frames.back();
-    const std::string reply = HandleFrame(static_cast<const char*>(body.data()), body.size(), schema, registry);
-    for (std::size_t i = 0; i + 1 < frames.size(); ++i) {
-      socket.send(zmq::buffer(frames[i].data(), frames[i].size()), zmq::send_flags::sndmore);
-    }
-    if (!socket.send(zmq::buffer(reply), zmq::send_flags::none)) SATI_LOG(kWarn, "reply could not be sent (client gone?)");
+    // The reply string is handed to ZeroMQ without a copy; it frees it once sent.
+    auto* reply = new std::string(HandleFrame(static_cast<const char*>(body.data()), body.size(), schema, registry));
+    zmq::message_t reply_frame(
+        reply->data(), reply->size(), [](void*, void* hint) { delete static_cast<std::string*>(hint); }, reply);
+    for (std::size_t i = 0; i + 1 < frames.size(); ++i) socket.send(frames[i], zmq::send_flags::sndmore);
+    if (!socket.send(reply_frame, zmq::send_flags::none)) SATI_LOG(kWarn, "reply could not be sent (client gone?)");
   }
   SATI_LOG(kInfo, "stopped");
 }

@@ -1,1 +1,10 @@
-# none
+# GoogleTest suites of the perception module.
+sati_add_gtest(perception_test
+  SOURCES synthetic_scene.cc
+          organized_cloud_test.cc
+          oriented_box_test.cc
+          table_detection_test.cc
+          object_extraction_test.cc
+          segmenter_test.cc
+          real_data_test.cc
+  LIBS sati_perception)

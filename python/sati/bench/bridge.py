@@ -20,6 +20,7 @@ import zmq
 
 from sati.bench.stats import free_tcp_port, summarize
 from sati.core import CoreProcess, find_core_binary
+from sati.core.client import ZERO_COPY_MIN_BYTES
 
 CLOUD_BYTES = 640 * 480 * 3 * 4
 
@@ -53,9 +54,11 @@ def _bare_echo(endpoint: str, pings: int, clouds: int) -> dict[str, Any]:
         cloud = os.urandom(1024) * (CLOUD_BYTES // 1024)
 
         def echo(payload: bytes) -> Callable[[], object]:
+            copy = len(payload) < ZERO_COPY_MIN_BYTES  # the same policy as sati.core's Transport
+
             def run() -> object:
-                socket.send(payload, copy=False)
-                return socket.recv(copy=False)
+                socket.send(payload, copy=copy)
+                return socket.recv(copy=copy)
 
             return run
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from sati.core.client import Transport
 from sati.core.perception_api import PerceptionApi
-from sati.core.planning_api import PlanningApi
+from sati.core.planning_api import CartesianResult, PlanningApi, PlanResult, Trajectory
 from sati.core.process import CoreProcess as _CoreProcessBase
 from sati.core.process import find_core_binary
 from sati.core.service_api import ServiceApi
@@ -49,4 +49,4 @@ class CoreProcess(ServiceApi, PerceptionApi, PlanningApi, _CoreProcessBase):
     """A ``sati-core`` subprocess owned by this process, with every op as a method."""
 
 
-__all__ = ["Core", "CoreProcess", "find_core_binary"]
+__all__ = ["CartesianResult", "Core", "CoreProcess", "PlanResult", "Trajectory", "find_core_binary"]

@@ -15,6 +15,10 @@ from sati.protocol.schema import Schema, load_schema
 from sati.protocol.validate import validate_request_args
 from sati.version import __version__
 
+#: Frames at least this large are sent and received without a copy; smaller ones are copied,
+#: which pyzmq does faster than it sets up a zero-copy frame.
+ZERO_COPY_MIN_BYTES = 65536
+
 #: How often a waiting request wakes to check that the core is still alive, in seconds.
 _POLL_SLICE_S = 0.05
 
@@ -104,7 +108,8 @@ class Transport:
             request_id = next(self._ids)
             frame = {"protocol": self.schema.protocol_version, "id": request_id, "op": op, "args": args}
             try:
-                self._socket.send(msgpack.packb(frame, use_bin_type=True), copy=False)
+                data = msgpack.packb(frame, use_bin_type=True)
+                self._socket.send(data, copy=len(data) < ZERO_COPY_MIN_BYTES)
             except zmq.Again:
                 self._reset_socket()
                 raise CoreTimeout(f"could not send '{op}' to the core at {self.endpoint}") from None
@@ -124,7 +129,7 @@ class Transport:
                 self._on_timeout()
                 raise CoreTimeout(f"the core did not answer '{op}' within {limit:g} s")
             if self._socket.poll(int(min(remaining, _POLL_SLICE_S) * 1000) + 1, zmq.POLLIN):
-                reply = msgpack.unpackb(self._socket.recv(copy=False).buffer, raw=False)
+                reply = msgpack.unpackb(self._socket.recv(copy=False).buffer, raw=False)  # zero-copy read
                 if isinstance(reply, dict) and reply.get("id") == request_id:
                     return reply
                 continue  # a late reply to an earlier, timed-out request

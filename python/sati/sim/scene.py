@@ -74,13 +74,6 @@ class ObjectSpec:
     graspable: bool = True
 
     @property
-    def footprint_radius(self) -> float:
-        """Radius of the circle around the object's footprint (m)."""
-        if self.shape == "cylinder":
-            return self.size[0] / 2
-        return math.hypot(self.size[0], self.size[1]) / 2
-
-    @property
     def half_height(self) -> float:
         """Half the height (m): the centre's height above the surface it rests on."""
         return self.size[2] / 2

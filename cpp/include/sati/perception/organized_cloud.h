@@ -25,10 +25,11 @@ struct OrganizedCloud {
 
 /// Builds a cloud from packed buffers (the wire format of the `segment` op).
 /// \param[in] width,height image size in pixels, each >= 1.
-/// \param[in] xyz width*height*3 float32 values, row-major, little-endian host order.
+/// \param[in] xyz width*height*3 float32 values, row-major, little-endian, any alignment.
+///   A point with any non-finite coordinate becomes all-NaN (no return).
 /// \param[in] rgb width*height*3 bytes, or nullptr.
 /// \throws std::invalid_argument if a size is zero.
-OrganizedCloud MakeOrganizedCloud(int width, int height, const float* xyz, const std::uint8_t* rgb);
+OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb);
 
 /// Number of points with finite x, y and z.
 std::size_t CountFinitePoints(const pcl::PointCloud<pcl::PointXYZ>& cloud);

@@ -40,11 +40,14 @@ struct OrientedBox {
 /// \param[in] plane (a, b, c, d) with unit normal (a, b, c) pointing up (towards the object).
 /// \param[in] reference_x any direction not parallel to the normal (e.g. world x).
 /// \param[in] cell_size metres, >= 0.
+/// \param[in] pca_min_height metres: only points at least this high above the plane enter
+///   the PCA (unless fewer than 3 are); the extents use every point.
 /// \param[in] extent_quantile in [0, 0.5): M and N are this quantile and its complement of
 ///   the coordinates instead of the strict minimum and maximum (0), which depth noise inflates.
 /// \throws std::invalid_argument on fewer than 3 indices or a reference_x parallel to normal.
 OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
                            const Eigen::Vector4d& plane, const Eigen::Vector3d& reference_x,
-                           double cell_size = 0.0, double extent_quantile = 0.0);
+                           double cell_size = 0.0, double extent_quantile = 0.0,
+                           double pca_min_height = 0.0);
 
 }  // namespace sati::perception

@@ -22,7 +22,7 @@ enum class ClusteringMethod {
 struct SegmentParams {
   /// Normals and planes are computed on the cloud sub-sampled by this factor in each image
   /// direction (1 = full resolution). Objects are always extracted at full resolution.
-  int plane_decimation = 2;
+  int plane_decimation = 3;
   NormalMethod normal_method = NormalMethod::kAverage3dGradient;
   /// Integral-image smoothing window, full-resolution pixels (divided by plane_decimation).
   double normal_smoothing_size = 20.0;
@@ -49,11 +49,16 @@ struct SegmentParams {
   /// Organized clustering only: scale the tolerance with depth^2 beyond 1 m (sensor noise
   /// and pixel spacing grow with depth), i.e. tolerance * max(1, z^2), z in metres.
   bool cluster_depth_scaled = true;
-  /// Smallest and largest object, in full-resolution points.
-  int min_cluster_size = 150;
+  /// Smallest and largest object, in full-resolution points. 300 drops the thin "veils" of
+  /// mixed points that stereo and ToF sensors leave along silhouettes; a 5 cm cube 1.5 m
+  /// from a VGA sensor still has ~400 points (lower it for smaller or farther objects).
+  int min_cluster_size = 300;
   int max_cluster_size = 300000;
   /// Grid cell for the boxes' 2D PCA (FitPseudo2dBox); 0 = plain PCA of all points.
   double box_pca_cell_size = 0.005;
+  /// The 2D PCA uses only points at least this high above the plane (table points that
+  /// depth noise lifts into the object band sit at its foot), unless fewer than 3 are.
+  double box_pca_min_height = 0.01;
   /// Fraction of points ignored at each end when taking a box's extents (noise outliers);
   /// 0 = strict minimum and maximum as in the paper.
   double box_extent_quantile = 0.01;

@@ -1,0 +1,104 @@
+#include "sati/perception/oriented_box.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+
+namespace sati::perception {
+namespace {
+
+Eigen::Matrix2d PointCovariance(const std::vector<Eigen::Vector2d>& pts) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& q : pts) mean += q;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& q : pts) cov += (q - mean) * (q - mean).transpose();
+  return cov / static_cast<double>(pts.size());
+}
+
+/* Covariance of the centres of the occupied cells. The sensor samples the faces it sees
+   unevenly (dense near, sparse far; side faces project onto thin lines along the footprint's
+   edges), which tilts a plain PCA by several degrees; occupancy weights the footprint evenly. */
+Eigen::Matrix2d CellCovariance(const std::vector<Eigen::Vector2d>& pts, double cell) {
+  std::vector<std::int64_t> keys;
+  keys.reserve(pts.size());
+  for (const auto& q : pts) {
+    const auto i = static_cast<std::int64_t>(std::floor(q.x() / cell));
+    const auto j = static_cast<std::int64_t>(std::floor(q.y() / cell));
+    keys.push_back((i << 32) ^ (j & 0xffffffff));
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<Eigen::Vector2d> centres;
+  centres.reserve(keys.size());
+  for (std::int64_t k : keys) {
+    const auto i = static_cast<double>(k >> 32);
+    const auto j = static_cast<double>(static_cast<std::int32_t>(k & 0xffffffff));
+    centres.emplace_back((i + 0.5) * cell, (j + 0.5) * cell);
+  }
+  return PointCovariance(centres);
+}
+
+/* The q-quantile (0 = minimum, 1 = maximum) by selection; reorders values. */
+double Quantile(std::vector<double>& values, double q) {
+  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+}  // namespace
+
+OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
+                           const Eigen::Vector4d& plane, const Eigen::Vector3d& reference_x,
+                           double cell_size, double extent_quantile, double pca_min_height) {
+  if (indices.size() < 3) throw std::invalid_argument("FitPseudo2dBox needs at least 3 points");
+  const Eigen::Vector3d n = plane.head<3>().normalized();
+  const double d = plane[3] / plane.head<3>().norm();
+  /* An in-plane basis (u, v) with u along the reference: 2D coordinates of the projections. */
+  Eigen::Vector3d u = reference_x - reference_x.dot(n) * n;
+  if (u.norm() < 1e-6) throw std::invalid_argument("FitPseudo2dBox: reference_x is parallel to the normal");
+  u.normalize();
+  const Eigen::Vector3d v = n.cross(u);
+
+  /* 2D PCA of the projected points, each occupied grid cell counted once (cell_size > 0). */
+  std::vector<Eigen::Vector2d> uv, raised;
+  uv.reserve(indices.size());
+  for (int idx : indices) {
+    const Eigen::Vector3d p = cloud.points[idx].getVector3fMap().cast<double>();
+    uv.emplace_back(p.dot(u), p.dot(v));
+    if (n.dot(p) + d >= pca_min_height) raised.push_back(uv.back());
+  }
+  const auto& pca_points = raised.size() >= 3 ? raised : uv;
+  const Eigen::Matrix2d cov = cell_size > 0 ? CellCovariance(pca_points, cell_size) : PointCovariance(pca_points);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  Eigen::Vector2d major = eig.eigenvectors().col(1);  // eigenvalues ascend
+  /* The sign convention: x . u > 0, or x . v > 0 when x is perpendicular to u. */
+  if (major.x() < 0 || (major.x() == 0 && major.y() < 0)) major = -major;
+  const Eigen::Vector2d minor(-major.y(), major.x());  // z x x in the (u, v) plane
+
+  /* M and N along the box axes (trimmed by extent_quantile); the bottom is the plane. */
+  std::vector<double> a, b, h;
+  a.reserve(uv.size()), b.reserve(uv.size()), h.reserve(uv.size());
+  for (std::size_t i = 0; i < uv.size(); ++i) {
+    a.push_back(uv[i].dot(major));
+    b.push_back(uv[i].dot(minor));
+    h.push_back(n.dot(cloud.points[indices[i]].getVector3fMap().cast<double>()) + d);
+  }
+  const Eigen::Vector3d lo(Quantile(a, extent_quantile), Quantile(b, extent_quantile), 0.0);
+  const Eigen::Vector3d hi(Quantile(a, 1.0 - extent_quantile), Quantile(b, 1.0 - extent_quantile),
+                           std::max(0.0, Quantile(h, 1.0 - extent_quantile)));
+  OrientedBox box;
+  box.axes.col(0) = major.x() * u + major.y() * v;
+  box.axes.col(1) = minor.x() * u + minor.y() * v;
+  box.axes.col(2) = n;
+  box.size = hi - lo;
+  const Eigen::Vector3d c = lo + 0.5 * (hi - lo);  // paper eq. 1, in (x, y, height) coordinates
+  /* A point with plane coordinates (a, b) and height h is a x + b y + (h - d) n. */
+  box.center = c.x() * box.axes.col(0) + c.y() * box.axes.col(1) + (c.z() - d) * n;
+  return box;
+}
+
+}  // namespace sati::perception

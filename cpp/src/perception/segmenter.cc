@@ -1,0 +1,118 @@
+#include "sati/perception/segmenter.h"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "sati/perception/object_extraction.h"
+
+namespace sati::perception {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+bool IsFinite(const Eigen::Isometry3d& pose) { return pose.matrix().allFinite(); }
+
+std::optional<Eigen::Vector3d> MeanColor(const OrganizedCloud& cloud, const std::vector<int>& indices) {
+  if (!cloud.has_rgb()) return std::nullopt;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int i : indices) {
+    const std::uint8_t* c = &cloud.rgb[3 * static_cast<std::size_t>(i)];
+    sum += Eigen::Vector3d(c[0], c[1], c[2]);
+  }
+  return sum / static_cast<double>(indices.size());
+}
+
+/* Re-expresses the table in the frame of pose (p_out = pose * p_in). */
+Table TransformTable(const Table& t, const Eigen::Isometry3d& pose) {
+  Table out = t;
+  out.normal = pose.linear() * t.normal;
+  out.centroid = pose * t.centroid;
+  for (auto& v : out.hull) v = pose * v;
+  /* -d n is the plane's point closest to the old origin; its image lies on the new plane. */
+  const Eigen::Vector3d on_plane = pose * (-t.coefficients[3] * t.normal);
+  out.coefficients << out.normal, -out.normal.dot(on_plane);
+  return out;
+}
+
+}  // namespace
+
+SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Isometry3d>& sensor_to_world,
+                      const SegmentParams& params) {
+  ValidateParams(params);
+  if (!cloud.xyz || cloud.xyz->empty() || !cloud.xyz->isOrganized())
+    throw std::invalid_argument("the cloud is empty or not organized");
+  if (cloud.width() < 3 || cloud.height() < 3)
+    throw std::invalid_argument("the cloud must be at least 3x3 points");
+  if (cloud.has_rgb() && cloud.rgb.size() != 3 * cloud.xyz->size())
+    throw std::invalid_argument("rgb must hold 3 bytes per point");
+  if (sensor_to_world && !IsFinite(*sensor_to_world))
+    throw std::invalid_argument("sensor_to_world is not finite");
+
+  SegmentResult result;
+  result.frame = sensor_to_world ? "world" : "sensor";
+  const auto t_start = Clock::now();
+
+  auto t0 = Clock::now();
+  if (CountFinitePoints(*cloud.xyz) == 0) {
+    result.status = SegmentStatus::kNoValidPoints;
+    result.message = "the cloud has no finite point (every point is NaN or infinite)";
+    return result;
+  }
+  const auto small = params.plane_decimation == 1 ? cloud.xyz : DecimateOrganized(*cloud.xyz, params.plane_decimation);
+  result.timing_ms.emplace_back("decimate", MsSince(t0));
+
+  std::optional<Eigen::Vector3d> up;
+  if (sensor_to_world) up = sensor_to_world->linear().transpose() * Eigen::Vector3d::UnitZ();
+  if (small->width < 3 || small->height < 3)
+    throw std::invalid_argument("the cloud is too small for plane_decimation " +
+                                std::to_string(params.plane_decimation));
+  TableDetection detection = DetectTable(small, up, params);
+  result.timing_ms.emplace_back("normals", detection.normals_ms);
+  result.timing_ms.emplace_back("planes", detection.planes_ms);
+  result.timing_ms.emplace_back("hull", detection.hull_ms);
+  if (!detection.table) {
+    result.status = SegmentStatus::kNoTable;
+    result.message = detection.message;
+    result.timing_ms.emplace_back("total", MsSince(t_start));
+    return result;
+  }
+  const Table& table = *detection.table;
+
+  t0 = Clock::now();
+  const std::vector<int> candidates = ExtractPrismPoints(*cloud.xyz, table, params);
+  result.timing_ms.emplace_back("prism", MsSince(t0));
+
+  t0 = Clock::now();
+  const auto clusters = ClusterObjects(cloud.xyz, candidates, params);
+  result.timing_ms.emplace_back("clustering", MsSince(t0));
+
+  t0 = Clock::now();
+  const Eigen::Isometry3d pose = sensor_to_world.value_or(Eigen::Isometry3d::Identity());
+  /* The result frame's x axis, seen from the sensor; its y axis if x is along the normal. */
+  Eigen::Vector3d reference_x = pose.linear().transpose() * Eigen::Vector3d::UnitX();
+  if (std::abs(reference_x.dot(table.normal)) > 0.99)
+    reference_x = pose.linear().transpose() * Eigen::Vector3d::UnitY();
+  for (std::size_t i = 0; i < clusters.size(); ++i) {
+    DetectedObject obj;
+    obj.id = static_cast<int>(i);
+    obj.box = FitPseudo2dBox(*cloud.xyz, clusters[i], table.coefficients, reference_x,
+                             params.box_pca_cell_size, params.box_extent_quantile,
+                             params.box_pca_min_height);
+    obj.box.center = pose * obj.box.center;
+    obj.box.axes = pose.linear() * obj.box.axes;
+    obj.point_count = static_cast<int>(clusters[i].size());
+    obj.mean_color = MeanColor(cloud, clusters[i]);
+    if (params.return_indices) obj.indices = clusters[i];
+    result.objects.push_back(std::move(obj));
+  }
+  result.table = sensor_to_world ? TransformTable(table, pose) : table;
+  result.timing_ms.emplace_back("boxes", MsSince(t0));
+  result.timing_ms.emplace_back("total", MsSince(t_start));
+  return result;
+}
+
+}  // namespace sati::perception

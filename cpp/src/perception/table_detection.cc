@@ -1,0 +1,173 @@
+#include "sati/perception/table_detection.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include <pcl/features/integral_image_normal.h>
+#include <pcl/segmentation/organized_multi_plane_segmentation.h>
+#include <pcl/surface/convex_hull.h>
+
+namespace sati::perception {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+using PclNormalEstimation = pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal>;
+
+PclNormalEstimation::NormalEstimationMethod ToPcl(NormalMethod m) {
+  switch (m) {
+    case NormalMethod::kAverage3dGradient: return PclNormalEstimation::AVERAGE_3D_GRADIENT;
+    case NormalMethod::kCovarianceMatrix: return PclNormalEstimation::COVARIANCE_MATRIX;
+    case NormalMethod::kSimple3dGradient: return PclNormalEstimation::SIMPLE_3D_GRADIENT;
+    case NormalMethod::kAverageDepthChange: return PclNormalEstimation::AVERAGE_DEPTH_CHANGE;
+  }
+  return PclNormalEstimation::AVERAGE_3D_GRADIENT;
+}
+
+pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
+                                                  const SegmentParams& params) {
+  PclNormalEstimation ne;
+  ne.setNormalEstimationMethod(ToPcl(params.normal_method));
+  ne.setMaxDepthChangeFactor(static_cast<float>(params.max_depth_change_factor));
+  ne.setNormalSmoothingSize(
+      std::max(2.0f, static_cast<float>(params.normal_smoothing_size / params.plane_decimation)));
+  ne.setDepthDependentSmoothing(true);
+  ne.setInputCloud(cloud);
+  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
+  ne.compute(*normals);
+  return normals;
+}
+
+/* Unit-normal coefficients with the sensor origin on the positive side (d > 0). PCL 1.13's
+   segment() means to orient them so but accumulates its viewpoint vector across regions, so
+   only the first region is reliably oriented. */
+Eigen::Vector4d SensorSide(const Eigen::Vector4f& c) {
+  Eigen::Vector4d out = c.cast<double>() / c.head<3>().cast<double>().norm();
+  return out[3] < 0 ? Eigen::Vector4d(-out) : out;
+}
+
+/* The region with the most points; with up, among those whose sensor-side normal is within
+   up_max_angle of up (a table seen from above). */
+int PickTable(const std::vector<pcl::PlanarRegion<pcl::PointXYZ>,
+                                Eigen::aligned_allocator<pcl::PlanarRegion<pcl::PointXYZ>>>& regions,
+              const std::optional<Eigen::Vector3d>& up, double up_max_angle) {
+  int best = -1;
+  unsigned best_count = 0;
+  const double min_cos = std::cos(up_max_angle);
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    const Eigen::Vector4f c = regions[i].getCoefficients();
+    if (up && SensorSide(c).head<3>().dot(*up) < min_cos) continue;
+    if (regions[i].getCount() > best_count) {
+      best_count = regions[i].getCount();
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
+/* Convex hull of the region, projected onto the plane (qhull in 2D). Only the leftmost and
+   rightmost inlier of each image row can be a hull vertex (the image of a plane is a
+   projective map of it, which keeps convexity), so qhull sees two points per row. */
+std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                       const pcl::PointIndices& inliers, const Eigen::Vector4d& plane) {
+  const int width = static_cast<int>(cloud.width);
+  std::vector<int> left(cloud.height, -1), right(cloud.height, -1);
+  for (int idx : inliers.indices) {
+    const int r = idx / width;
+    if (left[r] < 0 || idx < left[r]) left[r] = idx;
+    if (idx > right[r]) right[r] = idx;
+  }
+  pcl::PointCloud<pcl::PointXYZ>::Ptr projected(new pcl::PointCloud<pcl::PointXYZ>);
+  const Eigen::Vector3d n = plane.head<3>();
+  auto add = [&](int idx) {
+    const Eigen::Vector3d p = cloud.points[idx].getVector3fMap().cast<double>();
+    const Eigen::Vector3d q = p - (n.dot(p) + plane[3]) * n;
+    projected->push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()),
+                                       static_cast<float>(q.z())));
+  };
+  for (std::size_t r = 0; r < left.size(); ++r) {
+    if (left[r] < 0) continue;
+    add(left[r]);
+    if (right[r] != left[r]) add(right[r]);
+  }
+  std::vector<Eigen::Vector3d> hull;
+  if (projected->size() < 3) return hull;
+  pcl::ConvexHull<pcl::PointXYZ> chull;
+  chull.setDimension(2);
+  chull.setInputCloud(projected);
+  pcl::PointCloud<pcl::PointXYZ> vertices;
+  chull.reconstruct(vertices);
+  for (const auto& v : vertices.points) hull.emplace_back(v.x, v.y, v.z);
+  if (hull.size() >= 3) {
+    /* Counter-clockwise about the normal. */
+    const Eigen::Vector3d turn = (hull[1] - hull[0]).cross(hull[2] - hull[1]);
+    double area = 0.0;
+    for (std::size_t i = 0; i < hull.size(); ++i)
+      area += hull[i].cross(hull[(i + 1) % hull.size()]).dot(n);
+    if (area < 0 || (area == 0 && turn.dot(n) < 0)) std::reverse(hull.begin(), hull.end());
+  }
+  return hull;
+}
+
+}  // namespace
+
+TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
+                           const std::optional<Eigen::Vector3d>& up, const SegmentParams& params) {
+  if (!cloud || !cloud->isOrganized() || cloud->width < 3 || cloud->height < 3)
+    throw std::invalid_argument("DetectTable needs an organized cloud of at least 3x3 points");
+  TableDetection out;
+
+  auto t0 = Clock::now();
+  const auto normals = EstimateNormals(cloud, params);
+  out.normals_ms = MsSince(t0);
+
+  t0 = Clock::now();
+  const int k2 = params.plane_decimation * params.plane_decimation;
+  pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
+  mps.setMinInliers(static_cast<unsigned>(std::max(3, params.plane_min_inliers / k2)));
+  mps.setAngularThreshold(params.plane_angular_threshold);
+  mps.setDistanceThreshold(params.plane_distance_threshold);
+  mps.setMaximumCurvature(params.plane_max_curvature);
+  mps.setInputNormals(normals);
+  mps.setInputCloud(cloud);
+  std::vector<pcl::PlanarRegion<pcl::PointXYZ>, Eigen::aligned_allocator<pcl::PlanarRegion<pcl::PointXYZ>>>
+      regions;
+  std::vector<pcl::ModelCoefficients> coefficients;
+  std::vector<pcl::PointIndices> inliers, label_indices, contours;
+  pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
+  mps.segmentAndRefine(regions, coefficients, inliers, labels, label_indices, contours);
+  out.planes_found = static_cast<int>(regions.size());
+  out.planes_ms = MsSince(t0);
+
+  t0 = Clock::now();
+  const int best = PickTable(regions, up, params.up_max_angle);
+  if (best < 0) {
+    out.message = regions.empty()
+                      ? "no planar region of at least " + std::to_string(params.plane_min_inliers) +
+                            " points was found in the cloud"
+                      : "none of the " + std::to_string(regions.size()) +
+                            " planar regions faces up within up_max_angle of world +z";
+    out.hull_ms = MsSince(t0);
+    return out;
+  }
+  Table table;
+  table.coefficients = SensorSide(regions[best].getCoefficients());
+  table.normal = table.coefficients.head<3>();
+  table.centroid = regions[best].getCentroid().cast<double>();
+  table.inlier_count = static_cast<int>(regions[best].getCount());
+  table.hull = PlaneHull(*cloud, inliers[best], table.coefficients);
+  out.hull_ms = MsSince(t0);
+  if (table.hull.size() < 3) {
+    out.message = "the largest plane has a degenerate outline";
+    return out;
+  }
+  out.table = std::move(table);
+  return out;
+}
+
+}  // namespace sati::perception

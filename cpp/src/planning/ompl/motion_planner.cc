@@ -1,0 +1,264 @@
+#include "sati/planning/motion_planner.h"
+
+#include <chrono>
+#include <map>
+#include <sstream>
+
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/goals/GoalStates.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/util/Console.h>
+
+namespace sati::planning {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string DescribePairs(const std::vector<NamedPair>& pairs) {
+  std::ostringstream ss;
+  for (std::size_t i = 0; i < pairs.size() && i < 3; ++i) {
+    ss << (i ? ", " : "") << pairs[i].first << " with " << pairs[i].second;
+  }
+  if (pairs.size() > 3) ss << " and " << pairs.size() - 3 << " more";
+  return pairs.empty() ? "unknown bodies" : ss.str();
+}
+
+/* OMPL objects for one group, built once and reused by every query of that group. */
+struct GroupContext {
+  std::shared_ptr<ob::RealVectorStateSpace> space;
+  ob::SpaceInformationPtr si;
+  std::shared_ptr<og::RRTConnect> planner;
+  Eigen::VectorXd base;  // full state: the variables outside the group during a query
+  double resolution = -1.0;
+};
+
+}  // namespace
+
+struct MotionPlanner::Impl {
+  std::shared_ptr<const RobotModel> model;
+  const CollisionChecker* checker;
+  IkSolver* ik;
+  std::map<const Group*, std::unique_ptr<GroupContext>> contexts;
+
+  GroupContext& Context(const Group& group, const PlannerParams& params);
+  Status CollectGoals(const PlanRequest& req, const PlannerParams& params, Clock::time_point t0,
+                      std::vector<Eigen::VectorXd>& goals);
+  Status Search(GroupContext& ctx, const Eigen::VectorXd& start,
+                const std::vector<Eigen::VectorXd>& goals, const PlannerParams& params,
+                double time_left, std::vector<Eigen::VectorXd>& path);
+};
+
+MotionPlanner::MotionPlanner(std::shared_ptr<const RobotModel> model,
+                             const CollisionChecker* checker, IkSolver* ik)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->model = std::move(model);
+  impl_->checker = checker;
+  impl_->ik = ik;
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+}
+
+MotionPlanner::~MotionPlanner() = default;
+
+GroupContext& MotionPlanner::Impl::Context(const Group& group, const PlannerParams& params) {
+  auto& slot = contexts[&group];
+  if (!slot) {
+    slot = std::make_unique<GroupContext>();
+    const int n = static_cast<int>(group.variables.size());
+    slot->space = std::make_shared<ob::RealVectorStateSpace>(n);
+    ob::RealVectorBounds bounds(n);
+    for (int i = 0; i < n; ++i) {
+      bounds.setLow(i, model->variables()[group.variables[i]].lower);
+      bounds.setHigh(i, model->variables()[group.variables[i]].upper);
+    }
+    slot->space->setBounds(bounds);
+    slot->si = std::make_shared<ob::SpaceInformation>(slot->space);
+    GroupContext* ctx = slot.get();
+    const CollisionChecker* cc = checker;
+    const Group* g = &group;
+    // Scratch state for the checker; the planner is single-threaded.
+    auto scratch = std::make_shared<Eigen::VectorXd>();
+    slot->si->setStateValidityChecker([ctx, cc, g, scratch, n](const ob::State* s) {
+      const auto* rv = s->as<ob::RealVectorStateSpace::StateType>();
+      *scratch = ctx->base;
+      for (int i = 0; i < n; ++i) (*scratch)[g->variables[i]] = rv->values[i];
+      return !cc->InCollision(*scratch, g);
+    });
+    slot->planner = std::make_shared<og::RRTConnect>(slot->si);
+  }
+  if (slot->resolution != params.motion_resolution) {
+    slot->resolution = params.motion_resolution;
+    slot->si->setStateValidityCheckingResolution(params.motion_resolution /
+                                                 slot->space->getMaximumExtent());
+    slot->si->setup();
+  }
+  if (params.range > 0) slot->planner->setRange(params.range);
+  return *slot;
+}
+
+Status MotionPlanner::Impl::CollectGoals(const PlanRequest& req, const PlannerParams& params,
+                                         Clock::time_point t0, std::vector<Eigen::VectorXd>& goals) {
+  const Group& group = *req.group;
+  const PoseGoal& goal = *req.pose_goal;
+  std::vector<double> yaws = goal.yaw_offsets.empty() ? std::vector<double>{0.0} : goal.yaw_offsets;
+  const double budget = params.timeout * params.ik_time_fraction;
+  Status last = {StatusCode::kUnreachable, "no IK solution"};
+  IkParams ik_params = params.ik;
+  for (int round = 0; round < params.goal_candidates; ++round) {
+    for (double yaw : yaws) {
+      if (static_cast<int>(goals.size()) >= params.goal_candidates) return Status::Ok();
+      const double left = budget - Since(t0);
+      if (left <= 0 && !goals.empty()) return Status::Ok();
+      ik_params.timeout = std::max(1e-3, std::min(params.ik.timeout, left));
+      ik_params.random_start = round > 0;
+      const Eigen::Isometry3d target = goal.pose * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+      IkResult r = ik->Solve(req.start, group, goal.link, target, ik_params, checker);
+      if (!r.status.ok()) {
+        if (last.code != StatusCode::kGoalInCollision) last = r.status;
+        if (r.status.code == StatusCode::kUnreachable && r.attempts == 0) return last;  // too far
+        continue;
+      }
+      const Eigen::VectorXd v = GroupValues(r.state, group);
+      bool distinct = true;
+      for (const auto& g : goals) distinct = distinct && (g - v).norm() > 0.1;
+      if (distinct) goals.push_back(v);
+    }
+    if (Since(t0) > budget && !goals.empty()) break;
+  }
+  return goals.empty() ? last : Status::Ok();
+}
+
+Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& start,
+                                   const std::vector<Eigen::VectorXd>& goals,
+                                   const PlannerParams& params, double time_left,
+                                   std::vector<Eigen::VectorXd>& path) {
+  const int n = static_cast<int>(start.size());
+  auto to_state = [&](const Eigen::VectorXd& v, ob::State* s) {
+    for (int i = 0; i < n; ++i) s->as<ob::RealVectorStateSpace::StateType>()->values[i] = v[i];
+  };
+  auto pdef = std::make_shared<ob::ProblemDefinition>(ctx.si);
+  ob::ScopedState<> s(ctx.space);
+  to_state(start, s.get());
+  pdef->addStartState(s);
+  auto goal_states = std::make_shared<ob::GoalStates>(ctx.si);
+  for (const auto& g : goals) {
+    ob::ScopedState<> gs(ctx.space);
+    to_state(g, gs.get());
+    goal_states->addState(gs);
+  }
+  pdef->setGoal(goal_states);
+  ctx.planner->clear();
+  ctx.planner->setProblemDefinition(pdef);
+  const ob::PlannerStatus st = ctx.planner->solve(ob::timedPlannerTerminationCondition(time_left));
+  if (st != ob::PlannerStatus::EXACT_SOLUTION) {
+    std::ostringstream ss;
+    ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000)
+       << " ms (" << st.asString() << ")";
+    return {StatusCode::kTimeout, ss.str()};
+  }
+  auto* geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
+  if (params.simplify) {
+    og::PathSimplifier simplifier(ctx.si, goal_states);
+    simplifier.reduceVertices(*geometric);
+    simplifier.shortcutPath(*geometric);
+    simplifier.reduceVertices(*geometric);
+  }
+  for (std::size_t k = 0; k < geometric->getStateCount(); ++k) {
+    const auto* rv = geometric->getState(k)->as<ob::RealVectorStateSpace::StateType>();
+    path.emplace_back(Eigen::Map<const Eigen::VectorXd>(rv->values, n));
+  }
+  return Status::Ok();
+}
+
+PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& params) {
+  const auto t0 = Clock::now();
+  PlanResult result;
+  auto fail = [&](StatusCode code, const std::string& message) {
+    result.status = {code, message};
+    result.planning_time = Since(t0);
+    return result;
+  };
+  const RobotModel& model = *impl_->model;
+  if (req.group == nullptr) return fail(StatusCode::kInvalidArgument, "no group given");
+  const Group& group = *req.group;
+  if (req.start.size() != model.num_variables() || !model.WithinLimits(req.start, 1e-3)) {
+    return fail(StatusCode::kInvalidArgument, "the start state is outside the joint limits");
+  }
+  const Eigen::VectorXd start_full = model.Clamp(req.start);
+  if (impl_->checker->InCollision(start_full, &group)) {
+    return fail(StatusCode::kStartInCollision,
+                "the start state is in collision: " +
+                    DescribePairs(impl_->checker->CollidingPairs(start_full)));
+  }
+  std::vector<Eigen::VectorXd> goals;
+  if (req.joint_goal) {
+    const Eigen::VectorXd& g = *req.joint_goal;
+    if (g.size() != static_cast<int>(group.variables.size()) ||
+        !model.WithinLimits(WithGroup(start_full, group, g), 1e-6)) {
+      return fail(StatusCode::kInvalidArgument,
+                  "the joint goal has the wrong size or is outside the joint limits");
+    }
+    const Eigen::VectorXd goal_full = WithGroup(start_full, group, g);
+    if (impl_->checker->InCollision(goal_full, &group)) {
+      return fail(StatusCode::kGoalInCollision,
+                  "the goal state is in collision: " +
+                      DescribePairs(impl_->checker->CollidingPairs(goal_full)));
+    }
+    goals.push_back(g);
+  } else if (req.pose_goal) {
+    PlanRequest clamped = req;
+    clamped.start = start_full;
+    const Status s = impl_->CollectGoals(clamped, params, t0, goals);
+    if (!s.ok()) return fail(s.code, s.message);
+  } else {
+    return fail(StatusCode::kInvalidArgument, "the request has neither a joint nor a pose goal");
+  }
+  result.goal_candidates = static_cast<int>(goals.size());
+  const Eigen::VectorXd start = GroupValues(start_full, group);
+  std::sort(goals.begin(), goals.end(), [&](const auto& a, const auto& b) {
+    return (a - start).norm() < (b - start).norm();
+  });
+  std::vector<Eigen::VectorXd> path;
+  if (params.try_direct) {
+    for (const auto& g : goals) {
+      if (!MotionInCollision(*impl_->checker, group, start_full, start, g, params.motion_resolution)) {
+        path = {start, g};
+        result.method = "direct";
+        break;
+      }
+    }
+  }
+  if (path.empty()) {
+    GroupContext& ctx = impl_->Context(group, params);
+    ctx.base = start_full;
+    const double left = params.timeout - Since(t0);
+    if (left <= 0) return fail(StatusCode::kTimeout, "no time left after collecting IK goals");
+    const Status s = impl_->Search(ctx, start, goals, params, left, path);
+    if (!s.ok()) return fail(s.code, s.message);
+    result.method = "rrtconnect";
+  }
+  result.path = path;
+  result.path_length = PathLength(path);
+  result.goal_state = WithGroup(start_full, group, path.back());
+  Eigen::VectorXd vmax(group.variables.size());
+  for (std::size_t i = 0; i < group.variables.size(); ++i) {
+    vmax[i] = model.variables()[group.variables[i]].max_velocity;
+  }
+  result.trajectory = TimeParametrize(path, vmax, params.time);
+  result.trajectory.variables = group.variables;
+  result.planning_time = Since(t0);
+  return result;
+}
+
+}  // namespace sati::planning

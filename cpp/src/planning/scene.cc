@@ -1,0 +1,63 @@
+#include "sati/planning/scene.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace sati::planning {
+namespace {
+
+void CheckSize(const Eigen::Vector3d& size, const std::string& id) {
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(size[i]) || size[i] < 0.0) {
+      throw std::invalid_argument("box '" + id + "' has a negative or non-finite size");
+    }
+  }
+}
+
+}  // namespace
+
+void Scene::Upsert(const SceneBox& box) {
+  CheckSize(box.size, box.id);
+  attached_.erase(box.id);
+  boxes_[box.id] = box;
+  ++revision_;
+}
+
+bool Scene::Remove(const std::string& id) {
+  const bool removed = boxes_.erase(id) + attached_.erase(id) > 0;
+  if (removed) ++revision_;
+  return removed;
+}
+
+void Scene::Attach(const AttachedBox& box) {
+  CheckSize(box.size, box.id);
+  boxes_.erase(box.id);
+  attached_[box.id] = box;
+  ++revision_;
+}
+
+bool Scene::Detach(const std::string& id, const Eigen::Isometry3d& world_pose) {
+  auto it = attached_.find(id);
+  if (it == attached_.end()) return false;
+  SceneBox box{id, it->second.size, world_pose};
+  attached_.erase(it);
+  boxes_[id] = box;
+  ++revision_;
+  return true;
+}
+
+void Scene::Clear() {
+  boxes_.clear();
+  attached_.clear();
+  ++revision_;
+}
+
+void Scene::set_padding(double padding) {
+  if (!std::isfinite(padding) || padding < 0.0) {
+    throw std::invalid_argument("padding must be a finite distance >= 0 m");
+  }
+  padding_ = padding;
+  ++revision_;
+}
+
+}  // namespace sati::planning

@@ -1,0 +1,65 @@
+#include "sati/perception/organized_cloud.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+namespace sati::perception {
+namespace {
+
+constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
+
+TEST(OrganizedCloudTest, MakeFromBuffersKeepsLayoutAndColours) {
+  const std::vector<float> xyz = {0, 0, 1, 1, 0, 1, 0, 1, 1, kNan, kNan, kNan, 2, 2, 2, 3, 3, 3};
+  const std::vector<std::uint8_t> rgb(18, 7);
+  const OrganizedCloud dut = MakeOrganizedCloud(3, 2, xyz.data(), rgb.data());
+  EXPECT_EQ(dut.width(), 3);
+  EXPECT_EQ(dut.height(), 2);
+  EXPECT_TRUE(dut.xyz->isOrganized());
+  EXPECT_FLOAT_EQ(dut.xyz->at(1, 0).x, 1.0f);  // at(column, row)
+  EXPECT_FLOAT_EQ(dut.xyz->at(1, 1).z, 2.0f);
+  EXPECT_TRUE(dut.has_rgb());
+  EXPECT_EQ(dut.rgb.size(), 18u);
+  EXPECT_EQ(CountFinitePoints(*dut.xyz), 5u);
+  EXPECT_THROW(MakeOrganizedCloud(0, 2, xyz.data(), nullptr), std::invalid_argument);
+}
+
+TEST(OrganizedCloudTest, NonFinitePointsBecomeNanAndBuffersNeedNoAlignment) {
+  /* Two points at an odd byte offset; the second has an infinite coordinate. */
+  const float pts[6] = {1, 2, 3, 4, std::numeric_limits<float>::infinity(), 6};
+  std::vector<unsigned char> bytes(1 + sizeof pts);
+  std::memcpy(bytes.data() + 1, pts, sizeof pts);
+  const OrganizedCloud dut = MakeOrganizedCloud(2, 1, bytes.data() + 1, nullptr);
+  EXPECT_FLOAT_EQ(dut.xyz->points[0].y, 2.0f);
+  EXPECT_TRUE(std::isnan(dut.xyz->points[1].x));
+  EXPECT_TRUE(std::isnan(dut.xyz->points[1].z));
+  EXPECT_FALSE(dut.has_rgb());
+}
+
+TEST(OrganizedCloudTest, DecimationPicksFirstFinitePointOfEachBlock) {
+  /* 5 x 3 cloud, point value = its pixel index; pixel 0 is missing. */
+  std::vector<float> xyz;
+  for (int i = 0; i < 15; ++i) xyz.insert(xyz.end(), {float(i), 0.f, 1.f});
+  xyz[0] = xyz[1] = xyz[2] = kNan;
+  const OrganizedCloud cloud = MakeOrganizedCloud(5, 3, xyz.data(), nullptr);
+  const auto dut = DecimateOrganized(*cloud.xyz, 2);
+  ASSERT_EQ(dut->width, 3u);
+  ASSERT_EQ(dut->height, 2u);
+  EXPECT_FLOAT_EQ(dut->at(0, 0).x, 1.0f);   // block (0,0): pixel 0 missing, pixel 1 next
+  EXPECT_FLOAT_EQ(dut->at(1, 0).x, 2.0f);
+  EXPECT_FLOAT_EQ(dut->at(2, 0).x, 4.0f);   // a 1-wide block at the right border
+  EXPECT_FLOAT_EQ(dut->at(0, 1).x, 10.0f);  // a 1-tall block at the bottom border
+  EXPECT_THROW(DecimateOrganized(*cloud.xyz, 0), std::invalid_argument);
+}
+
+TEST(OrganizedCloudTest, DecimationOfAnAllMissingBlockIsNan) {
+  const std::vector<float> xyz(4 * 4 * 3, kNan);
+  const OrganizedCloud cloud = MakeOrganizedCloud(4, 4, xyz.data(), nullptr);
+  const auto dut = DecimateOrganized(*cloud.xyz, 2);
+  EXPECT_EQ(CountFinitePoints(*dut), 0u);
+}
+
+}  // namespace
+}  // namespace sati::perception

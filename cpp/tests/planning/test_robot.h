@@ -1,0 +1,60 @@
+#pragma once
+/* Shared fixtures of the planning tests: the repo's robots, loaded once per process. */
+
+#include <memory>
+#include <string>
+
+#include "sati/planning/collision_checker.h"
+#include "sati/planning/collision_matrix.h"
+#include "sati/planning/robot_model.h"
+
+namespace sati::planning::testing {
+
+inline std::string RobotPath(const std::string& file) {
+  return std::string(SATI_SOURCE_DIR) + "/python/sati/robots/" + file;
+}
+
+/* A robot with its checker and a sampled collision matrix (not cached, 2000 samples). */
+struct TestRobot {
+  std::shared_ptr<const RobotModel> model;
+  std::unique_ptr<CollisionChecker> checker;
+};
+
+inline TestRobot MakeRobot(const std::string& name, CollisionShape shape = CollisionShape::kConvex) {
+  TestRobot r;
+  r.model = std::make_shared<RobotModel>(
+      RobotModel::Load(RobotPath(name + ".urdf"), RobotPath(name + ".srdf")));
+  CollisionParams cp;
+  cp.shape = shape;
+  r.checker = std::make_unique<CollisionChecker>(r.model, cp);
+  CollisionMatrixParams mp;
+  mp.samples = 2000;
+  mp.use_cache = false;
+  r.checker->SetAllowedCollisions(
+      ComputeCollisionMatrix(*r.model, *r.checker, RobotPath(name + ".srdf"), cp, mp).allowed);
+  return r;
+}
+
+inline TestRobot& Dual() {
+  static TestRobot robot = MakeRobot("dual_panda");
+  return robot;
+}
+
+inline TestRobot& Panda() {
+  static TestRobot robot = MakeRobot("panda");
+  return robot;
+}
+
+inline Eigen::Isometry3d Pose(double x, double y, double z, const Eigen::Quaterniond& q) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(x, y, z);
+  t.linear() = q.toRotationMatrix();
+  return t;
+}
+
+/* The hand pointing straight down (tool z = -world z). */
+inline Eigen::Quaterniond Down() {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+}
+
+}  // namespace sati::planning::testing

@@ -1,0 +1,50 @@
+# syntax=docker/dockerfile:1
+# The SATI app image: the Python package (simulation, engine, browser GUI) in a virtualenv on
+# Debian 12. It does not build or run the C++ core: it connects to the core service with
+# `sati run --core tcp://core:5757` (Core.connect). The build context is the repository root:
+#   docker build -f docker/app.Dockerfile -t sati-app .
+
+ARG DEBIAN_IMAGE=debian:bookworm-slim
+
+# --- build: the virtualenv. build-essential and python3-dev are there for platforms without
+# binary wheels (pybullet has none for arm64); on amd64 pip only downloads wheels. -------------
+FROM ${DEBIAN_IMAGE} AS build
+SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+RUN apt-get update -qq \
+ && apt-get install -y -qq --no-install-recommends build-essential python3-dev python3-venv \
+ && rm -rf /var/lib/apt/lists/*
+ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
+WORKDIR /opt/sati
+RUN python3 -m venv /opt/sati/venv
+# The dependencies first, read from pyproject.toml, so that a source change reuses this layer.
+COPY pyproject.toml README.md ./
+RUN python3 -c 'import tomllib; print("\n".join(tomllib.load(open("pyproject.toml", "rb"))["project"]["dependencies"]))' \
+      > /tmp/requirements.txt \
+ && /opt/sati/venv/bin/pip install -r /tmp/requirements.txt
+COPY python python
+# Editable, so the package stays at /opt/sati/python/sati: the core image holds the robot files
+# at that same path, because op load_robot takes the URDF's path and the core reads it itself.
+RUN /opt/sati/venv/bin/pip install --no-deps -e /opt/sati \
+ && /opt/sati/venv/bin/python -c 'import sati.cli.main'
+
+# --- runtime: python3 and the virtualenv ----------------------------------------------------
+FROM ${DEBIAN_IMAGE} AS runtime
+RUN apt-get update -qq \
+ && apt-get install -y -qq --no-install-recommends python3-venv \
+ && rm -rf /var/lib/apt/lists/*
+RUN useradd --system --uid 10001 --user-group --create-home --home-dir /home/sati \
+      --shell /usr/sbin/nologin sati
+COPY --from=build /opt/sati /opt/sati
+COPY docker/app-healthcheck.py /usr/local/bin/sati-app-healthcheck
+ENV PATH=/opt/sati/venv/bin:$PATH PYTHONUNBUFFERED=1 PYTHONDONTWRITEBYTECODE=1
+RUN sati --version
+
+USER sati
+WORKDIR /home/sati
+EXPOSE 7000
+HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
+  CMD ["python3", "/usr/local/bin/sati-app-healthcheck", "7000"]
+ENTRYPOINT ["sati"]
+# Binding 0.0.0.0 makes the GUI require an access token: SATI_TOKEN when set, else one it makes
+# up and prints in the URL (`docker compose logs app`).
+CMD ["run", "--host", "0.0.0.0", "--port", "7000", "--no-browser", "--core", "tcp://core:5757"]

@@ -1,0 +1,58 @@
+# syntax=docker/dockerfile:1
+# The SATI core image: sati-core built on Debian 12 against Debian's PCL, OMPL and FCL, serving
+# the protocol on TCP inside the compose network. The build context is the repository root:
+#   docker build -f docker/core.Dockerfile -t sati-core .
+# (docker compose does this; see docs/docker.md.)
+
+ARG DEBIAN_IMAGE=debian:bookworm-slim
+
+# --- build: the C++ toolchain and -dev packages, then the sati-core target only ------------
+FROM ${DEBIAN_IMAGE} AS build
+SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+# Packages of scripts/apt-packages.txt that the C++ build does not use: the Python venv and the
+# browser that the Python tests drive. Everything else in that list is installed, by the same
+# script `make setup` uses, so the list exists once.
+ARG SATI_APT_NOT_FOR_CORE="python3-venv python3-dev chromium"
+COPY scripts/apt-packages.txt scripts/install_apt.sh /tmp/sati/
+RUN sed -e 's/#.*//' -e 's/[[:space:]]//g' /tmp/sati/apt-packages.txt | grep -v '^$' \
+      | grep -vxF -f <(tr ' ' '\n' <<<"$SATI_APT_NOT_FOR_CORE") > /tmp/sati/core-build-packages.txt
+RUN /tmp/sati/install_apt.sh /tmp/sati/core-build-packages.txt && rm -rf /var/lib/apt/lists/*
+
+WORKDIR /src
+COPY CMakeLists.txt ./
+COPY cpp cpp
+# The protocol schema is embedded into the binary at build time.
+COPY python/sati/protocol python/sati/protocol
+ARG JOBS=
+RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSATI_BUILD_TESTS=OFF \
+ && cmake --build build --target sati-core -j"${JOBS:-$(nproc)}"
+COPY docker/runtime-packages.sh /tmp/sati/
+RUN /tmp/sati/runtime-packages.sh build/cpp/sati-core > /tmp/sati/runtime-packages.txt \
+ && cat /tmp/sati/runtime-packages.txt
+
+# --- runtime: the shared libraries sati-core loads, nothing else ----------------------------
+FROM ${DEBIAN_IMAGE} AS runtime
+SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+COPY --from=build /tmp/sati/runtime-packages.txt /tmp/runtime-packages.txt
+RUN apt-get update -qq \
+ && xargs -a /tmp/runtime-packages.txt apt-get install -y -qq --no-install-recommends \
+ && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt
+RUN useradd --system --uid 10001 --user-group --create-home --home-dir /home/sati \
+      --shell /usr/sbin/nologin sati \
+ && install -d -o sati -g sati /home/sati/.cache/sati
+COPY --from=build /src/build/cpp/sati-core /usr/local/bin/sati-core
+COPY docker/core-healthcheck.sh /usr/local/bin/sati-core-healthcheck
+# Op load_robot reads the URDF, SRDF and meshes by path: the robot files sit at the path they
+# have in the app image (/opt/sati/python/sati/robots), so the paths the app sends resolve here.
+COPY python/sati/robots /opt/sati/python/sati/robots
+RUN ! ldd /usr/local/bin/sati-core | grep 'not found' && sati-core --version && sati-core --list-ops
+
+USER sati
+WORKDIR /home/sati
+EXPOSE 5757
+HEALTHCHECK --interval=10s --timeout=5s --start-period=10s --retries=3 \
+  CMD ["sati-core-healthcheck", "5757"]
+ENTRYPOINT ["sati-core"]
+# The core has no authentication: --allow-remote is needed to bind 0.0.0.0, and compose keeps
+# the port on an internal network that only the app shares.
+CMD ["--endpoint", "tcp://0.0.0.0:5757", "--allow-remote"]

@@ -1,0 +1,219 @@
+"""Perception: the core's segment op beside an Open3D pipeline, on the same VGA clouds.
+
+Scenes: synthetic tabletops with 1, 5 and 20 boxes (sati.perception.synthetic, Kinect-like
+noise) and PCL's recorded ``table_scene_mug_stereo_textured.pcd`` when ../shared/data has it.
+SATI is measured single-threaded (one core process; its timing_ms per stage, plus the client's
+round trip), then with every core (one core process per CPU, frames dealt round-robin: the
+throughput of a pipelined sensor stream), and with kd-tree clustering instead of organized
+connected components. The peer (sati.perception.open3d_peer) runs with one thread and with
+Open3D's default (all cores). Box errors are measured the same way for both pipelines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sati.core import CoreProcess
+from sati.core.perception_api import Segmentation
+from sati.perception.evaluation import WorldBox, box_errors, box_from_axes, quaternion_to_matrix
+from sati.perception.open3d_peer import run_in_subprocess
+from sati.perception.pcd import read_pcd
+from sati.perception.synthetic import RenderedScene, render, tabletop
+
+REAL_PCD = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "table_scene_mug_stereo_textured.pcd"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--repeats", type=int, default=30, help="SATI frames per scene (default 30)")
+    parser.add_argument("--peer-repeats", type=int, default=3, help="Open3D frames per scene and mode (default 3)")
+    parser.add_argument("--objects", default="1,5,20", help="synthetic scenes' object counts (default 1,5,20)")
+    parser.add_argument("--no-peer", action="store_true", help="skip the Open3D pipeline")
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    a = np.asarray(values, dtype=float)
+    return {"median": round(float(np.median(a)), 3), "p95": round(float(np.percentile(a, 95)), 3)}
+
+
+def _stage_stats(runs: list[dict[str, float]]) -> dict[str, dict[str, float]]:
+    return {k: _stats([r[k] for r in runs]) for k in runs[0]}
+
+
+class _Frame:
+    """One benchmark cloud: sensor-frame xyz/rgb, optional pose and ground truth."""
+
+    def __init__(self, name: str, xyz: np.ndarray, rgb: np.ndarray | None, rendered: RenderedScene | None) -> None:
+        self.name, self.xyz, self.rgb, self.rendered = name, xyz, rgb, rendered
+
+    def pose_kwargs(self) -> dict[str, Any]:
+        if self.rendered is None:
+            return {}
+        return {"sensor_position": self.rendered.position, "sensor_orientation": self.rendered.orientation}
+
+    def world_points(self) -> np.ndarray:
+        """Finite points in the world frame (the sensor frame for the real cloud)."""
+        pts = self.xyz[np.isfinite(self.xyz).all(axis=-1)].astype(np.float64)
+        if self.rendered is None:
+            return pts
+        r = quaternion_to_matrix(self.rendered.orientation)
+        return pts @ r.T + self.rendered.position
+
+
+def _frames(object_counts: list[int]) -> list[_Frame]:
+    frames = []
+    for n in object_counts:
+        rendered = render(tabletop(n, seed=n))
+        frames.append(_Frame(f"synthetic_{n}", rendered.xyz, rendered.rgb, rendered))
+    if REAL_PCD.is_file():
+        cloud = read_pcd(REAL_PCD)
+        frames.append(_Frame("real_mug_pcd", cloud.xyz, cloud.rgb, None))
+    return frames
+
+
+def _sati_boxes(seg: Segmentation) -> list[WorldBox]:
+    return [box_from_axes(o.centroid, quaternion_to_matrix(o.orientation), o.size) for o in seg.objects]
+
+
+def _run_sati(core: CoreProcess, frame: _Frame, repeats: int, params: dict[str, Any] | None = None) -> dict[str, Any]:
+    for _ in range(3):  # warm-up: first-touch allocations in the core
+        core.segment(frame.xyz, frame.rgb, params=params, **frame.pose_kwargs())
+    runs, trips = [], []
+    seg = None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        seg = core.segment(frame.xyz, frame.rgb, params=params, **frame.pose_kwargs())
+        trips.append((time.perf_counter() - start) * 1e3)
+        runs.append(seg.timing_ms)
+    assert seg is not None
+    out: dict[str, Any] = {"stages_ms": _stage_stats(runs), "roundtrip_ms": _stats(trips), "objects": len(seg.objects)}
+    if frame.rendered is not None:
+        out["box_errors"] = box_errors(frame.rendered.scene.boxes, _sati_boxes(seg)).as_dict()
+    else:
+        out["object_sizes_m"] = [[round(float(v), 4) for v in o.size] for o in seg.objects]
+    return out
+
+
+def _run_parallel(cores: list[CoreProcess], frame: _Frame, repeats: int) -> dict[str, Any]:
+    """Every core process segments its share of `repeats` frames concurrently."""
+    latencies: list[float] = []
+    lock = threading.Lock()
+
+    def work(core: CoreProcess, n: int) -> None:
+        for _ in range(n):
+            start = time.perf_counter()
+            core.segment(frame.xyz, frame.rgb, **frame.pose_kwargs())
+            with lock:
+                latencies.append((time.perf_counter() - start) * 1e3)
+
+    share = max(1, repeats // len(cores))
+    threads = [threading.Thread(target=work, args=(c, share)) for c in cores]
+    start = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    wall = time.perf_counter() - start
+    return {"processes": len(cores), "frames": len(latencies), "throughput_fps": round(len(latencies) / wall, 2),
+            "roundtrip_ms": _stats(latencies)}
+
+
+def _peer(frames: list[_Frame], repeats: int) -> dict[str, dict[str, Any]]:
+    worlds = {f.name: f.world_points() for f in frames}
+    out: dict[str, dict[str, Any]] = {f.name: {} for f in frames}
+    for mode, threads in (("threads_1", 1), ("threads_all", None)):
+        for item in run_in_subprocess(worlds, repeats, threads):
+            entry = out[item["name"]]
+            entry[mode] = {"stages_ms": _stage_stats(item["runs"])}
+            entry["objects"] = len(item["boxes"])
+            frame = next(f for f in frames if f.name == item["name"])
+            boxes = [box_from_axes(np.asarray(b["center"]), np.asarray(b["axes"]), np.asarray(b["extent"]))
+                     for b in item["boxes"]]
+            if frame.rendered is not None:
+                entry["box_errors"] = box_errors(frame.rendered.scene.boxes, boxes).as_dict()
+            else:
+                entry["object_sizes_m"] = [[round(v, 4) for v in sorted(b["extent"], reverse=True)] for b in item["boxes"]]
+    return out
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Runs the benchmark; returns the figures as a JSON-ready dict (see docs/performance.md)."""
+    repeats = getattr(args, "repeats", 30)
+    counts = [int(v) for v in str(getattr(args, "objects", "1,5,20")).split(",") if v.strip()]
+    frames = _frames(counts)
+    result: dict[str, Any] = {
+        "machine": {"cpus": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2)},
+        "cloud": "640x480 organized, float32 xyz + uint8 rgb",
+        "scenes": [],
+    }
+    with CoreProcess() as core:
+        for frame in frames:
+            scene: dict[str, Any] = {"name": frame.name, "true_objects": len(frame.rendered.scene.boxes) if frame.rendered else 1}
+            scene["sati"] = _run_sati(core, frame, repeats)
+            kd = _run_sati(core, frame, max(3, repeats // 6), params={"clustering": "kdtree"})
+            scene["sati_kdtree_clustering"] = {"clustering_ms": kd["stages_ms"]["clustering"],
+                                               "total_ms": kd["stages_ms"]["total"], "objects": kd["objects"]}
+            result["scenes"].append(scene)
+    n_cpu = os.cpu_count() or 1
+    cores = [CoreProcess() for _ in range(n_cpu)]
+    try:
+        for frame, scene in zip(frames, result["scenes"]):
+            scene["sati_all_cores"] = _run_parallel(cores, frame, repeats)
+    finally:
+        for c in cores:
+            c.close()
+    if not getattr(args, "no_peer", False):
+        peer = _peer(frames, getattr(args, "peer_repeats", 3))
+        for scene in result["scenes"]:
+            scene["open3d"] = peer[scene["name"]]
+            sati_ms = scene["sati"]["stages_ms"]["total"]["median"]
+            o3d_ms = scene["open3d"]["threads_1"]["stages_ms"]["total"]["median"]
+            o3d_all = scene["open3d"]["threads_all"]["stages_ms"]["total"]["median"]
+            scene["speedup_median"] = {"single_thread": round(o3d_ms / sati_ms, 1),
+                                       "open3d_all_cores_vs_sati_one": round(o3d_all / sati_ms, 1)}
+    result["load_average_1min_after"] = round(os.getloadavg()[0], 2)
+    return result
+
+
+def format(result: dict[str, Any]) -> str:
+    """A side-by-side table of the figures."""
+    machine = result["machine"]
+    title = (f"perception benchmark, {result['cloud']}, {machine['cpus']} CPUs, "
+             f"load {machine['load_average_1min']} -> {result['load_average_1min_after']}")
+    lines = [title]
+    head = f"{'scene':<16}{'SATI ms med/p95':>18}{'round trip':>12}{'2-core fps':>12}{'kd-tree clust':>15}" \
+           f"{'O3D 1T ms':>11}{'O3D all ms':>11}{'speedup':>9}{'objects S/O3D/true':>20}"
+    lines.append(head)
+    for s in result["scenes"]:
+        sati = s["sati"]["stages_ms"]["total"]
+        o3d = s.get("open3d", {})
+        o1 = o3d.get("threads_1", {}).get("stages_ms", {}).get("total", {}).get("median", float("nan"))
+        oa = o3d.get("threads_all", {}).get("stages_ms", {}).get("total", {}).get("median", float("nan"))
+        speed = s.get("speedup_median", {}).get("single_thread", float("nan"))
+        lines.append(
+            f"{s['name']:<16}{sati['median']:>9.1f}/{sati['p95']:<8.1f}{s['sati']['roundtrip_ms']['median']:>12.1f}"
+            f"{s['sati_all_cores']['throughput_fps']:>12.1f}{s['sati_kdtree_clustering']['clustering_ms']['median']:>15.1f}"
+            f"{o1:>11.1f}{oa:>11.1f}{speed:>8.1f}x{s['sati']['objects']:>10}/{o3d.get('objects', '-')}/{s['true_objects']}"
+        )
+    lines.append("")
+    lines.append("SATI stage medians (ms): " + "; ".join(
+        f"{s['name']}: " + ", ".join(f"{k} {v['median']:.1f}" for k, v in s["sati"]["stages_ms"].items())
+        for s in result["scenes"]))
+    for s in result["scenes"]:
+        if "box_errors" in s["sati"]:
+            e, o = s["sati"]["box_errors"], s.get("open3d", {}).get("box_errors")
+            line = (f"{s['name']} box errors max (centre cm / yaw deg / size cm): SATI "
+                    f"{e['centroid_max'] * 100:.1f} / {np.degrees(e['yaw_max']):.1f} / {e['size_max'] * 100:.1f}"
+                    f" (matched {e['matched']}, extra {e['extra']})")
+            if o:
+                line += (f"; Open3D {o['centroid_max'] * 100:.1f} / {np.degrees(o['yaw_max']):.1f} / "
+                         f"{o['size_max'] * 100:.1f} (matched {o['matched']}, extra {o['extra']})")
+            lines.append(line)
+    return "\n".join(lines)
+

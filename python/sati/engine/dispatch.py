@@ -1,0 +1,263 @@
+"""Running each action inside the engine, undoing it, and reverting an interrupted one."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+from sati.engine.actions import pick as pick_action
+from sati.engine.actions import place as place_action
+from sati.engine.actions import push as push_action
+from sati.engine.context import ActionContext
+from sati.engine.errors import ActionFailed
+from sati.engine.history import HistoryEntry, Snapshot
+from sati.engine.motion import PlanningFailed
+from sati.engine.types import ActionResult, PerceivedObject, State
+
+if TYPE_CHECKING:
+    from sati.engine.session import Session
+
+#: A hand lower than this above the table first lifts straight up before planning to ready (m).
+ESCAPE_BELOW = 0.25
+#: How far that straight lift goes (m).
+ESCAPE_LIFT = 0.08
+#: An object that moved less than this during an interrupted push is left where it is (m).
+MOVED = 0.01
+
+
+def gripper_holds(session: "Session", side: str) -> bool:
+    """The gripper's own sensing: the fingers stopped apart, on something."""
+    return session.sim.gripper_width(side) > 0.004
+
+
+def _object(session: "Session", object_id: Any) -> PerceivedObject:
+    if not isinstance(object_id, str):
+        raise ActionFailed("invalid_argument", f"an object id must be a string, got {object_id!r}")
+    try:
+        return session.world.get(object_id)
+    except KeyError as e:
+        raise ActionFailed("not_found", str(e.args[0])) from None
+
+
+def _number(args: dict[str, Any], name: str, default: float | None = None) -> float:
+    value = args.get(name, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ActionFailed("invalid_argument", f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _holding(session: "Session") -> tuple[str, PerceivedObject, Any]:
+    hand = session.motion.holding()
+    if hand is None:
+        raise ActionFailed("not_holding", "the robot holds nothing")
+    return hand
+
+
+def _entry(action: str, args: dict[str, Any], before: Snapshot, state: State, arm: str | None,
+           subject: PerceivedObject | None, **extra: Any) -> HistoryEntry:
+    return HistoryEntry(action=action, args=args, result=ActionResult(action=action, ok=True, arm=arm),
+                        before=before, after=Snapshot(state, (), None),
+                        subject=subject.id if subject else None, subject_before=subject, **extra)
+
+
+def perform(session: "Session", ctx: ActionContext, action: str, args: dict[str, Any],
+            before: Snapshot) -> HistoryEntry:
+    """Runs one action to its end; returns its history entry (result filled in by the session).
+
+    Raises:
+        ActionFailed, Interrupted, CoreError: as the action fails.
+    """
+    if action == "undo":
+        return _undo(session, ctx, before)
+    entry = _do(session, ctx, action, args, before)
+    session._set_state(entry.after.state)
+    session._perceive()
+    return entry
+
+
+def _do(session: "Session", ctx: ActionContext, action: str, args: dict[str, Any], before: Snapshot) -> HistoryEntry:
+    if action == "pick":
+        obj = _object(session, args.get("id"))
+        side, t_hand_obj = pick_action.pick(ctx, obj)
+        return _entry("pick", args, before, State.TOOLED, side, obj, t_hand_obj=t_hand_obj)
+    if action == "push":
+        obj = _object(session, args.get("id"))
+        yaw = args.get("yaw")
+        side, _ = push_action.push(ctx, obj, _number(args, "x"), _number(args, "y"),
+                                   None if yaw is None else _number(args, "yaw"))
+        return _entry("push", args, before, State.READY, side, obj)
+    side, held, t_hand_obj = _holding(session)
+    if action == "place":
+        place_action.place(ctx, side, held, t_hand_obj, _number(args, "x"), _number(args, "y"),
+                           _number(args, "yaw", 0.0))
+        return _entry("place", args, before, State.READY, side, held, t_hand_obj=t_hand_obj)
+    if action == "stack":
+        base = _object(session, args.get("on_id"))
+        orientation = args.get("orientation", 0)
+        if orientation not in (0, 1):
+            raise ActionFailed("invalid_argument", f"stack orientation must be 0 or 1, got {orientation!r}")
+        place_action.stack(ctx, side, held, t_hand_obj, base, int(orientation))
+        return _entry("stack", args, before, State.READY, side, held, t_hand_obj=t_hand_obj)
+    if action == "use_as_tool":
+        target = _object(session, args.get("target_id"))
+        push_action.use_as_tool(ctx, side, held, t_hand_obj, target, _number(args, "x"), _number(args, "y"))
+        return _entry("use_as_tool", args, before, State.TOOLED, side, target)
+    raise ActionFailed("invalid_argument", f"unknown action {action!r}")
+
+
+def _last_reversible(session: "Session") -> HistoryEntry | None:
+    for entry in reversed(session.history):
+        if entry.reversible:
+            return entry
+    return None
+
+
+def _undo(session: "Session", ctx: ActionContext, before: Snapshot) -> HistoryEntry:
+    last = _last_reversible(session)
+    if last is None:
+        raise ActionFailed("nothing_to_undo", "there is nothing to undo")
+    if last.before.state == State.EXECUTING or before.state != last.after.state:
+        raise ActionFailed("cannot_undo", f"the last {last.action.replace('_', ' ')} cannot be undone "
+                                          f"while {before.state.value}")
+    inverse_action, inverse_args = inverse(session, last)
+    entry = _do(session, ctx, inverse_action, inverse_args, before)
+    last.undone = True
+    session._set_state(entry.after.state)
+    session._perceive()
+    return HistoryEntry(action="undo", args={"of": last.action, "by": inverse_action, **inverse_args},
+                        result=entry.result, before=before, after=entry.after, subject=entry.subject,
+                        subject_before=entry.subject_before, t_hand_obj=entry.t_hand_obj)
+
+
+def inverse(session: "Session", entry: HistoryEntry) -> tuple[str, dict[str, Any]]:
+    """The action that reverses a history entry, with its arguments."""
+    was = entry.subject_before
+    assert was is not None
+    if entry.action == "pick":
+        return "place", {"x": was.position[0], "y": was.position[1], "yaw": was.yaw}
+    if entry.action in ("place", "stack"):
+        return "pick", {"id": was.id}
+    if entry.action == "push":
+        return "push", {"id": was.id, "x": was.position[0], "y": was.position[1], "yaw": was.yaw}
+    if entry.action == "use_as_tool":
+        return "use_as_tool", {"target_id": was.id, "x": was.position[0], "y": was.position[1]}
+    raise ActionFailed("cannot_undo", f"{entry.action} cannot be undone")
+
+
+def revert_interrupted(session: "Session", ctx: ActionContext, action: str, args: dict[str, Any],
+                       before: Snapshot) -> None:
+    """Undo issued during an action: the motion has stopped; put things back as before it."""
+    return_to_ready(session, ctx)
+    hand = session.motion.holding()
+    holding = hand is not None and gripper_holds(session, hand[0])
+    session._perceive()
+    if action == "pick" and holding:
+        obj = next((o for o in before.objects if o.id == hand[1].id), hand[1])  # type: ignore[index]
+        _do(session, ctx, "place", {"x": obj.position[0], "y": obj.position[1], "yaw": obj.yaw}, before)
+    elif action in ("place", "stack") and not holding and before.held is not None:
+        _do(session, ctx, "pick", {"id": before.held.id}, before)
+    elif action in ("push", "use_as_tool"):
+        subject_id = args.get("id") if action == "push" else args.get("target_id")
+        was = next((o for o in before.objects if o.id == subject_id), None)
+        now = next((o for o in session.world.objects() if o.id == subject_id), None)
+        if was is not None and now is not None and math.dist(was.position[:2], now.position[:2]) > MOVED:
+            kind = "push" if action == "push" else "use_as_tool"
+            key = "id" if kind == "push" else "target_id"
+            _do(session, ctx, kind, {key: was.id, "x": was.position[0], "y": was.position[1]}, before)
+    hand = session.motion.holding()
+    session._set_state(State.TOOLED if hand is not None else State.READY)
+    session._perceive()
+
+
+def return_to_ready(session: "Session", ctx: ActionContext) -> None:
+    """Both arms to ready: a hand near the table first lifts straight up, then plans to ready."""
+    table = session.world.table
+    table_z = table.height if table is not None else 0.75
+    for side in ("left", "right"):
+        ready = session.sim.ready_positions(side)
+        now = session.sim.joint_state()
+        if max(abs(now[k] - v) for k, v in ready.items()) < 0.01:
+            continue
+        hand = ctx.hand_pose(side)
+        if hand.position[2] < table_z + ESCAPE_BELOW:
+            try:
+                ctx.move_line(side, [hand.translated(dz=ESCAPE_LIFT)], what="up", collisions=False)
+            except ActionFailed:
+                pass  # plan to ready from where it is
+        session.motion.sync_scene(session.world)
+        ctx.go_ready(side)
+
+
+def feasibility(session: "Session", action: str, args: dict[str, Any]) -> tuple[bool, str]:
+    """Whether ``action`` with ``args`` can be done now, by checks and planning (no motion)."""
+    from sati.engine.arms import arms_for
+    from sati.engine.types import ACTIONS_BY_STATE
+
+    if session.state == State.EXECUTING:
+        return False, "an action is running"
+    if action != "undo" and action not in ACTIONS_BY_STATE[session.state]:
+        return False, f"not possible while {session.state.value}"
+    ctx = session._context()
+    try:
+        if action == "undo":
+            last = _last_reversible(session)
+            return (True, f"undo {last.action}") if last else (False, "there is nothing to undo")
+        if action == "pick":
+            obj = _object(session, args.get("id"))
+            pick_action.check_graspable(obj, ctx)
+            goal = pick_action.grasp_pose(obj, ctx).translated(dz=ctx.params.motion.approach)
+            session.motion.sync_scene(session.world)
+            reasons = []
+            for side in arms_for(obj.position[1]):
+                try:
+                    session.motion.ik(side, goal, session.sim.joint_state())
+                    return True, f"{side} arm"
+                except PlanningFailed as e:
+                    reasons.append(e.code)
+            if all(r == "unreachable" for r in reasons):
+                return False, f"{obj.name} is out of reach of both arms"
+            return False, f"no collision-free grasp of {obj.name} ({', '.join(reasons)})"
+        if action in ("place", "stack"):
+            _, held, _ = _holding(session)
+            if action == "place":
+                place_action.check_place_target(ctx, held, _number(args, "x"), _number(args, "y"),
+                                                _number(args, "yaw", 0.0))
+            return True, ""
+        if action in ("push", "use_as_tool"):
+            key = "id" if action == "push" else "target_id"
+            obj = _object(session, args.get(key))
+            if "x" in args and "y" in args:
+                push_action._check_target(ctx, obj, _number(args, "x"), _number(args, "y"))
+            return True, ""
+    except ActionFailed as e:
+        return False, e.message
+    return False, f"unknown action {action!r}"
+
+
+def preview(session: "Session", action: str, args: dict[str, Any]) -> list[Any]:
+    """The first joint-space motion an action would make (planned, not executed)."""
+    ok, reason = feasibility(session, action, args)
+    if not ok:
+        raise ActionFailed("infeasible", reason)
+    ctx = session._context()
+    if action == "pick":
+        obj = _object(session, args.get("id"))
+        from sati.engine.arms import arms_for
+
+        goal = pick_action.grasp_pose(obj, ctx).translated(dz=ctx.params.motion.approach)
+        for side in arms_for(obj.position[1]):
+            try:
+                return [session.motion.plan_to_pose(side, goal, session.sim.joint_state())]
+            except PlanningFailed:
+                continue
+        raise ActionFailed("unreachable", f"{obj.name} is out of reach of both arms")
+    if action == "place":
+        side, held, t_hand_obj = _holding(session)
+        from sati.engine.poses import Pose
+
+        table_z = session.world.table.height  # type: ignore[union-attr]
+        z = table_z + held.size[2] / 2 + ctx.params.motion.release_clearance
+        goal = Pose.from_xyz_rpy(_number(args, "x"), _number(args, "y"), z, 0, 0, _number(args, "yaw", 0.0))
+        hand = (goal * t_hand_obj.inverse()).translated(dz=ctx.params.motion.approach)
+        return [session.motion.plan_to_pose(side, hand, session.sim.joint_state())]
+    return []

@@ -1,0 +1,243 @@
+"""The engine's view of the core's planner: the robot, the planning scene built from the world
+model (never from the simulator), and plans for one arm at a time.
+
+The scene is kept in sync incrementally: only boxes that appeared, moved or vanished since the
+last update are sent. When the core restarts (its ``generation`` changes) the robot is loaded
+again and the scene and attached objects are sent again from scratch.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sati.engine.poses import Pose
+from sati.engine.types import PerceivedObject
+from sati.engine.world_model import WorldModel
+from sati.errors import CoreError
+from sati.sim.trajectory import JointTrajectory
+
+#: Core error codes that mean "no motion found", as opposed to a broken request.
+PLANNING_CODES = ("unreachable", "start_in_collision", "goal_in_collision", "timeout")
+#: Thickness of the table slab in the planning scene, below the perceived plane (m).
+TABLE_THICKNESS = 0.05
+
+
+class PlanningFailed(Exception):
+    """The core found no motion; ``code`` is one of PLANNING_CODES."""
+
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+@dataclass(frozen=True)
+class _Attached:
+    side: str
+    obj: PerceivedObject
+    t_hand_obj: Pose
+
+
+class MotionPlanner:
+    """Plans for the robot through the core; see the module docstring."""
+
+    def __init__(self, core: Any, urdf: Path, srdf: Path | None = None, *, padding: float = 0.01) -> None:
+        self.core = core
+        self.urdf = Path(urdf)
+        self.srdf = Path(srdf) if srdf is not None else self.urdf.with_suffix(".srdf")
+        self.padding = padding
+        self.robot: dict[str, Any] = {}
+        self._variables: set[str] = set()
+        self._generation: int | None = None
+        self._scene: dict[str, tuple] = {}
+        self._attached: dict[str, _Attached] = {}
+
+    # -- robot and scene -------------------------------------------------------------------------
+
+    def ensure_robot(self) -> None:
+        """Loads the robot into the core unless this core generation already has it."""
+        generation = getattr(self.core, "generation", 0)
+        if self._generation == generation:
+            return
+        self.robot = self.core.request("load_robot", {"urdf": str(self.urdf), "srdf": str(self.srdf)}, timeout=120.0)
+        self._variables = {j["name"] for j in self.robot["joints"]}
+        self._generation = getattr(self.core, "generation", 0)
+        self._scene = {}
+        attached, self._attached = self._attached, {}
+        self.core.request("set_scene", {"clear": True, "padding": self.padding})
+        for a in attached.values():
+            self.attach(a.side, a.obj, a.t_hand_obj)
+
+    def sync_scene(self, world: WorldModel, ignore: tuple[str, ...] = ()) -> None:
+        """Makes the core's scene the world model's table and objects, less ``ignore``.
+
+        The held object stays attached to its hand; it is not a world box.
+        """
+        self.ensure_robot()
+        wanted: dict[str, tuple] = {}
+        if world.table is not None:
+            wanted["table"] = _table_box(world)
+        for obj in world.objects():
+            if obj.id not in ignore and obj.id not in self._attached:
+                wanted[obj.id] = (tuple(obj.size), tuple(obj.position), tuple(obj.orientation))
+        remove = [i for i in self._scene if i not in wanted]
+        changed = [i for i, box in wanted.items() if self._scene.get(i) != box]
+        if not remove and not changed:
+            return
+        self.core.request("set_scene", {
+            "padding": self.padding,
+            "remove": remove,
+            "objects": [_box(i, *wanted[i]) for i in changed],
+        })
+        self._scene = wanted
+
+    @contextlib.contextmanager
+    def padding_of(self, padding: float) -> Iterator[None]:
+        """Within the block, every box is grown by ``padding`` instead (for motions in contact
+        with the table, such as a push or a tool sliding just above it)."""
+        self.ensure_robot()
+        previous = self.padding
+        self.padding = padding
+        self.core.request("set_scene", {"padding": padding})
+        try:
+            yield
+        finally:
+            self.padding = previous
+            self.core.request("set_scene", {"padding": previous})
+
+    def attach(self, side: str, obj: PerceivedObject, t_hand_obj: Pose) -> None:
+        """Attaches the held object's box to ``side``'s hand (it moves with it and is checked
+        against the world and the rest of the robot)."""
+        self.ensure_robot()
+        if obj.id in self._scene:
+            self.core.request("set_scene", {"remove": [obj.id]})
+            del self._scene[obj.id]
+        link = f"{side}_hand"
+        self.core.request("set_scene", {"attach": [{
+            "id": obj.id, "link": link, "size": list(obj.size),
+            "pose": {"frame": link, "position": list(t_hand_obj.position), "orientation": list(t_hand_obj.orientation)},
+        }]})
+        self._attached[obj.id] = _Attached(side, obj, t_hand_obj)
+
+    def detach(self, side: str) -> None:
+        """Drops whatever is attached to ``side``'s hand from the scene (the world model puts it
+        back as a world box at its place pose on the next sync)."""
+        ids = [i for i, a in self._attached.items() if a.side == side]
+        if not ids:
+            return
+        for i in ids:
+            del self._attached[i]
+        self.ensure_robot()
+        self.core.request("set_scene", {"remove": ids})
+
+    def holding(self) -> tuple[str, PerceivedObject, Pose] | None:
+        """(side, object, T_hand_obj) of the object attached to a hand, or None."""
+        for a in self._attached.values():
+            return a.side, a.obj, a.t_hand_obj
+        return None
+
+    # -- plans -------------------------------------------------------------------------------
+
+    def _state(self, joint_state: dict[str, float]) -> dict[str, float]:
+        return {k: float(v) for k, v in joint_state.items() if k in self._variables}
+
+    def _call(self, op: str, args: dict[str, Any], timeout: float) -> dict[str, Any]:
+        self.ensure_robot()
+        try:
+            return self.core.request(op, args, timeout=timeout)
+        except CoreError as e:
+            if e.code in PLANNING_CODES:
+                raise PlanningFailed(e.code, e.message) from e
+            raise
+
+    def plan_to_pose(self, side: str, pose: Pose, start: dict[str, float], *, symmetric: bool = True,
+                     timeout: float = 2.0) -> JointTrajectory:
+        """A collision-free joint-space motion of ``side``'s hand to ``pose`` (world frame).
+
+        Raises:
+            PlanningFailed: unreachable, goal or start in collision, or timeout.
+        """
+        self.ensure_robot()
+        goal: dict[str, Any] = {"pose": _pose(pose), "link": f"{side}_hand"}
+        if symmetric:
+            goal["yaw_offsets"] = [0.0, math.pi]
+        result = self._call("plan", {"group": f"{side}_arm", "state": self._state(start), "goal": goal,
+                                     "timeout": timeout}, timeout + 10.0)
+        return _trajectory(result["trajectory"])
+
+    def plan_to_joints(self, side: str, goal: dict[str, float], start: dict[str, float], *,
+                       timeout: float = 2.0) -> JointTrajectory:
+        """A collision-free motion of ``side``'s arm to joint positions."""
+        self.ensure_robot()
+        result = self._call("plan", {"group": f"{side}_arm", "state": self._state(start),
+                                     "goal": {"joints": {k: float(v) for k, v in goal.items()}},
+                                     "timeout": timeout}, timeout + 10.0)
+        return _trajectory(result["trajectory"])
+
+    def plan_line(self, side: str, start: dict[str, float], waypoints: list[Pose], *,
+                  collisions: bool = True) -> tuple[JointTrajectory, float]:
+        """A straight-line tool path through ``waypoints``; returns (trajectory, fraction achieved)."""
+        self.ensure_robot()
+        result = self._call("plan_cartesian", {
+            "group": f"{side}_arm", "state": self._state(start), "link": f"{side}_hand",
+            "waypoints": [_pose(p) for p in waypoints], "avoid_collisions": collisions,
+            "max_step": 0.005, "max_acceleration": 2.0, "velocity_scaling": 0.5,
+        }, 30.0)
+        return _trajectory(result["trajectory"]), float(result["fraction"])
+
+    def tool_pose(self, side: str, state: dict[str, float]) -> Pose:
+        """World pose of ``side``'s tool frame at ``state`` (forward kinematics in the core)."""
+        link = f"{side}_hand"
+        result = self._call("fk", {"state": self._state(state), "links": [link]}, 10.0)
+        pose = result["poses"][link]
+        return Pose(tuple(pose["position"]), tuple(pose["orientation"]))
+
+    def ik(self, side: str, pose: Pose, start: dict[str, float], timeout: float = 0.2) -> dict[str, float]:
+        """Joint positions putting ``side``'s hand at ``pose``. Raises PlanningFailed."""
+        result = self._call("ik", {"group": f"{side}_arm", "pose": _pose(pose), "link": f"{side}_hand",
+                                   "state": self._state(start), "timeout": timeout}, timeout + 10.0)
+        return dict(zip(result["joint_names"], result["positions"]))
+
+
+def _pose(p: Pose) -> dict[str, Any]:
+    return {"frame": "world", "position": list(p.position), "orientation": list(p.orientation)}
+
+
+def _box(box_id: str, size: tuple, position: tuple, orientation: tuple) -> dict[str, Any]:
+    return {"id": box_id, "size": list(size),
+            "pose": {"frame": "world", "position": list(position), "orientation": list(orientation)}}
+
+
+def _table_box(world: WorldModel) -> tuple:
+    """The table as a slab: the hull's bounding rectangle in its principal axes, top at the plane."""
+    table = world.table
+    assert table is not None
+    pts = np.asarray(table.hull, dtype=float)
+    xy = pts[:, :2]
+    centre = xy.mean(axis=0)
+    cov = np.cov((xy - centre).T) if len(xy) > 2 else np.eye(2)
+    _, vecs = np.linalg.eigh(cov)
+    major = vecs[:, 1]
+    yaw = math.atan2(major[1], major[0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = (xy - centre) @ np.array([[c, -s], [s, c]])
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    mid = centre + np.array([[c, -s], [s, c]]) @ ((lo + hi) / 2)
+    z = table.height - TABLE_THICKNESS / 2
+    size = (float(hi[0] - lo[0]), float(hi[1] - lo[1]), TABLE_THICKNESS)
+    return size, (float(mid[0]), float(mid[1]), float(z)), Pose.from_xyz_rpy(0, 0, 0, 0, 0, yaw).orientation
+
+
+def _trajectory(raw: dict[str, Any]) -> JointTrajectory:
+    return JointTrajectory(
+        joint_names=tuple(raw["joint_names"]),
+        positions=np.asarray(raw["positions"], dtype=float),
+        times=np.asarray(raw["times"], dtype=float),
+    )

@@ -1,0 +1,210 @@
+"""The engine's world model: the perceived table and objects, with ids that stay stable across
+re-perception.
+
+Objects are what perception reports — never the simulator's ground truth. After every
+perception the new detections are associated with the known objects by position, size and
+colour (a greedy assignment on a combined cost); an action that moved an object on purpose
+first records where it expects the object to be (:meth:`WorldModel.expect`), so that a pushed
+or placed object keeps its id.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import threading
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from sati.engine.naming import colour_name, shape_name, unique_names
+from sati.engine.types import PerceivedObject
+
+
+@dataclass(frozen=True)
+class AssociationParams:
+    """How detections are matched to known objects. Costs add up; a pair whose cost exceeds
+    ``max_cost`` is not matched (the detection becomes a new object).
+
+    Attributes:
+        position_scale: metres of in-plane distance that cost 1.
+        size_scale: metres of size difference (L1 over the three sides) that cost 1.
+        colour_scale: RGB distance (0..1 components, Euclidean) that costs 1.
+        max_cost: the largest cost of a match.
+    """
+
+    position_scale: float = 0.05
+    size_scale: float = 0.05
+    colour_scale: float = 0.25
+    max_cost: float = 3.0
+
+
+@dataclass(frozen=True)
+class Table:
+    """The supporting plane, world frame."""
+
+    normal: tuple[float, float, float]
+    centroid: tuple[float, float, float]
+    hull: tuple[tuple[float, float, float], ...]
+    coefficients: tuple[float, float, float, float]
+
+    @property
+    def height(self) -> float:
+        """z of the plane at the table's centroid."""
+        return self.centroid[2]
+
+    def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
+        """True when (x, y) lies inside the hull polygon, at least ``margin`` from its edges."""
+        pts = np.asarray(self.hull, dtype=float)[:, :2]
+        if len(pts) < 3:
+            return False
+        inside = False
+        j = len(pts) - 1
+        for i in range(len(pts)):
+            xi, yi = pts[i]
+            xj, yj = pts[j]
+            if (yi > y) != (yj > y) and x < (xj - xi) * (y - yi) / (yj - yi + 1e-12) + xi:
+                inside = not inside
+            j = i
+        if not inside or margin <= 0:
+            return inside
+        return _distance_to_polygon(np.array([x, y]), pts) >= margin
+
+
+def _distance_to_polygon(p: np.ndarray, pts: np.ndarray) -> float:
+    best = math.inf
+    for a, b in zip(pts, np.roll(pts, -1, axis=0)):
+        ab = b - a
+        t = float(np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
+        best = min(best, float(np.linalg.norm(p - (a + t * ab))))
+    return best
+
+
+class WorldModel:
+    """Known objects (id -> PerceivedObject), the table, and the held object. Thread-safe."""
+
+    def __init__(self, params: AssociationParams | None = None) -> None:
+        self.params = params or AssociationParams()
+        self._objects: dict[str, PerceivedObject] = {}
+        self._expected: dict[str, tuple[float, float, float]] = {}
+        self._held: PerceivedObject | None = None
+        self._table: Table | None = None
+        self._ids = itertools.count(1)
+        self._lock = threading.Lock()
+
+    # -- reading -------------------------------------------------------------------------------
+
+    def objects(self) -> list[PerceivedObject]:
+        """The objects on the table (not the held one), in id order."""
+        with self._lock:
+            return sorted(self._objects.values(), key=lambda o: int(o.id.split("-")[1]))
+
+    def get(self, object_id: str) -> PerceivedObject:
+        """The object with this id, on the table or held. Raises KeyError with a readable message."""
+        with self._lock:
+            if self._held is not None and self._held.id == object_id:
+                return self._held
+            try:
+                return self._objects[object_id]
+            except KeyError:
+                known = ", ".join(f"{o.id} ({o.name})" for o in self._objects.values()) or "none"
+                raise KeyError(f"no object with id {object_id!r}; known objects: {known}") from None
+
+    @property
+    def held(self) -> PerceivedObject | None:
+        return self._held
+
+    @property
+    def table(self) -> Table | None:
+        return self._table
+
+    # -- changes made by actions ---------------------------------------------------------------
+
+    def expect(self, object_id: str, position: tuple[float, float, float]) -> None:
+        """Records where an action left an object, for the next association."""
+        with self._lock:
+            self._expected[object_id] = position
+
+    def set_held(self, obj: PerceivedObject | None) -> None:
+        """Moves an object into the hand (off the table) or, with None, empties the hand."""
+        with self._lock:
+            if obj is not None:
+                self._objects.pop(obj.id, None)
+            self._held = obj
+
+    def put_down(self, obj: PerceivedObject) -> None:
+        """The held object is back on the table at ``obj``'s pose (until re-perceived)."""
+        with self._lock:
+            self._held = None
+            self._objects[obj.id] = obj
+            self._expected[obj.id] = obj.position
+
+    # -- perception ----------------------------------------------------------------------------
+
+    def update(self, segment_result: dict[str, Any], round_footprints: dict[int, bool] | None = None) -> list[PerceivedObject]:
+        """Replaces the table and objects with a ``segment`` result, keeping ids stable.
+
+        Args:
+            segment_result: the core's ``segment`` result (world frame).
+            round_footprints: per detection index, whether its footprint looked round.
+
+        Returns:
+            The objects on the table after the update.
+        """
+        table = segment_result["table"]
+        detections = [_detection(o, (round_footprints or {}).get(i, False)) for i, o in enumerate(segment_result["objects"])]
+        with self._lock:
+            self._table = Table(
+                normal=tuple(table["normal"]), centroid=tuple(table["centroid"]),
+                hull=tuple(tuple(p) for p in table["hull"]), coefficients=tuple(table["coefficients"]),
+            )
+            matches = self._associate(detections)
+            updated: dict[str, PerceivedObject] = {}
+            for index, det in enumerate(detections):
+                object_id = matches.get(index) or f"obj-{next(self._ids)}"
+                previous = self._objects.get(object_id)
+                name = previous.name if previous is not None else det.name
+                updated[object_id] = replace(det, id=object_id, name=name)
+            self._objects = _with_unique_names(updated)
+            self._expected.clear()
+            return sorted(self._objects.values(), key=lambda o: int(o.id.split("-")[1]))
+
+    def _associate(self, detections: list[PerceivedObject]) -> dict[int, str]:
+        p = self.params
+        pairs = []
+        for index, det in enumerate(detections):
+            for object_id, known in self._objects.items():
+                where = self._expected.get(object_id, known.position)
+                cost = (
+                    math.dist(det.position[:2], where[:2]) / p.position_scale
+                    + sum(abs(a - b) for a, b in zip(sorted(det.size[:2]) + [det.size[2]], sorted(known.size[:2]) + [known.size[2]])) / p.size_scale
+                    + math.dist(det.color, known.color) / p.colour_scale
+                )
+                if cost <= p.max_cost:
+                    pairs.append((cost, index, object_id))
+        matches: dict[int, str] = {}
+        taken: set[str] = set()
+        for cost, index, object_id in sorted(pairs):
+            if index in matches or object_id in taken:
+                continue
+            matches[index] = object_id
+            taken.add(object_id)
+        return matches
+
+
+def _detection(raw: dict[str, Any], round_footprint: bool) -> PerceivedObject:
+    size = tuple(float(v) for v in raw["size"])
+    colour = tuple(float(c) / 255.0 for c in raw.get("mean_color", (128, 128, 128)))
+    return PerceivedObject(
+        id="", name=f"{colour_name(colour)} {shape_name(size, round_footprint)}",
+        position=tuple(float(v) for v in raw["centroid"]),
+        orientation=tuple(float(v) for v in raw["orientation"]),
+        size=size, color=colour, point_count=int(raw.get("point_count", 0)),
+    )
+
+
+def _with_unique_names(objects: dict[str, PerceivedObject]) -> dict[str, PerceivedObject]:
+    ids = sorted(objects, key=lambda i: int(i.split("-")[1]))
+    bases = [objects[i].name.rsplit(" ", 1)[0] if objects[i].name.rsplit(" ", 1)[-1].isdigit() else objects[i].name for i in ids]
+    return {i: replace(objects[i], name=n) for i, n in zip(ids, unique_names(bases))}

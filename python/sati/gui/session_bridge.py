@@ -1,0 +1,378 @@
+"""Between the engine's Session and the browsers: scene drawing, events, queries, actions.
+
+The bridge lives on the server's asyncio loop. Blocking Session calls (feasibility, preview,
+perceive, reset, waiting for an action) run in worker threads; engine events arrive on the
+engine's thread and are handed to the loop with ``call_soon_threadsafe``. What the browsers
+must see goes out through the :class:`Hub` (every client) or a reply to one client.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+import logging
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from sati.gui import scene_commands as sc
+from sati.gui.messages import Message
+from sati.gui.snapshot import object_dict, to_plain
+from sati.gui.urdf_model import UrdfModel
+
+log = logging.getLogger("sati.gui")
+
+#: Menu items per state, and the feasibility question for each (None: always offered).
+#: The question's arguments are built from the clicked object's id.
+MENU_CHECKS: dict[str, tuple[tuple[str, Callable[[str], dict] | None], ...]] = {
+    "ready": (("pick", lambda oid: {"id": oid}), ("push", lambda oid: {"id": oid})),
+    "tooled": (
+        ("place", None),
+        ("stack", lambda oid: {"on_id": oid, "orientation": 0}),
+        ("use_as_tool", lambda oid: {"target_id": oid}),
+        ("undo", None),
+    ),
+    "executing": (("stop", None), ("undo", None)),
+}
+
+
+class Hub(Protocol):
+    """What the bridge needs of the server: sending to every browser."""
+
+    def broadcast(self, message: dict | bytes, *, droppable: bool = False) -> None: ...
+
+
+@dataclass(frozen=True)
+class BridgeParams:
+    """Settings of the bridge.
+
+    Attributes:
+        joint_rate_hz: how often joint states are read and, when they changed, sent (Hz).
+        preview_fps: frames per second of the plan-preview ghost animation.
+        preview_max_frames: a preview longer than this is sampled more coarsely.
+        action_timeout_s: how long to wait for one action's result before reporting it lost.
+        log_history: log lines kept for browsers that connect later.
+        scene: the scene name, used to draw the table when the session does not expose it.
+        style: drawing settings.
+    """
+
+    joint_rate_hz: float = 30.0
+    preview_fps: float = 25.0
+    preview_max_frames: int = 200
+    action_timeout_s: float = 600.0
+    log_history: int = 200
+    scene: str = "default"
+    style: sc.SceneStyle = sc.SceneStyle()
+
+
+class SessionBridge:
+    """Draws the session's world for browsers and carries out their requests."""
+
+    def __init__(self, session: Any, hub: Hub, params: BridgeParams = BridgeParams()) -> None:
+        """Loads the robot's URDF for drawing; subscribe happens in :meth:`start`."""
+        self.session = session
+        self.hub = hub
+        self.params = params
+        self.model = UrdfModel.load(session.robot_urdf)
+        self._robot_frames = [sc.encode(c) for c in sc.robot_objects(self.model)]
+        self._static_frames = [sc.encode(c) for c in self._table_commands()]
+        self._cloud_frames: list[bytes] = []
+        self._object_frames: list[bytes] = []
+        self._drawn_ids: set[str] = set()
+        self._objects: list[dict] = []
+        self._transforms: dict | None = None
+        self._last_joints: dict[str, float] = {}
+        self.log_lines: collections.deque = collections.deque(maxlen=params.log_history)
+        self._queries = ThreadPoolExecutor(2, thread_name_prefix="sati-gui-query")
+        self._waits = ThreadPoolExecutor(2, thread_name_prefix="sati-gui-wait")
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._unsubscribe: Callable[[], None] | None = None
+        self._tasks: list[asyncio.Task] = []
+
+    # ----------------------------------------------------------------- life cycle
+    async def start(self) -> None:
+        """Subscribes to engine events, draws the current world and starts the joint stream."""
+        self._loop = asyncio.get_running_loop()
+        self._unsubscribe = self.session.subscribe(self._on_engine_event)
+        await self._refresh_objects(await self._call(self.session.objects))
+        await self._refresh_cloud()
+        self._tasks.append(asyncio.create_task(self._joint_stream(), name="sati-gui-joints"))
+
+    async def stop(self) -> None:
+        """Unsubscribes and stops the joint stream; the session is left open."""
+        if self._unsubscribe is not None:
+            self._unsubscribe()
+            self._unsubscribe = None
+        for t in self._tasks:
+            t.cancel()
+        self._queries.shutdown(wait=False, cancel_futures=True)
+        self._waits.shutdown(wait=False, cancel_futures=True)
+
+    # ----------------------------------------------------------------- what a new browser gets
+    def welcome(self) -> dict:
+        """State, objects and recent log for a browser that has just connected."""
+        return {
+            "state": self._state(),
+            "held": self._held(),
+            "objects": self._objects,
+            "log": list(self.log_lines),
+            "robot_links": [p for p in sc.robot_transforms(self.model, {})[0]],
+            "table": self._table_top(),
+        }
+
+    def scene_frames(self) -> list[bytes]:
+        """Every meshcat command (encoded) that draws the current scene from nothing."""
+        return self._robot_frames + self._static_frames + self._cloud_frames + self._object_frames
+
+    def transforms_message(self) -> dict | None:
+        """The latest joint transforms message, or None before the first."""
+        return self._transforms
+
+    # ----------------------------------------------------------------- browser requests
+    async def handle(self, msg: Message, reply: Callable[[dict], None]) -> None:
+        """Carries out one validated request (control already checked by the server)."""
+        rid = msg.get("request_id")
+        if msg.type == "menu":
+            reply({"type": "menu", "request_id": rid, **await self._menu(msg.get("object_id"))})
+        elif msg.type == "feasibility":
+            ok, reason = await self._feasibility(msg.get("action"), msg.get("args"))
+            reply({"type": "feasibility", "request_id": rid, "action": msg.get("action"),
+                   "args": msg.get("args"), "ok": ok, "reason": reason})
+        elif msg.type == "preview":
+            reply({"type": "preview", "request_id": rid, **await self._preview(msg.get("action"), msg.get("args"))})
+        elif msg.type == "action":
+            await self._action(msg.get("action"), msg.get("args"), rid)
+        elif msg.type == "perceive":
+            await self._guarded("perceive", self.session.perceive)
+        elif msg.type == "reset_scene":
+            await self._guarded("reset_scene", self.session.reset_scene)
+            await self._refresh_objects(await self._call(self.session.objects))
+            await self._refresh_cloud()
+
+    async def _menu(self, object_id: str) -> dict:
+        state = self._state()
+        checks = MENU_CHECKS.get(state, ())
+        known = any(o["id"] == object_id for o in self._objects)
+        items = []
+        for action, question in checks:
+            if question is None or not known:
+                ok, reason = known or question is None, "" if known else f"no object {object_id!r}"
+            else:
+                ok, reason = await self._feasibility(action, question(object_id))
+            items.append({"action": action, "ok": ok, "reason": reason})
+        return {"object_id": object_id, "state": state, "items": items}
+
+    async def _feasibility(self, action: str, args: dict) -> tuple[bool, str]:
+        if action in ("undo", "stop"):
+            return True, ""
+        try:
+            ok, reason = await self._call(self.session.feasibility, action, **args)
+            return bool(ok), str(reason or "")
+        except TypeError:
+            return True, ""  # the engine cannot judge this action without more arguments
+        except Exception as e:  # noqa: BLE001 - a failed question is an answer, not a crash
+            return False, _reason(e)
+
+    async def _preview(self, action: str, args: dict) -> dict:
+        try:
+            trajectories = await self._call(self.session.preview, action, **args)
+        except Exception as e:  # noqa: BLE001
+            return {"ok": False, "reason": _reason(e), "links": [], "frames": [], "dt": 0.0}
+        links, frames, dt = self._preview_frames(trajectories)
+        return {"ok": True, "reason": "", "links": links, "frames": frames, "dt": dt}
+
+    def _preview_frames(self, trajectories: list) -> tuple[list[str], list[list[list[float]]], float]:
+        base = dict(self._last_joints)
+        samples: list[dict[str, float]] = []
+        total = sum(float(np.asarray(t.times)[-1]) for t in trajectories if len(t.times))
+        dt = max(1.0 / self.params.preview_fps, total / self.params.preview_max_frames)
+        for traj in trajectories:
+            times = np.asarray(traj.times, dtype=float)
+            pos = np.asarray(traj.positions, dtype=float).reshape(len(times), -1)
+            if not len(times):
+                continue
+            for t in np.arange(0.0, times[-1] + dt / 2, dt):
+                q = [np.interp(t, times, pos[:, j]) for j in range(pos.shape[1])]
+                base.update(zip(traj.joint_names, q))
+                samples.append(dict(base))
+        links = [p.rsplit("/", 1)[1] for p in sc.robot_transforms(self.model, {})[0]]
+        return links, [sc.robot_transforms(self.model, s)[1] for s in samples], dt
+
+    async def _action(self, action: str, args: dict, rid: int | None) -> None:
+        if action == "stop":
+            await self._guarded("stop", self.session.stop)
+            return
+        if action == "undo" and self._state() == "executing":
+            # Undo mid-action: the engine stops the running action and reverts it; the running
+            # action's own result reports the outcome.
+            await self._guarded("undo", self.session.undo)
+            return
+        try:
+            handle = await self._call(self.session.start, action, **args)
+        except Exception as e:  # noqa: BLE001 - refused before it started: tell the operator
+            self._error(action, "refused", _reason(e))
+            return
+        self.hub.broadcast({"type": "action_accepted", "action": action, "args": args, "request_id": rid,
+                            "time": time.time()})
+        result = await asyncio.get_running_loop().run_in_executor(
+            self._waits, _wait_result, handle, self.params.action_timeout_s)
+        plain = to_plain(result)
+        if isinstance(result, Exception):
+            plain = {"action": action, "ok": False, "error": {"code": "lost", "message": _reason(result)}}
+        self.hub.broadcast({"type": "action_result", "request_id": rid, "action": action,
+                            "args": args, "result": plain, "state": self._state(), "held": self._held()})
+
+    async def _guarded(self, what: str, fn: Callable, *args: Any) -> Any:
+        try:
+            return await self._call(fn, *args)
+        except Exception as e:  # noqa: BLE001
+            self._error(what, "failed", _reason(e))
+            return None
+
+    async def _call(self, fn: Callable, *args: Any, **kwargs: Any) -> Any:
+        return await asyncio.get_running_loop().run_in_executor(self._queries, lambda: fn(*args, **kwargs))
+
+    # ----------------------------------------------------------------- engine events
+    def _on_engine_event(self, event: Any) -> None:
+        """Engine thread: hand the event to the loop."""
+        loop = self._loop
+        if loop is not None and not loop.is_closed():
+            loop.call_soon_threadsafe(self._dispatch, event)
+
+    def _dispatch(self, event: Any) -> None:
+        kind, data = str(event.kind), to_plain(event.data)
+        if kind == "objects":
+            asyncio.ensure_future(self._after_perception(data.get("objects", [])))
+        elif kind == "state":
+            self.hub.broadcast({"type": "state", "state": data.get("state"),
+                                "previous": data.get("previous"), "held": self._held()})
+        elif kind == "log":
+            self.add_log(data.get("level", "info"), data.get("message", ""), event.time)
+        elif kind == "error":
+            self.hub.broadcast({"type": "error", "time": event.time, **data})
+            self.add_log("error", data.get("message", ""), event.time)
+        elif kind in ("progress", "action_started", "action_finished"):
+            self.hub.broadcast({"type": kind, "time": event.time, **data}, droppable=kind == "progress")
+        else:
+            self.hub.broadcast({"type": "event", "kind": kind, "data": data, "time": event.time})
+
+    def add_log(self, level: str, message: str, when: float | None = None) -> None:
+        """Appends a line to the log panel of every browser (and the history)."""
+        line = {"type": "log", "time": when or time.time(), "level": level, "message": message}
+        self.log_lines.append(line)
+        self.hub.broadcast(line)
+
+    def _error(self, action: str, code: str, message: str) -> None:
+        self.hub.broadcast({"type": "error", "time": time.time(), "action": action, "code": code,
+                            "message": message})
+        self.add_log("error", f"{action}: {message}")
+
+    async def _after_perception(self, objects: list) -> None:
+        await self._refresh_objects(objects if objects else await self._call(self.session.objects))
+        await self._refresh_cloud()
+
+    # ----------------------------------------------------------------- drawing
+    async def _refresh_objects(self, objects: list) -> None:
+        plain = [o if isinstance(o, dict) else object_dict(o) for o in objects]
+        views = [_ObjectView(**{k: o[k] for k in ("id", "position", "orientation", "size", "color")}) for o in plain]
+        cmds = sc.object_updates(self._drawn_ids, views, self.params.style)
+        self._drawn_ids = {v.id for v in views}
+        self._objects = [object_dict(_Named(o)) for o in plain]
+        frames = [sc.encode(c) for c in cmds]
+        self._object_frames = [sc.encode(c) for v in views for c in sc.object_commands(v, self.params.style)]
+        for f in frames:
+            self.hub.broadcast(f)
+        self.hub.broadcast({"type": "objects", "objects": self._objects})
+
+    async def _refresh_cloud(self) -> None:
+        try:
+            xyz, rgb = await self._call(self.session.cloud)
+            table = await self._call(self.session.table)
+        except Exception as e:  # noqa: BLE001 - no perception yet: draw nothing
+            log.info("no cloud to draw yet: %s", e)
+            return
+        cmds = []
+        if xyz is not None and len(xyz):
+            cmds.append(sc.cloud_object(xyz, rgb, self.params.style))
+        if table and table.get("hull"):
+            cmds.append(sc.hull_object(table["hull"], table.get("normal", (0, 0, 1)), self.params.style))
+        self._cloud_frames = [sc.encode(c) for c in cmds]
+        for f in self._cloud_frames:
+            self.hub.broadcast(f)
+
+    async def _joint_stream(self) -> None:
+        period = 1.0 / self.params.joint_rate_hz
+        while True:
+            started = time.perf_counter()
+            try:
+                joints = self.session.joint_state()
+                if _changed(joints, self._last_joints) or self._transforms is None:
+                    self._last_joints = dict(joints)
+                    paths, matrices = sc.robot_transforms(self.model, joints)
+                    self._transforms = {"type": "transforms", "paths": paths, "matrices": matrices,
+                                        "time": time.time()}
+                    self.hub.broadcast(self._transforms, droppable=True)
+            except Exception:  # noqa: BLE001 - keep streaming; say why once per failure
+                log.exception("reading joint states failed")
+            await asyncio.sleep(max(0.0, period - (time.perf_counter() - started)))
+
+    def _table_commands(self) -> list[dict]:
+        top = self._table_top()
+        if top is None:
+            return []
+        return sc.table_object(top["center_xy"], top["size"], top["top_z"], self.params.style)
+
+    def _table_top(self) -> dict | None:
+        spec = getattr(getattr(self.session, "sim", None), "scene", None)
+        table = getattr(spec, "table", None)
+        if table is None:
+            try:
+                from sati.sim.scene import load_scene
+
+                table = load_scene(self.params.scene).table
+            except Exception:  # noqa: BLE001 - no scene file: the table is not drawn
+                return None
+        return {"center_xy": list(table.center_xy), "size": list(table.size), "top_z": float(table.top_z)}
+
+    def _state(self) -> str:
+        return str(to_plain(self.session.state))
+
+    def _held(self) -> dict | None:
+        held = self.session.held
+        return object_dict(held) if held is not None else None
+
+
+@dataclass(frozen=True)
+class _ObjectView:
+    id: str
+    position: tuple
+    orientation: tuple
+    size: tuple
+    color: tuple
+
+
+class _Named:
+    def __init__(self, d: dict) -> None:
+        self.__dict__.update(d)
+
+
+def _changed(a: dict[str, float], b: dict[str, float], tol: float = 1e-5) -> bool:
+    if a.keys() != b.keys():
+        return True
+    return any(abs(float(a[k]) - float(b[k])) > tol for k in a)
+
+
+def _wait_result(handle: Any, timeout: float) -> Any:
+    try:
+        return handle.result(timeout)
+    except Exception as e:  # noqa: BLE001 - returned, then reported to the operator
+        return e
+
+
+def _reason(e: BaseException) -> str:
+    msg = getattr(e, "message", None) or str(e) or type(e).__name__
+    return str(msg)

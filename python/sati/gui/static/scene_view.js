@@ -1,0 +1,197 @@
+// The 3D view: meshcat's viewer plus what meshcat lacks — picking, labels, selection outline,
+// ghosts and screen-position queries. World frame: z up, metres (the viewer's frame too).
+const THREE = MeshCat.THREE;
+
+export const PATHS = {
+  robot: ["meshcat", "sati", "robot"],
+  objects: ["meshcat", "sati", "objects"],
+  cloud: ["meshcat", "sati", "cloud"],
+  hull: ["meshcat", "sati", "hull"],
+  table: ["meshcat", "sati", "table"],
+};
+
+export class SceneView {
+  constructor(container, labelLayer) {
+    this.container = container;
+    this.viewer = new MeshCat.Viewer(container);
+    this.labelLayer = labelLayer;
+    this.labels = new Map();        // object id -> label div
+    this.objects = new Map();       // object id -> object dict from the server
+    this.selected = null;
+    this.overlay = new THREE.Group(); // ours: selection outline, ghosts, marker
+    this.overlay.name = "sati-overlay";
+    this.viewer.scene.add(this.overlay);
+    this.outline = null;
+    this.raycaster = new THREE.Raycaster();
+    this.robotLinks = new Map();    // link path -> THREE object (for the preview ghost)
+    this.setCamera([1.75, -1.05, 1.85], [0.5, 0.0, 0.8]);
+    this.viewer.set_property(["Grid"], "visible", false);
+    this.viewer.set_property(["Axes"], "visible", false);
+    requestAnimationFrame(() => this.frame());
+  }
+
+  // Camera at `eye`, looking at `target` (world). meshcat's camera sits in a y-up frame.
+  setCamera(eye, target) {
+    const toLocal = (p) => [p[0], p[2], -p[1]];
+    this.viewer.set_property(["Cameras", "default", "rotated", "<object>"], "position", toLocal(eye));
+    const t = toLocal(target);
+    this.viewer.controls.target.set(t[0], t[1], t[2]);
+    this.viewer.controls.update();
+    this.viewer.set_dirty();
+  }
+
+  node(path) { return this.viewer.scene_tree.find(path); }
+  setVisible(path, on) { this.viewer.set_property(path, "visible", on); }
+  handleBinary(buffer) { this.viewer.handle_command_bytearray(new Uint8Array(buffer)); }
+
+  applyTransforms(paths, matrices) {
+    for (let i = 0; i < paths.length; i++) {
+      this.viewer.handle_command({ type: "set_transform", path: paths[i], matrix: matrices[i] });
+    }
+  }
+
+  setObjects(list) {
+    this.objects = new Map(list.map((o) => [o.id, o]));
+    for (const [id, div] of this.labels) {
+      if (!this.objects.has(id)) { div.remove(); this.labels.delete(id); }
+    }
+    for (const o of list) {
+      let div = this.labels.get(o.id);
+      if (!div) {
+        div = document.createElement("div");
+        div.className = "obj-label";
+        div.dataset.testid = `label-${o.id}`;
+        this.labelLayer.appendChild(div);
+        this.labels.set(o.id, div);
+      }
+      div.textContent = o.name;
+    }
+    if (this.selected && !this.objects.has(this.selected)) this.select(null);
+    this.select(this.selected);
+  }
+
+  select(id) {
+    this.selected = id;
+    if (this.outline) { this.overlay.remove(this.outline); this.outline = null; }
+    for (const [oid, div] of this.labels) div.classList.toggle("selected", oid === id);
+    const o = id && this.objects.get(id);
+    if (o) {
+      const geom = new THREE.EdgesGeometry(new THREE.BoxGeometry(...o.size.map((s) => s * 1.06)));
+      this.outline = new THREE.LineSegments(geom, new THREE.LineBasicMaterial({ color: 0xf0a500 }));
+      this.outline.matrixAutoUpdate = false;
+      this.outline.matrix.copy(poseMatrix(o.position, o.orientation));
+      this.overlay.add(this.outline);
+    }
+    this.viewer.set_dirty();
+  }
+
+  // Normalised device coordinates of a page event over the canvas.
+  ndc(event) {
+    const r = this.viewer.renderer.domElement.getBoundingClientRect();
+    return new THREE.Vector2(((event.clientX - r.left) / r.width) * 2 - 1, -((event.clientY - r.top) / r.height) * 2 + 1);
+  }
+
+  ray(event) {
+    this.viewer.camera.updateMatrixWorld();
+    this.raycaster.setFromCamera(this.ndc(event), this.viewer.camera);
+    return this.raycaster;
+  }
+
+  // The id of the object box under a page event, or null.
+  pickObject(event) {
+    const root = this.node(PATHS.objects).object;
+    if (!root.visible) return null;
+    const hits = this.ray(event).intersectObjects(root.children, true);
+    for (const h of hits) {
+      let o = h.object;
+      while (o && o.parent !== root) o = o.parent;
+      if (o && this.objects.has(o.name)) return o.name;
+    }
+    return null;
+  }
+
+  // Where a page event's ray meets the horizontal plane z = height (world), or null.
+  pointOnPlane(event, height) {
+    // meshcat turns its whole scene (z up) into three.js's y-up world: work in the scene frame.
+    const plane = new THREE.Plane(new THREE.Vector3(0, 0, 1), -height);
+    const ray = this.ray(event).ray.clone();
+    this.viewer.scene.updateMatrixWorld();
+    ray.applyMatrix4(new THREE.Matrix4().copy(this.viewer.scene.matrixWorld).invert());
+    const p = new THREE.Vector3();
+    return ray.intersectPlane(plane, p) ? p : null;
+  }
+
+  // Page (CSS pixel) position of a world point, {x, y, visible}.
+  worldToScreen(p) {
+    this.viewer.camera.updateMatrixWorld();
+    const v = new THREE.Vector3(p[0], p[1], p[2]).applyMatrix4(this.viewer.scene.matrixWorld).project(this.viewer.camera);
+    const r = this.viewer.renderer.domElement.getBoundingClientRect();
+    return { x: r.left + ((v.x + 1) / 2) * r.width, y: r.top + ((1 - v.y) / 2) * r.height, visible: v.z < 1 && Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 };
+  }
+
+  // Screen position of an object's top-face centre (what a person would click).
+  screenPositionOf(id) {
+    const o = this.objects.get(id);
+    if (!o) return null;
+    const top = [o.position[0], o.position[1], o.position[2] + o.size[2] * 0.45];
+    return this.worldToScreen(top);
+  }
+
+  frame() {
+    requestAnimationFrame(() => this.frame());
+    const boxesOn = this.node(PATHS.objects).object.visible;
+    for (const [id, div] of this.labels) {
+      const s = this.screenPositionOf(id);
+      const show = boxesOn && s && s.visible;
+      div.style.display = show ? "" : "none";
+      if (show) { div.style.left = `${s.x}px`; div.style.top = `${s.y}px`; }
+    }
+  }
+
+  // A translucent box standing for `size` at (x, y, yaw) on a plane at height z of its base.
+  makeGhost(size, color = 0x33aaff, opacity = 0.4) {
+    const mesh = new THREE.Mesh(new THREE.BoxGeometry(...size),
+      new THREE.MeshPhongMaterial({ color, transparent: true, opacity, depthWrite: false }));
+    const edges = new THREE.LineSegments(new THREE.EdgesGeometry(mesh.geometry), new THREE.LineBasicMaterial({ color }));
+    mesh.add(edges);
+    this.overlay.add(mesh);
+    this.viewer.set_dirty();
+    return mesh;
+  }
+
+  placeGhost(ghost, x, y, zCentre, yaw) {
+    ghost.position.set(x, y, zCentre);
+    ghost.rotation.set(0, 0, yaw);
+    this.viewer.set_dirty();
+  }
+
+  removeOverlay(obj) { if (obj) { this.overlay.remove(obj); this.viewer.set_dirty(); } }
+
+  // A translucent copy of the robot's links for the plan preview; returns {links: Map, root}.
+  makeRobotGhost(linkNames) {
+    const root = new THREE.Group();
+    const links = new Map();
+    const material = new THREE.MeshPhongMaterial({ color: 0x40c0ff, transparent: true, opacity: 0.35, depthWrite: false });
+    for (const name of linkNames) {
+      const src = this.node([...PATHS.robot, name]).object;
+      const copy = src.clone(true);
+      copy.traverse((c) => { if (c.isMesh) c.material = material; });
+      copy.matrixAutoUpdate = false;
+      root.add(copy);
+      links.set(name, copy);
+    }
+    this.overlay.add(root);
+    return { root, links };
+  }
+}
+
+export function poseMatrix(position, q) {
+  const m = new THREE.Matrix4();
+  m.compose(new THREE.Vector3(...position), new THREE.Quaternion(q[0], q[1], q[2], q[3]), new THREE.Vector3(1, 1, 1));
+  return m;
+}
+
+export function yawOf(q) {
+  const [x, y, z, w] = q;
+  return Math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+}

@@ -1,0 +1,90 @@
+"""The paper's action repertoire on the simulated robot (real core, real physics, headless)."""
+
+from __future__ import annotations
+
+import math
+
+from testsupport import perceived, true_xy_yaw, yaw_error
+
+from sati.engine import Session, State
+
+
+def test_pick_then_place_moves_the_object_to_the_target(ready: Session) -> None:
+    box = perceived(ready, "red_box")
+    result = ready.pick(box.id)
+    assert result.ok, result.error
+    assert ready.state == State.TOOLED
+    assert ready.sim.is_held("red_box")
+    target = (0.46, 0.36, 0.5)
+    result = ready.place(*target)
+    assert result.ok, result.error
+    assert ready.state == State.READY
+    x, y, yaw = true_xy_yaw(ready, "red_box")
+    assert math.dist((x, y), target[:2]) <= 0.02
+    assert yaw_error(yaw, target[2], math.pi / 2) <= math.radians(10)  # a cube: 90° symmetric
+
+
+def test_undo_after_pick_puts_the_object_back(ready: Session) -> None:
+    start = true_xy_yaw(ready, "yellow_box")
+    box = perceived(ready, "yellow_box")
+    assert ready.pick(box.id).ok
+    result = ready.undo()
+    assert result.ok, result.error
+    assert ready.state == State.READY
+    x, y, _ = true_xy_yaw(ready, "yellow_box")
+    assert math.dist((x, y), start[:2]) <= 0.02
+    assert not ready.sim.is_held("yellow_box")
+
+
+def test_push_moves_the_object_to_the_target(ready: Session) -> None:
+    box = perceived(ready, "blue_box")
+    target = (box.position[0] + 0.10, box.position[1] - 0.04)
+    result = ready.push(box.id, *target)
+    assert result.ok, result.error
+    assert ready.state == State.READY
+    x, y, _ = true_xy_yaw(ready, "blue_box")
+    assert math.dist((x, y), target) <= 0.03
+
+
+def test_stack_in_both_orientations(ready: Session) -> None:
+    base = perceived(ready, "blue_box")
+    cube = perceived(ready, "cyan_cube")
+    base_top = ready.sim.object_pose("blue_box")[0][2] + ready.sim.object_info("blue_box").size[2] / 2
+    cube_half = ready.sim.object_info("cyan_cube").size[2] / 2
+    for orientation in (0, 1):
+        assert ready.pick(cube.id).ok
+        result = ready.stack(base.id, orientation=orientation)
+        assert result.ok, result.error
+        assert ready.state == State.READY
+        (x, y, z), _ = ready.sim.object_pose("cyan_cube")
+        bx, by, _ = true_xy_yaw(ready, "blue_box")
+        assert math.dist((x, y), (bx, by)) <= 0.02, "not on top of the blue box"
+        assert abs(z - (base_top + cube_half)) <= 0.01, f"resting at z={z:.3f}, expected {base_top + cube_half:.3f}"
+        cube = perceived(ready, "cyan_cube")
+
+
+def test_use_as_tool_pushes_the_target_most_of_the_way(ready: Session) -> None:
+    stick = perceived(ready, "orange_stick")
+    target_obj = perceived(ready, "purple_box")
+    assert ready.pick(stick.id).ok
+    start = true_xy_yaw(ready, "purple_box")[:2]
+    goal = (start[0] + 0.12, start[1])
+    result = ready.use_as_tool(target_obj.id, *goal)
+    assert result.ok, result.error
+    assert ready.state == State.TOOLED
+    end = true_xy_yaw(ready, "purple_box")[:2]
+    moved_along = (end[0] - start[0]) * (goal[0] - start[0]) / math.dist(start, goal) ** 2
+    assert moved_along >= 0.7, f"moved {moved_along:.0%} of the commanded distance"
+
+
+def test_left_arm_serves_the_left_and_right_arm_the_right(ready: Session) -> None:
+    left = perceived(ready, "green_cylinder")
+    assert left.position[1] > 0
+    result = ready.pick(left.id)
+    assert result.ok and result.arm == "left", result
+    assert ready.undo().ok
+    right = perceived(ready, "yellow_box")
+    assert right.position[1] < 0
+    result = ready.pick(right.id)
+    assert result.ok and result.arm == "right", result
+    assert ready.undo().ok
