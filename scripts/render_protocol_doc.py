@@ -11,7 +11,7 @@ from typing import Any
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "python"))
 
-from sati.protocol.schema import Schema, load_schema  # noqa: E402
+from sati.protocol.schema import Schema, load_schema
 
 OPTIONS = ("units", "frame", "min", "max", "len", "max_len", "max_bytes", "enum")
 

@@ -6,9 +6,9 @@ import os
 from collections.abc import Iterator
 
 import pytest
-from testsupport import core_processes
 
 from sati.core import CoreProcess
+from testsupport import core_processes
 
 
 @pytest.fixture(scope="module")

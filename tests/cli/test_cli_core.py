@@ -10,7 +10,7 @@ from sati.version import __version__
 
 
 def sati(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "sati.cli.main", *args], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([sys.executable, "-m", "sati.cli.main", *args], capture_output=True, text=True, timeout=timeout, check=False)
 
 
 def test_version() -> None:

@@ -11,12 +11,11 @@ import time
 
 import pytest
 
-from testsupport import wait_until
-
 from sati import CoreDied, CoreError, CoreTimeout, CoreUnavailable
 from sati.core import Core, CoreProcess
 from sati.protocol.schema import load_schema
 from sati.version import __version__
+from testsupport import wait_until
 
 
 def test_hello_reports_versions_and_every_schema_op(core: CoreProcess) -> None:
@@ -108,7 +107,7 @@ def _is_zombie(pid: int) -> bool:
         return True
 
 
-def test_missing_binary_gives_a_clear_error(tmp_path) -> None:  # noqa: ANN001
+def test_missing_binary_gives_a_clear_error(tmp_path) -> None:
     with pytest.raises(CoreUnavailable, match="cannot start"):
         CoreProcess(binary=tmp_path / "no-such-sati-core")
 
@@ -138,13 +137,13 @@ def test_connect_to_nothing_times_out() -> None:
 
 def test_core_refuses_remote_bind_without_flag(core: CoreProcess) -> None:
     result = subprocess.run(
-        [str(core.binary), "--endpoint", "tcp://0.0.0.0:5999"], capture_output=True, text=True, timeout=10
+        [str(core.binary), "--endpoint", "tcp://0.0.0.0:5999"], capture_output=True, text=True, timeout=10, check=False
     )
     assert result.returncode == 1
     assert "without --allow-remote" in result.stderr
 
 
-def test_core_exits_when_its_parent_is_killed(tmp_path) -> None:  # noqa: ANN001
+def test_core_exits_when_its_parent_is_killed(tmp_path) -> None:
     """A parent killed with SIGKILL runs no cleanup; the core must notice and exit by itself."""
     pid_file = tmp_path / "core.pid"
     script = (
@@ -170,7 +169,7 @@ def test_core_exits_when_its_parent_is_killed(tmp_path) -> None:  # noqa: ANN001
             parent.wait()
 
 
-def test_interrupted_parent_leaves_no_core(tmp_path) -> None:  # noqa: ANN001
+def test_interrupted_parent_leaves_no_core(tmp_path) -> None:
     """Ctrl-C (SIGINT) in the parent: the context manager stops the core before exit."""
     pid_file = tmp_path / "core.pid"
     script = (

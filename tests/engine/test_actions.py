@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 
-from testsupport import perceived, true_xy_yaw, yaw_error
-
 from sati.engine import Session, State
+from testsupport import perceived, true_xy_yaw, yaw_error
 
 
 def test_pick_then_place_moves_the_object_to_the_target(ready: Session) -> None:
@@ -60,7 +59,7 @@ def test_stack_in_both_orientations(ready: Session) -> None:
         bx, by, _ = true_xy_yaw(ready, "blue_box")
         assert math.dist((x, y), (bx, by)) <= 0.02, "not on top of the blue box"
         assert abs(z - (base_top + cube_half)) <= 0.01, f"resting at z={z:.3f}, expected {base_top + cube_half:.3f}"
-        cube = perceived(ready, "cyan_cube")
+        cube = ready.object(cube.id)  # the id is stable; seen from above the stack is one cluster
 
 
 def test_use_as_tool_pushes_the_target_most_of_the_way(ready: Session) -> None:

@@ -7,9 +7,8 @@ import os
 import signal
 import threading
 
-from testsupport import perceived, true_xy_yaw
-
 from sati.engine import Session, State
+from testsupport import perceived, true_xy_yaw
 
 
 def poses(session: Session) -> dict[str, tuple[float, float, float]]:

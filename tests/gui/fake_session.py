@@ -145,6 +145,11 @@ class FakeSession:
         self._stop.set()
 
     def undo(self) -> ActionResult:
+        """As the engine: during an action, stop it and revert it; else undo the last one."""
+        if self.state == State.EXECUTING:
+            self.calls.append(("undo", {"during": True}))
+            self._stop.set()
+            return ActionResult("undo", True)
         return self.start("undo").result(30)
 
     def reset_scene(self) -> None:
@@ -165,8 +170,8 @@ class FakeSession:
             self._emit("error", {"action": action, "code": err.code, "message": err.message})
             fut.set_result(ActionResult(action, False, err, args=args))
             return
+        self._stop.clear()  # before the state says executing: a Stop may follow at once
         self._set_state(State.EXECUTING)
-        self._stop.clear()
         interrupted = not self._move()
         if interrupted:
             self._set_state(previous)

@@ -20,14 +20,14 @@ VIEWPORT = {"width": 1280, "height": 800}
 SCENE_TIMEOUT_MS = 90_000
 
 
-def launch_chromium(playwright):  # noqa: ANN001, ANN201
+def launch_chromium(playwright):
     """Debian's Chromium, headless with software WebGL; skips when it is not installed."""
     if not CHROMIUM.exists() or shutil.which(str(CHROMIUM)) is None:
         pytest.skip(f"{CHROMIUM} is not installed (Debian package chromium)")
     return playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
 
 
-def open_page(browser, url: str):  # noqa: ANN001, ANN201
+def open_page(browser, url: str):
     """A fresh context and page on ``url``, returned once the scene is drawn."""
     context = browser.new_context(viewport=VIEWPORT)
     page = context.new_page()
@@ -38,7 +38,7 @@ def open_page(browser, url: str):  # noqa: ANN001, ANN201
     return page
 
 
-def screenshot(page, name: str) -> Path:  # noqa: ANN001
+def screenshot(page, name: str) -> Path:
     """Saves a screenshot under test-artifacts/gui/ and returns its path."""
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     path = ARTIFACTS / f"{name}.png"
@@ -46,14 +46,14 @@ def screenshot(page, name: str) -> Path:  # noqa: ANN001
     return path
 
 
-def click_object(page, object_id: str, button: str = "left") -> None:  # noqa: ANN001
+def click_object(page, object_id: str, button: str = "left") -> None:
     """Clicks an object's box in the 3D view where window.sati.screenPositionOf says it is."""
     pos = page.evaluate("(id) => window.sati.screenPositionOf(id)", object_id)
     assert pos is not None and pos["visible"], f"{object_id} is not on screen: {pos}"
     page.mouse.click(pos["x"], pos["y"], button=button)
 
 
-def drag_marker_to(page, x: float, y: float, steps: int = 12) -> None:  # noqa: ANN001
+def drag_marker_to(page, x: float, y: float, steps: int = 12) -> None:
     """Drags the target marker's disc to the table point (x, y) (world frame, m)."""
     handles = page.evaluate("window.sati.markerHandles()")
     assert handles is not None, "no target marker is shown"
@@ -65,12 +65,12 @@ def drag_marker_to(page, x: float, y: float, steps: int = 12) -> None:  # noqa: 
     page.mouse.up()
 
 
-def wait_state(page, state: str, timeout_ms: int = 60_000) -> None:  # noqa: ANN001
+def wait_state(page, state: str, timeout_ms: int = 60_000) -> None:
     """Waits until the state badge shows ``state``."""
     page.wait_for_selector(f'[data-testid=state-badge][data-state="{state}"]', timeout=timeout_ms)
 
 
-def wait_objects(page, session, timeout_ms: int = 30_000) -> None:  # noqa: ANN001
+def wait_objects(page, session, timeout_ms: int = 30_000) -> None:
     """Waits until the page shows exactly the session's perceived objects where they are."""
     want = {o.id: [round(float(v), 4) for v in o.position] for o in session.objects()}
     page.wait_for_function(

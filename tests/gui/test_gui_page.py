@@ -9,7 +9,14 @@ from collections.abc import Iterator
 import pytest
 
 from gui.fake_session import REACH_X, FakeSession
-from gui.gui_support import click_object, drag_marker_to, open_page, screenshot, wait_objects, wait_state
+from gui.gui_support import (
+    click_object,
+    drag_marker_to,
+    open_page,
+    screenshot,
+    wait_objects,
+    wait_state,
+)
 from sati.gui import GuiParams, GuiServer
 
 pytestmark = pytest.mark.browser
@@ -28,7 +35,7 @@ def server(fake: FakeSession) -> Iterator[GuiServer]:
 
 
 @pytest.fixture(scope="module")
-def shared_page(browser, server: GuiServer):  # noqa: ANN001, ANN201
+def shared_page(browser, server: GuiServer):
     """One page for the module (loading the robot meshes takes seconds in software WebGL)."""
     p = open_page(browser, server.url)
     yield p
@@ -36,7 +43,7 @@ def shared_page(browser, server: GuiServer):  # noqa: ANN001, ANN201
 
 
 @pytest.fixture()
-def page(shared_page, fake: FakeSession):  # noqa: ANN001, ANN201
+def page(shared_page, fake: FakeSession):
     """The shared page with a fresh scene and no dialog open."""
     fake.motion_s = 0.8
     fake.reset_scene()
@@ -47,7 +54,7 @@ def page(shared_page, fake: FakeSession):  # noqa: ANN001, ANN201
     assert shared_page.errors == [], f"the page threw: {shared_page.errors}"
 
 
-def test_scene_shows_robot_objects_cloud_and_hull(page) -> None:  # noqa: ANN001
+def test_scene_shows_robot_objects_cloud_and_hull(page) -> None:
     counts = page.evaluate("""() => {
         const v = window.sati.view, n = (p) => { let k = 0; v.node(p).object.traverse((o) => { if (o.isMesh || o.isPoints || o.isLine) k++; }); return k; };
         return {robot: n(["meshcat","sati","robot"]), objects: n(["meshcat","sati","objects"]),
@@ -62,7 +69,7 @@ def test_scene_shows_robot_objects_cloud_and_hull(page) -> None:  # noqa: ANN001
     screenshot(page, "01-scene")
 
 
-def test_toggles_hide_cloud_boxes_and_robot(page) -> None:  # noqa: ANN001
+def test_toggles_hide_cloud_boxes_and_robot(page) -> None:
     visible = "(p) => window.sati.view.node(p).object.visible"
     for testid, path in [("toggle-cloud", "cloud"), ("toggle-boxes", "objects"), ("toggle-robot", "robot")]:
         page.get_by_test_id(testid).uncheck()
@@ -73,7 +80,7 @@ def test_toggles_hide_cloud_boxes_and_robot(page) -> None:  # noqa: ANN001
         assert page.evaluate(visible, ["meshcat", "sati", path]) is True
 
 
-def test_click_opens_menu_and_greys_out_unreachable(page) -> None:  # noqa: ANN001
+def test_click_opens_menu_and_greys_out_unreachable(page) -> None:
     click_object(page, "obj-1", button="right")
     menu = page.get_by_test_id("action-menu")
     menu.wait_for(state="visible")
@@ -92,7 +99,7 @@ def test_click_opens_menu_and_greys_out_unreachable(page) -> None:  # noqa: ANN0
     assert page.get_by_test_id("action-menu").is_visible()
 
 
-def test_pick_subaction_place_by_dragging(page, fake: FakeSession) -> None:  # noqa: ANN001
+def test_pick_subaction_place_by_dragging(page, fake: FakeSession) -> None:
     click_object(page, "obj-1")
     page.get_by_test_id("menu-pick").click()
     popup = page.get_by_test_id("subaction-popup")
@@ -116,7 +123,7 @@ def test_pick_subaction_place_by_dragging(page, fake: FakeSession) -> None:  # n
     assert placed.position[1] == pytest.approx(pose["y"], abs=1e-6)
 
 
-def test_ring_rotates_the_target(page) -> None:  # noqa: ANN001
+def test_ring_rotates_the_target(page) -> None:
     click_object(page, "obj-2")
     page.get_by_test_id("menu-push").click()
     page.get_by_test_id("target-dialog").wait_for(state="visible")
@@ -140,7 +147,7 @@ def test_ring_rotates_the_target(page) -> None:  # noqa: ANN001
     assert not page.get_by_test_id("target-dialog").is_visible()
 
 
-def test_out_of_reach_target_shows_error_and_keeps_scene(page, fake: FakeSession) -> None:  # noqa: ANN001
+def test_out_of_reach_target_shows_error_and_keeps_scene(page, fake: FakeSession) -> None:
     before = {o.id: o.position for o in fake.objects()}
     click_object(page, "obj-3")
     page.get_by_test_id("menu-push").click()
@@ -158,7 +165,7 @@ def test_out_of_reach_target_shows_error_and_keeps_scene(page, fake: FakeSession
     page.get_by_test_id("error-close").click()
 
 
-def test_preview_ghost_plays_and_stop_interrupts(page, fake: FakeSession) -> None:  # noqa: ANN001
+def test_preview_ghost_plays_and_stop_interrupts(page, fake: FakeSession) -> None:
     fake.motion_s = 20.0  # long enough to press Stop; Stop ends it at once
     page.get_by_test_id("toggle-preview").check()
     click_object(page, "obj-2")
@@ -175,3 +182,50 @@ def test_preview_ghost_plays_and_stop_interrupts(page, fake: FakeSession) -> Non
     assert fake.held is None
     page.get_by_test_id("error-close").click()
     page.get_by_test_id("toggle-preview").uncheck()
+
+
+def test_stack_offers_two_orientation_ghosts(page, fake: FakeSession) -> None:  # noqa: ANN001
+    click_object(page, "obj-1")
+    page.get_by_test_id("menu-pick").click()
+    page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=30_000)
+    page.get_by_test_id("subaction-stack").click()
+    assert "stack on" in page.get_by_test_id("hint").inner_text()
+    click_object(page, "obj-3")
+    page.get_by_test_id("stack-choice").wait_for(state="visible")
+    assert page.evaluate("window.sati.view.overlay.children.filter((c) => c.isMesh).length") == 2
+    page.get_by_test_id("stack-orientation-1").check()
+    screenshot(page, "08-stack-orientations")
+    page.get_by_test_id("confirm-button").click()
+    wait_state(page, "ready")
+    assert fake.calls[-1] == ("stack", {"on_id": "obj-3", "orientation": 1})
+    stacked = next(o for o in fake.objects() if o.id == "obj-1")
+    assert stacked.position[2] > 0.79  # on top of the blue box
+
+
+def test_use_as_tool_targets_the_other_object(page, fake: FakeSession) -> None:  # noqa: ANN001
+    click_object(page, "obj-4")
+    page.get_by_test_id("menu-pick").click()
+    page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=30_000)
+    page.get_by_test_id("subaction-use_as_tool").click()
+    click_object(page, "obj-2")
+    page.get_by_test_id("target-dialog").wait_for(state="visible")
+    assert page.get_by_test_id("target-yaw").is_hidden()  # a tool push sets no yaw
+    drag_marker_to(page, 0.55, -0.10)
+    page.get_by_test_id("confirm-button").click()
+    wait_state(page, "tooled")
+    action, args = fake.calls[-1]
+    assert action == "use_as_tool" and args["target_id"] == "obj-2" and set(args) == {"target_id", "x", "y"}
+    assert abs(args["x"] - 0.55) < 0.01 and abs(args["y"] + 0.10) < 0.01
+
+
+def test_undo_mid_action_from_the_toolbar(page, fake: FakeSession) -> None:  # noqa: ANN001
+    fake.motion_s = 20.0
+    click_object(page, "obj-1")
+    page.get_by_test_id("menu-pick").click()
+    wait_state(page, "executing")
+    page.get_by_test_id("undo-button").click()
+    wait_state(page, "ready")
+    assert ("undo", {"during": True}) in fake.calls
+    assert fake.held is None
+    page.get_by_test_id("error-window").wait_for(state="visible")  # the pick was interrupted
+    page.get_by_test_id("error-close").click()

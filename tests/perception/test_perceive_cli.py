@@ -82,3 +82,34 @@ def test_param_parsing_follows_the_schema() -> None:
         parse_params(["nope=1"])
     with pytest.raises(ValueError, match="NAME=VALUE"):
         parse_params(["plane_decimation"])
+
+
+def test_show_serves_the_scene_until_interrupted(pcd_file: str) -> None:
+    """``--show`` starts a meshcat server, serves its page, and stops it on Ctrl+C."""
+    import select
+    import signal
+    import time
+    import urllib.request
+
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO / "python") + os.pathsep + env.get("PYTHONPATH", "")
+    proc = subprocess.Popen([sys.executable, "-m", "sati.cli.main", "perceive", pcd_file, "--show"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        url, deadline = None, time.monotonic() + 60
+        while url is None and time.monotonic() < deadline:
+            ready, _, _ = select.select([proc.stderr], [], [], 1.0)
+            if ready:
+                line = proc.stderr.readline()
+                if line.startswith("meshcat: "):
+                    url = line.split()[1]
+            assert proc.poll() is None, "sati perceive --show exited early"
+        assert url is not None, "no meshcat URL within 60 s"
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert page.status == 200
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -96,12 +96,12 @@ def test_real_mug_scene_has_one_mug_sized_object(core: CoreProcess) -> None:
     assert len(seg.objects) == 1
     size = seg.objects[0].size
     assert 0.06 < size[0] < 0.16 and 0.04 < size[1] < 0.14 and 0.06 < size[2] < 0.16  # a mug, handle included
-    assert seg.table.inlier_count > 10000
+    assert seg.table.inlier_count * 4**2 > 100000  # > 100k of 307k pixels at the default decimation 4
 
 
 def test_no_supporting_plane_is_no_table(core: CoreProcess) -> None:
     v, u = np.mgrid[0:120, 0:160]
-    rays = np.stack([(u - 79.5) / 131.0, (v - 59.5) / 131.0, np.ones_like(u, float)], axis=-1)
+    rays = np.stack([(u - 79.5) / 60.0, (v - 59.5) / 60.0, np.ones_like(u, float)], axis=-1)  # 106 deg view
     sphere = (rays / np.linalg.norm(rays, axis=-1, keepdims=True) * 1.5).astype(np.float32)
     with pytest.raises(CoreError) as info:
         core.segment(sphere)

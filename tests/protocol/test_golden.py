@@ -21,7 +21,7 @@ def python_verdict(data: bytes) -> tuple[str, str]:
     schema = load_schema()
     try:
         frame = msgpack.unpackb(data, raw=False)
-    except Exception as e:  # msgpack raises several types for bad input
+    except Exception as e:  # noqa: BLE001 -- msgpack raises several types for bad input
         return "malformed", f"message is not valid msgpack: {e}"
     if not isinstance(frame, dict):
         return "bad_request", "request must be a map"
@@ -36,7 +36,7 @@ def python_verdict(data: bytes) -> tuple[str, str]:
         return "unknown_op", f"unknown op '{frame['op']}'"
     extra = set(frame) - {"id", "protocol", "op", "args"}
     if extra:
-        return "bad_request", f"unknown request field '{sorted(extra)[0]}'"
+        return "bad_request", f"unknown request field '{min(extra)}'"
     try:
         validate_request_args(schema, frame["op"], frame.get("args", {}))
     except ValidationError as e:
@@ -73,7 +73,7 @@ def test_golden_files_are_current(tmp_path: Path) -> None:
         assert (GOLDEN / f"{name}.msgpack").read_bytes() == data, f"{name}.msgpack is stale: rerun make_golden.py"
 
 
-def test_golden_replies_from_the_real_core_match(core) -> None:  # noqa: ANN001
+def test_golden_replies_from_the_real_core_match(core) -> None:
     """A live ping reply has exactly the fields the schema documents for it."""
     schema = load_schema()
     result = core.ping()

@@ -8,20 +8,23 @@
 
 namespace sati::perception {
 
-OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb) {
+void AssignOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb, OrganizedCloud& out) {
   static_assert(sizeof(float) == 4, "float32 expected");
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
 #error "the wire format is little-endian; add byte swapping for this host"
 #endif
   if (width < 1 || height < 1) throw std::invalid_argument("cloud width and height must be >= 1");
-  OrganizedCloud out;
-  out.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>(static_cast<std::uint32_t>(width),
-                                                   static_cast<std::uint32_t>(height)));
-  out.xyz->is_dense = false;
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  if (!out.xyz) out.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
+  /* Reuses the storage when the size is unchanged (a sensor stream): no allocation, no
+     page faults, no value-initialisation pass. */
+  if (out.xyz->size() != n) out.xyz->resize(n);
+  out.xyz->width = static_cast<std::uint32_t>(width);
+  out.xyz->height = static_cast<std::uint32_t>(height);
+  out.xyz->is_dense = false;
   const auto* bytes = static_cast<const unsigned char*>(xyz);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  auto& pts = out.xyz->points;
+  pcl::PointXYZ* pts = out.xyz->points.data();
   for (std::size_t i = 0; i < n; ++i) {
     float p[3];
     std::memcpy(p, bytes + 12 * i, sizeof p);  // the buffer need not be aligned
@@ -30,7 +33,15 @@ OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const 
     pts[i].y = finite ? p[1] : nan;
     pts[i].z = finite ? p[2] : nan;
   }
-  if (rgb != nullptr) out.rgb.assign(rgb, rgb + 3 * n);
+  if (rgb != nullptr)
+    out.rgb.assign(rgb, rgb + 3 * n);
+  else
+    out.rgb.clear();
+}
+
+OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb) {
+  OrganizedCloud out;
+  AssignOrganizedCloud(width, height, xyz, rgb, out);
   return out;
 }
 

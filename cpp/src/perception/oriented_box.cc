@@ -49,6 +49,38 @@ double Quantile(std::vector<double>& values, double q) {
   return values[k];
 }
 
+/* Eigenvalue ratio (minor / major) above which the PCA axes are not trusted. */
+constexpr double kNearIsotropic = 0.7;
+
+/* The in-plane direction whose bounding rectangle of pts has the least area, searched over
+   [0, 90) degrees in 1-degree steps and refined to 0.1 degree; the result is the rectangle's
+   longer side. Used when the footprint is near-square, where PCA's axes are arbitrary. */
+Eigen::Vector2d MinAreaDirection(const std::vector<Eigen::Vector2d>& pts) {
+  auto area = [&pts](double theta, double* long_side_angle) {
+    const Eigen::Vector2d a(std::cos(theta), std::sin(theta)), b(-a.y(), a.x());
+    double lo_a = 1e300, hi_a = -1e300, lo_b = 1e300, hi_b = -1e300;
+    for (const auto& p : pts) {
+      const double pa = p.dot(a), pb = p.dot(b);
+      lo_a = std::min(lo_a, pa), hi_a = std::max(hi_a, pa);
+      lo_b = std::min(lo_b, pb), hi_b = std::max(hi_b, pb);
+    }
+    *long_side_angle = (hi_a - lo_a) >= (hi_b - lo_b) ? theta : theta + M_PI / 2;
+    return (hi_a - lo_a) * (hi_b - lo_b);
+  };
+  double best = 1e300, best_theta = 0.0, angle = 0.0;
+  for (int step = 0; step < 90; ++step) {
+    const double theta = step * M_PI / 180.0, value = area(theta, &angle);
+    if (value < best) best = value, best_theta = theta;
+  }
+  const double coarse = best_theta;
+  for (int step = -10; step <= 10; ++step) {
+    const double theta = coarse + step * M_PI / 1800.0, value = area(theta, &angle);
+    if (value < best) best = value, best_theta = theta;
+  }
+  area(best_theta, &angle);
+  return Eigen::Vector2d(std::cos(angle), std::sin(angle));
+}
+
 }  // namespace
 
 OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
@@ -75,6 +107,9 @@ OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const st
   const Eigen::Matrix2d cov = cell_size > 0 ? CellCovariance(pca_points, cell_size) : PointCovariance(pca_points);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
   Eigen::Vector2d major = eig.eigenvectors().col(1);  // eigenvalues ascend
+  /* A near-square footprint has two nearly equal eigenvalues and PCA's axes are then set by
+     noise; its sides are found as the minimum-area rectangle instead. */
+  if (eig.eigenvalues()(0) > kNearIsotropic * eig.eigenvalues()(1)) major = MinAreaDirection(pca_points);
   /* The sign convention: x . u > 0, or x . v > 0 when x is perpendicular to u. */
   if (major.x() < 0 || (major.x() == 0 && major.y() < 0)) major = -major;
   const Eigen::Vector2d minor(-major.y(), major.x());  // z x x in the (u, v) plane

@@ -57,12 +57,13 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   const auto t_start = Clock::now();
 
   auto t0 = Clock::now();
-  if (CountFinitePoints(*cloud.xyz) == 0) {
+  const auto small = params.plane_decimation == 1 ? cloud.xyz : DecimateOrganized(*cloud.xyz, params.plane_decimation);
+  /* A decimated pixel is finite iff its block has a finite point: counting there is exact. */
+  if (CountFinitePoints(*small) == 0) {
     result.status = SegmentStatus::kNoValidPoints;
     result.message = "the cloud has no finite point (every point is NaN or infinite)";
     return result;
   }
-  const auto small = params.plane_decimation == 1 ? cloud.xyz : DecimateOrganized(*cloud.xyz, params.plane_decimation);
   result.timing_ms.emplace_back("decimate", MsSince(t0));
 
   std::optional<Eigen::Vector3d> up;

@@ -104,12 +104,11 @@ std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& clo
   chull.reconstruct(vertices);
   for (const auto& v : vertices.points) hull.emplace_back(v.x, v.y, v.z);
   if (hull.size() >= 3) {
-    /* Counter-clockwise about the normal. */
-    const Eigen::Vector3d turn = (hull[1] - hull[0]).cross(hull[2] - hull[1]);
+    /* Counter-clockwise about the normal: positive signed area (shoelace formula in 3D). */
     double area = 0.0;
     for (std::size_t i = 0; i < hull.size(); ++i)
       area += hull[i].cross(hull[(i + 1) % hull.size()]).dot(n);
-    if (area < 0 || (area == 0 && turn.dot(n) < 0)) std::reverse(hull.begin(), hull.end());
+    if (area < 0) std::reverse(hull.begin(), hull.end());
   }
   return hull;
 }

@@ -1,5 +1,6 @@
 # sati_planning: robot model (urdfdom + SRDF), FCL collision checking, IK (Eigen damped least
 # squares), OMPL RRTConnect planning, Cartesian paths and time parametrization.
+find_package(Qhull CONFIG REQUIRED)
 add_library(sati_planning STATIC
   status.cc
   srdf.cc
@@ -11,6 +12,7 @@ add_library(sati_planning STATIC
   time_parametrization.cc
   cartesian_path.cc
   fcl/mesh_loader.cc
+  fcl/convex_hull.cc
   fcl/collision_checker.cc
   ompl/motion_planner.cc)
 target_include_directories(sati_planning PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
@@ -18,5 +20,5 @@ target_include_directories(sati_planning PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
   ${OMPL_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
 target_link_libraries(sati_planning
   PUBLIC Eigen3::Eigen
-  PRIVATE ${OMPL_LIBRARIES} fcl ${urdfdom_LIBRARIES} assimp::assimp tinyxml2::tinyxml2
+  PRIVATE ${OMPL_LIBRARIES} fcl ${urdfdom_LIBRARIES} assimp::assimp tinyxml2::tinyxml2 Qhull::qhull_r
           nlohmann_json::nlohmann_json)

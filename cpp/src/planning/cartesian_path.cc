@@ -11,8 +11,8 @@ namespace {
 Eigen::Isometry3d Blend(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double f) {
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   out.translation() = (1 - f) * a.translation() + f * b.translation();
-  out.linear() = Eigen::Quaterniond(a.linear()).slerp(f, Eigen::Quaterniond(b.linear()))
-                     .toRotationMatrix();
+  out.linear() =
+      Eigen::Quaterniond(a.linear()).slerp(f, Eigen::Quaterniond(b.linear())).toRotationMatrix();
   return out;
 }
 
@@ -32,8 +32,8 @@ void Interpolate(const Eigen::Isometry3d& from, const std::vector<Eigen::Isometr
   for (const auto& b : waypoints) {
     const double d = (b.translation() - a.translation()).norm();
     const double r = Eigen::AngleAxisd(b.linear() * a.linear().transpose()).angle();
-    const int n = std::max(1, static_cast<int>(std::ceil(std::max(d / p.max_step,
-                                                                  r / p.max_rotation_step))));
+    const int n =
+        std::max(1, static_cast<int>(std::ceil(std::max(d / p.max_step, r / p.max_rotation_step))));
     for (int i = 1; i <= n; ++i) {
       poses.push_back(Blend(a, b, static_cast<double>(i) / n));
       lines.emplace_back(a.translation(), b.translation());
@@ -59,9 +59,8 @@ std::size_t FirstJump(const std::vector<Eigen::VectorXd>& path, double threshold
 }  // namespace
 
 CartesianResult ComputeCartesianPath(const RobotModel& model, const CollisionChecker& checker,
-                                     IkSolver& ik, const Eigen::VectorXd& start,
-                                     const Group& group, int tool_link,
-                                     const std::vector<Eigen::Isometry3d>& waypoints,
+                                     IkSolver& ik, const Eigen::VectorXd& start, const Group& group,
+                                     int tool_link, const std::vector<Eigen::Isometry3d>& waypoints,
                                      const CartesianParams& params) {
   const auto t0 = std::chrono::steady_clock::now();
   CartesianResult result;
@@ -97,8 +96,8 @@ CartesianResult ComputeCartesianPath(const RobotModel& model, const CollisionChe
         (v - result.path.back()).cwiseAbs().maxCoeff() > params.max_joint_jump) {
       break;
     }
-    if (params.avoid_collisions && MotionInCollision(checker, group, q, result.path.back(), v,
-                                                     params.motion_resolution)) {
+    if (params.avoid_collisions &&
+        MotionInCollision(checker, group, q, result.path.back(), v, params.motion_resolution)) {
       break;
     }
     q = r.state;
@@ -111,7 +110,8 @@ CartesianResult ComputeCartesianPath(const RobotModel& model, const CollisionChe
     const auto& [a, b] = lines[line_of[k]];
     for (double f : {0.5, 1.0}) {
       const Eigen::VectorXd mid = result.path[k - 1] + f * (result.path[k] - result.path[k - 1]);
-      const Eigen::Vector3d p = model.LinkPose(WithGroup(base, group, mid), tool_link).translation();
+      const Eigen::Vector3d p =
+          model.LinkPose(WithGroup(base, group, mid), tool_link).translation();
       result.max_deviation = std::max(result.max_deviation, DistanceToSegment(p, a, b));
     }
   }

@@ -1,22 +1,21 @@
 #include "sati/planning/collision_matrix.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
-
-#include <unistd.h>
-
-#include <nlohmann/json.hpp>
 
 namespace sati::planning {
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kCacheFormat = 1;
+constexpr int kCacheFormat = 2;
 
 std::string ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -39,7 +38,7 @@ std::string CacheKey(const RobotModel& model, const std::string& srdf_path,
                      const CollisionParams& collision, const CollisionMatrixParams& params) {
   std::ostringstream meta;
   meta << kCacheFormat << '|' << static_cast<int>(collision.shape) << '|' << params.samples << '|'
-       << params.always_fraction << '|' << params.seed;
+       << params.always_fraction << '|' << params.seed << '|' << params.never_requires_separation;
   std::uint64_t h = Fnv1a(ReadBytes(model.urdf_path()));
   if (!srdf_path.empty()) h = Fnv1a(ReadBytes(srdf_path), h);
   h = Fnv1a(meta.str(), h);
@@ -125,6 +124,8 @@ void DisableBySampling(const RobotModel& model, const CollisionChecker& checker,
     acm.Disable(a, b, "Default");
   }
   std::vector<int> hits(static_cast<std::size_t>(n) * n, 0);
+  std::vector<int> nears(static_cast<std::size_t>(n) * n, 0);
+  std::vector<std::pair<int, int>> near;
   std::mt19937 rng(params.seed);
   Eigen::VectorXd q(model.num_variables());
   for (int s = 0; s < params.samples; ++s) {
@@ -132,14 +133,15 @@ void DisableBySampling(const RobotModel& model, const CollisionChecker& checker,
       const auto& var = model.variables()[v];
       q[v] = std::uniform_real_distribution<double>(var.lower, var.upper)(rng);
     }
-    for (const auto& [a, b] : checker.CollidingLinkPairs(q)) ++hits[a * n + b];
+    for (const auto& [a, b] : checker.CollidingLinkPairs(q, &near)) ++hits[a * n + b];
+    for (const auto& [a, b] : near) ++nears[a * n + b];
   }
   for (int a = 0; a < n; ++a) {
     if (!checker.HasGeometry(a)) continue;
     for (int b = a + 1; b < n; ++b) {
       if (!checker.HasGeometry(b) || acm.disabled(a, b)) continue;
       const int h = hits[a * n + b];
-      if (h == 0) {
+      if (h == 0 && (!params.never_requires_separation || nears[a * n + b] == 0)) {
         acm.Disable(a, b, "Never");
       } else if (h >= params.always_fraction * params.samples) {
         acm.Disable(a, b, "Always");

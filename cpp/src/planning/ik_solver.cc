@@ -39,10 +39,9 @@ IkChain IkSolver::Chain(const Group& group, int tool_link) const {
   for (int link = tool_link; link != group.base_link;) {
     const int pj = model_->links().at(link).parent_joint;
     if (pj < 0) {
-      throw std::invalid_argument("link '" + model_->links()[tool_link].name +
-                                  "' is not below the base '" +
-                                  model_->links()[group.base_link].name + "' of group '" +
-                                  group.name + "'");
+      throw std::invalid_argument(
+          "link '" + model_->links()[tool_link].name + "' is not below the base '" +
+          model_->links()[group.base_link].name + "' of group '" + group.name + "'");
     }
     reversed.push_back(pj);
     link = model_->links()[link].parent_link;
@@ -154,7 +153,8 @@ IkResult IkSolver::Solve(const Eigen::VectorXd& start, const Group& group, int t
   }
   const Eigen::Isometry3d base = poses[group.base_link];
   Eigen::VectorXd q = result.state;
-  while (result.attempts < params.max_attempts && (result.attempts == 0 || Elapsed(t0) < params.timeout)) {
+  while (result.attempts < params.max_attempts &&
+         (result.attempts == 0 || Elapsed(t0) < params.timeout)) {
     if (result.attempts > 0 || params.random_start) RandomizeGroup(group, q);
     ++result.attempts;
     if (!Descend(chain, group, base, target, params, q)) continue;
@@ -171,13 +171,13 @@ IkResult IkSolver::Solve(const Eigen::VectorXd& start, const Group& group, int t
   std::ostringstream ss;
   ss << result.attempts << " attempts in " << static_cast<int>(result.seconds * 1000) << " ms";
   if (result.collisions > 0) {
-    result.status = {StatusCode::kGoalInCollision,
-                     "every IK solution found collides (" + std::to_string(result.collisions) +
-                         " solutions, " + ss.str() + ")"};
+    result.status = {StatusCode::kGoalInCollision, "every IK solution found collides (" +
+                                                       std::to_string(result.collisions) +
+                                                       " solutions, " + ss.str() + ")"};
   } else {
-    result.status = {StatusCode::kUnreachable,
-                     "no joint configuration within the limits reaches the pose (" + ss.str() +
-                         "); " + where};
+    result.status = {
+        StatusCode::kUnreachable,
+        "no joint configuration within the limits reaches the pose (" + ss.str() + "); " + where};
   }
   return result;
 }

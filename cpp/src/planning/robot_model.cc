@@ -1,10 +1,10 @@
 #include "sati/planning/robot_model.h"
 
+#include <urdf_parser/urdf_parser.h>
+
 #include <algorithm>
 #include <deque>
 #include <filesystem>
-
-#include <urdf_parser/urdf_parser.h>
 
 namespace sati::planning {
 namespace fs = std::filesystem;
@@ -81,10 +81,14 @@ CollisionGeometry ToGeometry(const urdf::Collision& c, const fs::path& urdf_dir,
 
 JointType ToJointType(int type, const std::string& name) {
   switch (type) {
-    case urdf::Joint::FIXED: return JointType::kFixed;
-    case urdf::Joint::REVOLUTE: return JointType::kRevolute;
-    case urdf::Joint::CONTINUOUS: return JointType::kContinuous;
-    case urdf::Joint::PRISMATIC: return JointType::kPrismatic;
+    case urdf::Joint::FIXED:
+      return JointType::kFixed;
+    case urdf::Joint::REVOLUTE:
+      return JointType::kRevolute;
+    case urdf::Joint::CONTINUOUS:
+      return JointType::kContinuous;
+    case urdf::Joint::PRISMATIC:
+      return JointType::kPrismatic;
     default:
       throw RobotLoadError("joint '" + name +
                            "' is floating or planar; only fixed, revolute, continuous and "
@@ -113,7 +117,8 @@ void RobotModelBuilder::Build(const urdf::ModelInterface& urdf, const fs::path& 
     queue.pop_front();
     Link link;
     link.name = ul->name;
-    for (const auto& c : ul->collision_array) link.collision.push_back(ToGeometry(*c, dir, ul->name));
+    for (const auto& c : ul->collision_array)
+      link.collision.push_back(ToGeometry(*c, dir, ul->name));
     if (ul->collision_array.empty() && ul->collision) {
       link.collision.push_back(ToGeometry(*ul->collision, dir, ul->name));
     }
@@ -216,8 +221,8 @@ void RobotModelBuilder::AddGroups(const Srdf& srdf, RobotModel& m, const std::st
       if (pj < 0) continue;
       const Joint& j = m.joints_[pj];
       const int driver = j.variable >= 0 ? j.variable : j.mimic_variable;
-      const bool own = driver >= 0 &&
-                       std::find(g.variables.begin(), g.variables.end(), driver) != g.variables.end();
+      const bool own = driver >= 0 && std::find(g.variables.begin(), g.variables.end(), driver) !=
+                                          g.variables.end();
       g.moves_link[l] = own || g.moves_link[j.parent_link];
     }
     m.groups_.push_back(std::move(g));
@@ -240,7 +245,8 @@ void RobotModelBuilder::AddGroups(const Srdf& srdf, RobotModel& m, const std::st
 }
 
 RobotModel RobotModel::Load(const std::string& urdf_path, const std::string& srdf_path) {
-  if (!fs::exists(urdf_path)) throw RobotLoadError("the URDF file " + urdf_path + " does not exist");
+  if (!fs::exists(urdf_path))
+    throw RobotLoadError("the URDF file " + urdf_path + " does not exist");
   urdf::ModelInterfaceSharedPtr urdf;
   try {
     urdf = urdf::parseURDFFile(urdf_path);

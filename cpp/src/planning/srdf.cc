@@ -1,10 +1,10 @@
 #include "sati/planning/srdf.h"
 
+#include <tinyxml2.h>
+
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-
-#include <tinyxml2.h>
 
 namespace sati::planning {
 namespace {
@@ -13,8 +13,7 @@ std::string Attr(const tinyxml2::XMLElement* e, const char* name, const std::str
   const char* v = e->Attribute(name);
   if (v == nullptr) {
     throw std::runtime_error(where + ": <" + e->Name() + "> (line " +
-                             std::to_string(e->GetLineNum()) + ") has no '" + name +
-                             "' attribute");
+                             std::to_string(e->GetLineNum()) + ") has no '" + name + "' attribute");
   }
   return v;
 }
@@ -61,9 +60,8 @@ Srdf ParseSrdf(const std::string& xml, const std::string& where) {
       }
       srdf.group_states.push_back(std::move(state));
     } else if (tag == "disable_collisions") {
-      srdf.disabled_pairs.push_back(
-          {Attr(e, "link1", where), Attr(e, "link2", where),
-           e->Attribute("reason") ? e->Attribute("reason") : ""});
+      srdf.disabled_pairs.push_back({Attr(e, "link1", where), Attr(e, "link2", where),
+                                     e->Attribute("reason") ? e->Attribute("reason") : ""});
     }
   }
   return srdf;

@@ -1,8 +1,8 @@
-#include "sati/planning/trajectory.h"
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include "sati/planning/trajectory.h"
 
 namespace sati::planning {
 
@@ -98,7 +98,8 @@ Trajectory TimeParametrize(const std::vector<Eigen::VectorXd>& raw,
   }
   for (const auto& q : raw) {
     if (q.size() != max_velocity.size()) {
-      throw std::invalid_argument("TimeParametrize: a waypoint's size differs from the joint count");
+      throw std::invalid_argument(
+          "TimeParametrize: a waypoint's size differs from the joint count");
     }
   }
   if ((max_velocity.array() <= 0).any()) {

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -19,7 +20,7 @@ using protocol::OpError;
 using protocol::Value;
 using protocol::View;
 
-perception::OrganizedCloud ReadCloud(const View& cloud) {
+void ReadCloud(const View& cloud, perception::OrganizedCloud& out) {
   const std::int64_t width = cloud["width"].as_int(), height = cloud["height"].as_int();
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   const std::string_view xyz = cloud["xyz"].as_bin();
@@ -35,7 +36,7 @@ perception::OrganizedCloud ReadCloud(const View& cloud) {
                             std::to_string(3 * n) + " expected");
     rgb = reinterpret_cast<const std::uint8_t*>(bytes.data());
   }
-  return perception::MakeOrganizedCloud(static_cast<int>(width), static_cast<int>(height), xyz.data(), rgb);
+  perception::AssignOrganizedCloud(static_cast<int>(width), static_cast<int>(height), xyz.data(), rgb, out);
 }
 
 Eigen::Isometry3d ReadPose(const View& pose) {
@@ -112,16 +113,18 @@ Value ObjectValue(const perception::DetectedObject& o) {
   return out;
 }
 
-Value Segment(const View& args) {
+/* The handler keeps its input cloud between requests so that a stream of same-sized clouds
+   is converted without allocating (handlers run one at a time on the service thread). */
+Value Segment(const View& args, perception::OrganizedCloud& cloud) {
   const auto t0 = std::chrono::steady_clock::now();
-  const perception::OrganizedCloud cloud = ReadCloud(args["cloud"]);
+  ReadCloud(args["cloud"], cloud);
   std::optional<Eigen::Isometry3d> pose;
   if (auto p = args.find("sensor_to_world")) pose = ReadPose(*p);
-  const SegmentParams params = ReadParams(args.find("params"));
-  const double input_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-
   perception::SegmentResult r;
-  try {
+  double input_ms = 0.0;
+  try {  // the library states violated preconditions as std::invalid_argument
+    const SegmentParams params = ReadParams(args.find("params"));
+    input_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     r = perception::Segment(cloud, pose, params);
   } catch (const std::invalid_argument& e) {
     throw InvalidArgument(e.what());
@@ -142,6 +145,9 @@ Value Segment(const View& args) {
 
 }  // namespace
 
-void RegisterPerceptionOps(OpRegistry& registry) { registry.Add("segment", Segment); }
+void RegisterPerceptionOps(OpRegistry& registry) {
+  auto cloud = std::make_shared<perception::OrganizedCloud>();
+  registry.Add("segment", [cloud](const View& args) { return Segment(args, *cloud); });
+}
 
 }  // namespace sati::service

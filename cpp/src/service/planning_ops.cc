@@ -2,11 +2,10 @@
 // fk. Their schema is python/sati/protocol/ops/planning.json. The loaded robot, its scene and
 // the current state live in one PlanningService object that the handlers capture.
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <filesystem>
 #include <memory>
-
-#include <Eigen/Geometry>
 
 #include "sati/planning/cartesian_path.h"
 #include "sati/planning/collision_checker.h"
@@ -84,6 +83,47 @@ Value TrajectoryValue(const pl::RobotModel& model, const pl::Trajectory& t) {
   return v;
 }
 
+/* load_robot's reply: the model's links, joints, groups, named states and disabled pairs. */
+Value RobotInfo(const pl::RobotModel& m, const pl::CollisionMatrixResult& acm,
+                const Eigen::VectorXd& state) {
+  Value links = Value::MakeArray(), joints = Value::MakeArray(), groups = Value::MakeArray(),
+        states = Value::MakeArray(), pairs = Value::MakeMap();
+  for (const auto& l : m.links()) links.push(l.name);
+  for (const auto& v : m.variables()) {
+    Value j = Value::MakeMap();
+    j.set("name", v.name)
+        .set("lower", v.lower)
+        .set("upper", v.upper)
+        .set("max_velocity", v.max_velocity);
+    joints.push(std::move(j));
+  }
+  for (const auto& g : m.groups()) {
+    Value gv = Value::MakeMap();
+    gv.set("name", g.name).set("joint_names", JointNames(m, g.variables));
+    gv.set("base_link", g.base_link < 0 ? "" : m.links()[g.base_link].name);
+    gv.set("tip_link", g.tip_link < 0 ? "" : m.links()[g.tip_link].name);
+    groups.push(std::move(gv));
+  }
+  for (const auto& s : m.named_states()) {
+    Value positions = Value::MakeMap();
+    for (const auto& [var, value] : s.positions) positions.set(m.variables()[var].name, value);
+    Value sv = Value::MakeMap();
+    sv.set("name", s.name).set("group", s.group).set("positions", std::move(positions));
+    states.push(std::move(sv));
+  }
+  for (const char* reason : {"User", "Adjacent", "Default", "Always", "Never"}) {
+    pairs.set(reason, acm.allowed.Count(reason));
+  }
+  pairs.set("total", acm.allowed.pairs().size());
+  Value out = Value::MakeMap();
+  out.set("name", m.name()).set("root_link", m.links()[0].name).set("links", std::move(links));
+  out.set("joints", std::move(joints)).set("groups", std::move(groups));
+  out.set("named_states", std::move(states)).set("state", StateValue(m, state));
+  out.set("disabled_pairs", std::move(pairs)).set("matrix_source", acm.source);
+  out.set("cache_path", acm.cache_path);
+  return out;
+}
+
 [[noreturn]] void ThrowStatus(const pl::Status& s) {
   throw OpError(pl::StatusCodeName(s.code), s.message);
 }
@@ -109,6 +149,7 @@ class PlanningService {
   Eigen::Isometry3d ReadPose(const View& pose, const Eigen::VectorXd& q);
   void Attach(const View& spec);
   pl::TimeParams ReadTiming(const View& args);
+  void ReadGoal(const View& goal, const pl::Group& group, pl::PlanRequest& req);
 
   std::unique_ptr<LoadedRobot> robot_;
 };
@@ -123,7 +164,9 @@ void PlanningService::ApplyState(const View& map, Eigen::VectorXd& q) {
   const pl::RobotModel& model = *robot_->model;
   ForEachEntry(map, [&](const std::string& name, const View& value) {
     const int v = model.FindVariable(name);
-    if (v < 0) throw OpError("not_found", "field '" + value.path() + "': the robot has no moving joint '" + name + "'");
+    if (v < 0)
+      throw OpError("not_found",
+                    "field '" + value.path() + "': the robot has no moving joint '" + name + "'");
     q[v] = value.as_double();
   });
 }
@@ -139,22 +182,26 @@ const pl::Group& PlanningService::FindGroup(const View& name) {
   const pl::Group* g = Robot().model->FindGroup(n);
   if (g == nullptr) {
     std::string known;
-    for (const auto& group : robot_->model->groups()) known += (known.empty() ? "" : ", ") + group.name;
-    throw OpError("not_found", "field '" + name.path() + "': no group '" + n + "' (groups: " + known + ")");
+    for (const auto& group : robot_->model->groups())
+      known += (known.empty() ? "" : ", ") + group.name;
+    throw OpError("not_found",
+                  "field '" + name.path() + "': no group '" + n + "' (groups: " + known + ")");
   }
   return *g;
 }
 
 int PlanningService::FindLink(const std::string& name, const std::string& field) {
   const int link = Robot().model->FindLink(name);
-  if (link < 0) throw OpError("not_found", "field '" + field + "': the robot has no link '" + name + "'");
+  if (link < 0)
+    throw OpError("not_found", "field '" + field + "': the robot has no link '" + name + "'");
   return link;
 }
 
 int PlanningService::ToolLink(const View& args, const pl::Group& group) {
   if (auto l = args.find("link")) return FindLink(std::string(l->as_str()), l->path());
   if (group.tip_link < 0) {
-    throw protocol::InvalidArgument("group '" + group.name + "' has no chain in the SRDF; give 'link'");
+    throw protocol::InvalidArgument("group '" + group.name +
+                                    "' has no chain in the SRDF; give 'link'");
   }
   return group.tip_link;
 }
@@ -163,7 +210,9 @@ Eigen::Isometry3d PlanningService::ReadPose(const View& pose, const Eigen::Vecto
   const auto p = pose["position"].as_fixed<3>();
   const auto o = pose["orientation"].as_fixed<4>();
   Eigen::Quaterniond quat(o[3], o[0], o[1], o[2]);
-  if (quat.norm() < 1e-6) throw protocol::InvalidArgument("field '" + pose.path() + ".orientation' is not a rotation (zero quaternion)");
+  if (quat.norm() < 1e-6)
+    throw protocol::InvalidArgument("field '" + pose.path() +
+                                    ".orientation' is not a rotation (zero quaternion)");
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = quat.normalized().toRotationMatrix();
   t.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
@@ -190,8 +239,9 @@ Value PlanningService::LoadRobot(const View& args) {
     if (std::filesystem::exists(guess)) srdf = guess.string();
   }
   pl::CollisionParams collision;
-  collision.shape = args.get_str_or("collision_shape", "convex") == "mesh" ? pl::CollisionShape::kMesh
-                                                                           : pl::CollisionShape::kConvex;
+  collision.shape = args.get_str_or("collision_shape", "convex") == "mesh"
+                        ? pl::CollisionShape::kMesh
+                        : pl::CollisionShape::kConvex;
   pl::CollisionMatrixParams matrix;
   matrix.samples = static_cast<int>(args.get_int_or("matrix_samples", matrix.samples));
   matrix.use_cache = args.get_bool_or("use_cache", true);
@@ -206,44 +256,13 @@ Value PlanningService::LoadRobot(const View& args) {
   }
   robot->checker->SetAllowedCollisions(acm.allowed);
   robot->ik = std::make_unique<pl::IkSolver>(robot->model);
-  robot->planner = std::make_unique<pl::MotionPlanner>(robot->model, robot->checker.get(), robot->ik.get());
+  robot->planner =
+      std::make_unique<pl::MotionPlanner>(robot->model, robot->checker.get(), robot->ik.get());
   robot->state = robot->model->DefaultState();
   robot_ = std::move(robot);
-  const pl::RobotModel& m = *robot_->model;
-
-  Value links = Value::MakeArray(), joints = Value::MakeArray(), groups = Value::MakeArray(),
-        states = Value::MakeArray(), pairs = Value::MakeMap();
-  for (const auto& l : m.links()) links.push(l.name);
-  for (const auto& v : m.variables()) {
-    Value j = Value::MakeMap();
-    j.set("name", v.name).set("lower", v.lower).set("upper", v.upper).set("max_velocity", v.max_velocity);
-    joints.push(std::move(j));
-  }
-  for (const auto& g : m.groups()) {
-    Value gv = Value::MakeMap();
-    gv.set("name", g.name).set("joint_names", JointNames(m, g.variables));
-    gv.set("base_link", g.base_link < 0 ? "" : m.links()[g.base_link].name);
-    gv.set("tip_link", g.tip_link < 0 ? "" : m.links()[g.tip_link].name);
-    groups.push(std::move(gv));
-  }
-  for (const auto& s : m.named_states()) {
-    Value positions = Value::MakeMap();
-    for (const auto& [var, value] : s.positions) positions.set(m.variables()[var].name, value);
-    Value sv = Value::MakeMap();
-    sv.set("name", s.name).set("group", s.group).set("positions", std::move(positions));
-    states.push(std::move(sv));
-  }
-  for (const char* reason : {"User", "Adjacent", "Default", "Always", "Never"}) {
-    pairs.set(reason, acm.allowed.Count(reason));
-  }
-  pairs.set("total", acm.allowed.pairs().size());
-  Value out = Value::MakeMap();
-  out.set("name", m.name()).set("root_link", m.links()[0].name).set("links", std::move(links));
-  out.set("joints", std::move(joints)).set("groups", std::move(groups));
-  out.set("named_states", std::move(states)).set("state", StateValue(m, robot_->state));
-  out.set("disabled_pairs", std::move(pairs)).set("matrix_source", acm.source);
-  out.set("cache_path", acm.cache_path);
-  out.set("load_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  Value out = RobotInfo(*robot_->model, acm, robot_->state);
+  out.set("load_seconds",
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return out;
 }
 
@@ -257,10 +276,13 @@ Value PlanningService::SetState(const View& args) {
       found = true;
       for (const auto& [var, value] : s.positions) q[var] = value;
     }
-    if (!found) throw OpError("not_found", "field 'args.named_state': the SRDF has no group state '" + std::string(named->as_str()) + "'");
+    if (!found)
+      throw OpError("not_found", "field 'args.named_state': the SRDF has no group state '" +
+                                     std::string(named->as_str()) + "'");
   }
   if (auto s = args.find("state")) ApplyState(*s, q);
-  if (!r.model->WithinLimits(q, 1e-3)) throw protocol::InvalidArgument("field 'args.state' is outside the joint limits");
+  if (!r.model->WithinLimits(q, 1e-3))
+    throw protocol::InvalidArgument("field 'args.state' is outside the joint limits");
   r.state = r.model->Clamp(q);
   Value out = Value::MakeMap();
   out.set("state", StateValue(*r.model, r.state));
@@ -277,13 +299,16 @@ void PlanningService::Attach(const View& spec) {
   const Eigen::Isometry3d link_pose = r.model->LinkPose(r.state, link);
   if (auto size = spec.find("size")) {
     auto pose = spec.find("pose");
-    if (!pose) throw protocol::InvalidArgument("field '" + spec.path() + ".pose' is required with size");
+    if (!pose)
+      throw protocol::InvalidArgument("field '" + spec.path() + ".pose' is required with size");
     const auto s = size->as_fixed<3>();
     box.size = Eigen::Vector3d(s[0], s[1], s[2]);
     box.pose_in_link = link_pose.inverse() * ReadPose(*pose, r.state);
   } else {
     auto it = r.scene.boxes().find(id);
-    if (it == r.scene.boxes().end()) throw OpError("not_found", "field '" + spec.path() + ".id': no world box '" + id + "' to attach");
+    if (it == r.scene.boxes().end())
+      throw OpError("not_found",
+                    "field '" + spec.path() + ".id': no world box '" + id + "' to attach");
     box.size = it->second.size;
     box.pose_in_link = link_pose.inverse() * it->second.pose;
   }
@@ -310,7 +335,8 @@ Value PlanningService::SetScene(const View& args) {
   if (auto remove = args.find("remove")) {
     for (std::size_t i = 0; i < remove->size(); ++i) {
       if (!r.scene.Remove(std::string(remove->at(i).as_str()))) {
-        throw OpError("not_found", "field '" + remove->at(i).path() + "': no box '" + std::string(remove->at(i).as_str()) + "'");
+        throw OpError("not_found", "field '" + remove->at(i).path() + "': no box '" +
+                                       std::string(remove->at(i).as_str()) + "'");
       }
     }
   }
@@ -318,8 +344,10 @@ Value PlanningService::SetScene(const View& args) {
     for (std::size_t i = 0; i < objects->size(); ++i) {
       const View o = objects->at(i);
       const auto s = o["size"].as_fixed<3>();
-      if (s[0] < 0 || s[1] < 0 || s[2] < 0) throw protocol::InvalidArgument("field '" + o.path() + ".size' must be >= 0");
-      r.scene.Upsert({std::string(o["id"].as_str()), Eigen::Vector3d(s[0], s[1], s[2]), ReadPose(o["pose"], r.state)});
+      if (s[0] < 0 || s[1] < 0 || s[2] < 0)
+        throw protocol::InvalidArgument("field '" + o.path() + ".size' must be >= 0");
+      r.scene.Upsert({std::string(o["id"].as_str()), Eigen::Vector3d(s[0], s[1], s[2]),
+                      ReadPose(o["pose"], r.state)});
     }
   }
   if (auto attach = args.find("attach")) {
@@ -329,7 +357,9 @@ Value PlanningService::SetScene(const View& args) {
     for (std::size_t i = 0; i < detach->size(); ++i) {
       const std::string id(detach->at(i).as_str());
       auto it = r.scene.attached().find(id);
-      if (it == r.scene.attached().end()) throw OpError("not_found", "field '" + detach->at(i).path() + "': no attached box '" + id + "'");
+      if (it == r.scene.attached().end())
+        throw OpError("not_found",
+                      "field '" + detach->at(i).path() + "': no attached box '" + id + "'");
       r.scene.Detach(id, r.model->LinkPose(r.state, it->second.link) * it->second.pose_in_link);
     }
   }
@@ -337,7 +367,9 @@ Value PlanningService::SetScene(const View& args) {
   for (const auto& [id, b] : r.scene.boxes()) objects.push_back(id);
   for (const auto& [id, b] : r.scene.attached()) attached.push_back(id);
   Value out = Value::MakeMap();
-  out.set("objects", Names(objects)).set("attached", Names(attached)).set("padding", r.scene.padding());
+  out.set("objects", Names(objects))
+      .set("attached", Names(attached))
+      .set("padding", r.scene.padding());
   return out;
 }
 
@@ -365,19 +397,19 @@ Value PlanningService::Ik(const View& args) {
   return out;
 }
 
-Value PlanningService::Plan(const View& args) {
+void PlanningService::ReadGoal(const View& goal, const pl::Group& group, pl::PlanRequest& req) {
   LoadedRobot& r = Robot();
-  const pl::Group& group = FindGroup(args["group"]);
-  pl::PlanRequest req;
-  req.group = &group;
-  req.start = RequestState(args);
-  const View goal = args["goal"];
-  const int kinds = goal.has("positions") + goal.has("joints") + goal.has("named_state") + goal.has("pose");
-  if (kinds != 1) throw protocol::InvalidArgument("field 'args.goal' needs exactly one of positions, joints, named_state or pose");
+  const int kinds =
+      goal.has("positions") + goal.has("joints") + goal.has("named_state") + goal.has("pose");
+  if (kinds != 1)
+    throw protocol::InvalidArgument(
+        "field 'args.goal' needs exactly one of positions, joints, named_state or pose");
   if (auto p = goal.find("positions")) {
     const auto v = p->as_doubles();
     if (v.size() != group.variables.size()) {
-      throw protocol::InvalidArgument("field 'args.goal.positions' has " + std::to_string(v.size()) + " values; group '" + group.name + "' has " + std::to_string(group.variables.size()) + " joints");
+      throw protocol::InvalidArgument(
+          "field 'args.goal.positions' has " + std::to_string(v.size()) + " values; group '" +
+          group.name + "' has " + std::to_string(group.variables.size()) + " joints");
     }
     req.joint_goal = Eigen::Map<const Eigen::VectorXd>(v.data(), v.size());
   } else if (goal.has("joints") || goal.has("named_state")) {
@@ -388,7 +420,9 @@ Value PlanningService::Plan(const View& args) {
       for (const auto& s : r.model->named_states()) {
         if (s.name == n->as_str() && s.group == group.name) found = &s;
       }
-      if (!found) throw OpError("not_found", "field 'args.goal.named_state': group '" + group.name + "' has no state '" + std::string(n->as_str()) + "'");
+      if (!found)
+        throw OpError("not_found", "field 'args.goal.named_state': group '" + group.name +
+                                       "' has no state '" + std::string(n->as_str()) + "'");
       for (const auto& [var, value] : found->positions) q[var] = value;
     }
     req.joint_goal = pl::GroupValues(q, group);
@@ -399,11 +433,21 @@ Value PlanningService::Plan(const View& args) {
     if (auto y = goal.find("yaw_offsets")) pg.yaw_offsets = y->as_doubles();
     req.pose_goal = pg;
   }
+}
+
+Value PlanningService::Plan(const View& args) {
+  LoadedRobot& r = Robot();
+  const pl::Group& group = FindGroup(args["group"]);
+  pl::PlanRequest req;
+  req.group = &group;
+  req.start = RequestState(args);
+  ReadGoal(args["goal"], group, req);
   pl::PlannerParams params;
   params.timeout = args.get_or("timeout", params.timeout);
   params.motion_resolution = args.get_or("motion_resolution", params.motion_resolution);
   params.range = args.get_or("range", params.range);
-  params.goal_candidates = static_cast<int>(args.get_int_or("goal_candidates", params.goal_candidates));
+  params.goal_candidates =
+      static_cast<int>(args.get_int_or("goal_candidates", params.goal_candidates));
   params.simplify = args.get_bool_or("simplify", params.simplify);
   params.try_direct = args.get_bool_or("direct", params.try_direct);
   params.time = ReadTiming(args);
@@ -442,7 +486,8 @@ Value PlanningService::PlanCartesian(const View& args) {
   params.time = ReadTiming(args);
   pl::CartesianResult res;
   try {
-    res = pl::ComputeCartesianPath(*r.model, *r.checker, *r.ik, start, group, link, waypoints, params);
+    res = pl::ComputeCartesianPath(*r.model, *r.checker, *r.ik, start, group, link, waypoints,
+                                   params);
   } catch (const std::invalid_argument& e) {
     throw protocol::InvalidArgument(e.what());
   }
@@ -468,7 +513,9 @@ Value PlanningService::CheckState(const View& args) {
   }
   const bool free = collisions.as_array().empty();
   Value out = Value::MakeMap();
-  out.set("valid", limits && free).set("within_limits", limits).set("collisions", std::move(collisions));
+  out.set("valid", limits && free)
+      .set("within_limits", limits)
+      .set("collisions", std::move(collisions));
   return out;
 }
 
@@ -477,7 +524,8 @@ Value PlanningService::Fk(const View& args) {
   const Eigen::VectorXd q = RequestState(args);
   std::vector<int> links;
   if (auto l = args.find("links")) {
-    for (std::size_t i = 0; i < l->size(); ++i) links.push_back(FindLink(std::string(l->at(i).as_str()), l->at(i).path()));
+    for (std::size_t i = 0; i < l->size(); ++i)
+      links.push_back(FindLink(std::string(l->at(i).as_str()), l->at(i).path()));
   } else {
     for (const auto& g : r.model->groups()) {
       if (g.tip_link >= 0) links.push_back(g.tip_link);

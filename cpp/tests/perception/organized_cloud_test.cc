@@ -38,6 +38,22 @@ TEST(OrganizedCloudTest, NonFinitePointsBecomeNanAndBuffersNeedNoAlignment) {
   EXPECT_FALSE(dut.has_rgb());
 }
 
+TEST(OrganizedCloudTest, AssignReusesStorageAndReplacesContents) {
+  const std::vector<float> a(4 * 3 * 3, 1.0f), b(2 * 2 * 3, 2.0f);
+  const std::vector<std::uint8_t> rgb(4 * 3 * 3, 9);
+  OrganizedCloud dut;
+  AssignOrganizedCloud(4, 3, a.data(), rgb.data(), dut);
+  const pcl::PointXYZ* storage = dut.xyz->points.data();
+  AssignOrganizedCloud(3, 4, a.data(), nullptr, dut);  // same count, other shape
+  EXPECT_EQ(dut.xyz->points.data(), storage);
+  EXPECT_EQ(dut.width(), 3);
+  EXPECT_EQ(dut.height(), 4);
+  EXPECT_FALSE(dut.has_rgb());
+  AssignOrganizedCloud(2, 2, b.data(), nullptr, dut);
+  EXPECT_EQ(dut.xyz->size(), 4u);
+  EXPECT_FLOAT_EQ(dut.xyz->at(1, 1).z, 2.0f);
+}
+
 TEST(OrganizedCloudTest, DecimationPicksFirstFinitePointOfEachBlock) {
   /* 5 x 3 cloud, point value = its pixel index; pixel 0 is missing. */
   std::vector<float> xyz;

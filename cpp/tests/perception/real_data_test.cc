@@ -39,7 +39,8 @@ TEST(RealDataTest, MugSceneHasOneTableAndOneMugSizedObject) {
     ASSERT_EQ(dut.status, SegmentStatus::kOk) << dut.message;
     EXPECT_EQ(dut.frame, "sensor");
     EXPECT_GE(dut.table.hull.size(), 3u);
-    EXPECT_GT(dut.table.inlier_count, 10000);
+    /* The table covers more than 100k of the 307k pixels (inliers count decimated pixels). */
+    EXPECT_GT(dut.table.inlier_count * params.plane_decimation * params.plane_decimation, 100000);
     ASSERT_EQ(dut.objects.size(), 1u);
     /* A mug: about 8-10 cm across (handle included: up to ~13 cm) and ~10 cm tall. */
     const Eigen::Vector3d size = dut.objects[0].box.size;

@@ -18,9 +18,9 @@ TEST(CartesianPathTest, StraightDescentStaysOnTheLine) {
   const IkResult above = ik.Solve(r.model->DefaultState(), left, left.tip_link,
                                   Pose(0.55, 0.15, 1.0, Down()), {}, r.checker.get());
   ASSERT_TRUE(above.status.ok());
-  const CartesianResult dut = ComputeCartesianPath(
-      *r.model, *r.checker, ik, above.state, left, left.tip_link,
-      {Pose(0.55, 0.15, 0.85, Down()), Pose(0.65, 0.15, 0.85, Down())}, {});
+  const CartesianResult dut =
+      ComputeCartesianPath(*r.model, *r.checker, ik, above.state, left, left.tip_link,
+                           {Pose(0.55, 0.15, 0.85, Down()), Pose(0.65, 0.15, 0.85, Down())}, {});
   ASSERT_TRUE(dut.status.ok()) << dut.status.message;
   EXPECT_DOUBLE_EQ(dut.fraction, 1.0);
   EXPECT_LE(dut.max_deviation, 0.005);
@@ -46,14 +46,16 @@ TEST(CartesianPathTest, StopsAtAnObstacleAndReportsTheFraction) {
   plate.pose.translation() = Eigen::Vector3d(0.55, 0.15, 0.80);
   scene.Upsert(plate);
   r.checker->SetScene(scene);
-  const CartesianResult dut = ComputeCartesianPath(*r.model, *r.checker, ik, above.state, left,
-                                                   left.tip_link, {Pose(0.55, 0.15, 0.7, Down())}, {});
+  const CartesianResult dut =
+      ComputeCartesianPath(*r.model, *r.checker, ik, above.state, left, left.tip_link,
+                           {Pose(0.55, 0.15, 0.7, Down())}, {});
   r.checker->SetScene(Scene());
   ASSERT_TRUE(dut.status.ok());
   EXPECT_GT(dut.fraction, 0.3);
   EXPECT_LT(dut.fraction, 0.8);
   const double z = r.model->LinkPose(WithGroup(above.state, left, dut.path.back()), left.tip_link)
-                       .translation().z();
+                       .translation()
+                       .z();
   EXPECT_GT(z, 0.80);
 }
 
@@ -62,7 +64,8 @@ TEST(CartesianPathTest, NoWaypointIsInvalid) {
   IkSolver ik(r.model, 5);
   const Group& left = *r.model->FindGroup("left_arm");
   EXPECT_EQ(ComputeCartesianPath(*r.model, *r.checker, ik, r.model->DefaultState(), left,
-                                 left.tip_link, {}, {}).status.code,
+                                 left.tip_link, {}, {})
+                .status.code,
             StatusCode::kInvalidArgument);
 }
 

@@ -1,9 +1,9 @@
 #include "sati/planning/collision_checker.h"
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "test_robot.h"
 
@@ -137,8 +137,8 @@ TEST(CollisionCheckerTest, ConvexAndMeshAgreeOnRandomStates) {
   }
   // The Panda's collision meshes are convex, so both representations agree.
   EXPECT_GE(agree, n * 97 / 100);
-  std::printf("per check: mesh (BVH) %.1f us, convex %.1f us, agreement %d/%d\n",
-              1e6 * t_mesh / n, 1e6 * t_convex / n, agree, n);
+  std::printf("per check: mesh (BVH) %.1f us, convex %.1f us, agreement %d/%d\n", 1e6 * t_mesh / n,
+              1e6 * t_convex / n, agree, n);
   convex.checker->SetScene(Scene());
 }
 

@@ -1,10 +1,9 @@
 #include "sati/planning/collision_matrix.h"
 
-#include <filesystem>
-
+#include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <gtest/gtest.h>
+#include <filesystem>
 
 #include "test_robot.h"
 
@@ -17,7 +16,9 @@ TEST(CollisionMatrixTest, DisablesAdjacentNeverAndKeepsArmsAgainstEachOther) {
   auto& r = testing::Dual();
   const AllowedCollisions& dut = r.checker->allowed_collisions();
   const RobotModel& m = *r.model;
-  auto disabled = [&](const char* a, const char* b) { return dut.disabled(m.FindLink(a), m.FindLink(b)); };
+  auto disabled = [&](const char* a, const char* b) {
+    return dut.disabled(m.FindLink(a), m.FindLink(b));
+  };
   EXPECT_TRUE(disabled("left_panda_link1", "left_panda_link2"));
   EXPECT_TRUE(disabled("left_panda_link7", "left_panda_hand"));  // through geometry-less link8
   EXPECT_TRUE(disabled("left_panda_link0", "base_link"));
@@ -44,21 +45,25 @@ TEST(CollisionMatrixTest, CachesNextToTheUrdfAndFallsBack) {
   const fs::path fallback = fs::path(::testing::TempDir()) / "sati_acm_fallback";
   fs::remove_all(fallback);
   params.fallback_cache_dir = fallback.string();
-  const auto first = ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params);
+  const auto first =
+      ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params);
   EXPECT_EQ(first.source, "computed");
   EXPECT_EQ(fs::path(first.cache_path).parent_path(), dir);
-  const auto second = ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params);
+  const auto second =
+      ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params);
   EXPECT_EQ(second.source, "cache");
   EXPECT_EQ(second.allowed.pairs().size(), first.allowed.pairs().size());
   // Another sample count is another key.
   params.samples = 301;
-  EXPECT_EQ(ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params).source,
-            "computed");
+  EXPECT_EQ(
+      ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params).source,
+      "computed");
   // A read-only URDF folder: the fallback folder takes the cache.
   fs::permissions(dir, fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write,
                   fs::perm_options::remove);
   params.samples = 302;
-  const auto third = ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params);
+  const auto third =
+      ComputeCollisionMatrix(*model, checker, (dir / "panda.srdf").string(), {}, params);
   fs::permissions(dir, fs::perms::owner_write, fs::perm_options::add);
   if (::geteuid() != 0) {  // root writes anyway
     EXPECT_EQ(fs::path(third.cache_path).parent_path(), fallback);

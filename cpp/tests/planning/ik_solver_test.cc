@@ -22,7 +22,8 @@ TEST(IkSolverTest, ReachesTabletopPosesWithinTolerance) {
   for (double x : {0.4, 0.55, 0.7}) {
     for (double y : {-0.1, 0.1, 0.3}) {
       const Eigen::Isometry3d target = Pose(x, y, 0.85, Down());
-      const IkResult res = dut.Solve(r.model->DefaultState(), left, hand, target, params, r.checker.get());
+      const IkResult res =
+          dut.Solve(r.model->DefaultState(), left, hand, target, params, r.checker.get());
       if (!res.status.ok()) continue;
       ++solved;
       EXPECT_LE(res.position_error, 1e-3);
@@ -40,9 +41,9 @@ TEST(IkSolverTest, ReachesTabletopPosesWithinTolerance) {
 TEST(IkSolverTest, FarTargetIsUnreachableWithDistanceAndReach) {
   auto& r = Dual();
   IkSolver dut(r.model, 1);
-  const IkResult res = dut.Solve(r.model->DefaultState(), *r.model->FindGroup("left_arm"),
-                                 r.model->FindLink("left_hand"), Pose(2.0, 0.3, 0.9, Down()), {},
-                                 r.checker.get());
+  const IkResult res =
+      dut.Solve(r.model->DefaultState(), *r.model->FindGroup("left_arm"),
+                r.model->FindLink("left_hand"), Pose(2.0, 0.3, 0.9, Down()), {}, r.checker.get());
   EXPECT_EQ(res.status.code, StatusCode::kUnreachable);
   EXPECT_NE(res.status.message.find("from the shoulder"), std::string::npos) << res.status.message;
   EXPECT_NE(res.status.message.find("reach is"), std::string::npos);

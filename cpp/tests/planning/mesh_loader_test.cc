@@ -1,8 +1,8 @@
 #include "fcl/mesh_loader.h"
 
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "test_robot.h"
 
@@ -10,8 +10,8 @@ namespace sati::planning::internal {
 namespace {
 
 TEST(MeshLoaderTest, DropsTheLineElementsOfLink6) {
-  const auto dut = LoadTriangleMesh(
-      testing::RobotPath("meshes/franka_panda/collision/link6.obj"), Eigen::Vector3d::Ones());
+  const auto dut = LoadTriangleMesh(testing::RobotPath("meshes/franka_panda/collision/link6.obj"),
+                                    Eigen::Vector3d::Ones());
   // link6.obj: 1308 faces and 19 `l` elements; only triangles survive.
   EXPECT_GT(dut.triangles.size(), 1000u);
   EXPECT_LE(dut.triangles.size(), 1308u);
@@ -40,6 +40,36 @@ TEST(MeshLoaderTest, RefusesUnreadableFilesNamingThem) {
   const std::string lines_only = ::testing::TempDir() + "/lines_only.obj";
   std::ofstream(lines_only) << "v 0 0 0\nv 1 0 0\nl 1 2\n";
   EXPECT_THROW(LoadTriangleMesh(lines_only, Eigen::Vector3d::Ones()), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace sati::planning::internal
+
+#include "fcl/convex_hull.h"
+
+namespace sati::planning::internal {
+namespace {
+
+TEST(ConvexHullTest, KeepsOnlyHullVerticesAndContainsTheMesh) {
+  const auto mesh = LoadTriangleMesh(testing::RobotPath("meshes/franka_panda/collision/link6.obj"),
+                                     Eigen::Vector3d::Ones());
+  const auto dut = ConvexHull(mesh);
+  EXPECT_LT(dut.vertices.size(), mesh.vertices.size());
+  // Euler: a closed triangulated convex surface has F = 2V - 4.
+  EXPECT_EQ(dut.triangles.size(), 2 * dut.vertices.size() - 4);
+  // Every input vertex lies inside (behind) every outward hull face.
+  for (const auto& t : dut.triangles) {
+    const Eigen::Vector3d a = dut.vertices[t[0]];
+    const Eigen::Vector3d n = (dut.vertices[t[1]] - a).cross(dut.vertices[t[2]] - a).normalized();
+    for (const auto& v : mesh.vertices) ASSERT_LE(n.dot(v - a), 1e-6);
+  }
+}
+
+TEST(ConvexHullTest, RefusesFlatInput) {
+  TriangleMesh flat;
+  flat.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+  flat.triangles = {{0, 1, 2}, {1, 3, 2}};
+  EXPECT_THROW(ConvexHull(flat), std::runtime_error);
 }
 
 }  // namespace

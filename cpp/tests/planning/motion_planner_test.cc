@@ -1,9 +1,9 @@
 #include "sati/planning/motion_planner.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <chrono>
-
-#include <gtest/gtest.h>
 
 #include "test_robot.h"
 
@@ -32,7 +32,6 @@ Scene Tabletop() {
   return s;
 }
 
-
 class MotionPlannerTest : public ::testing::Test {
  protected:
   void SetUp() override { Dual().checker->SetScene(Tabletop()); }
@@ -45,7 +44,8 @@ class MotionPlannerTest : public ::testing::Test {
     judge.SetAllowedCollisions(Dual().checker->allowed_collisions());
     judge.SetScene(unpadded);
     for (std::size_t k = 1; k < t.positions.size(); ++k) {
-      if (MotionInCollision(judge, g, start, t.positions[k - 1], t.positions[k], 0.002)) return false;
+      if (MotionInCollision(judge, g, start, t.positions[k - 1], t.positions[k], 0.002))
+        return false;
     }
     return true;
   }
@@ -74,7 +74,8 @@ TEST_F(MotionPlannerTest, PoseGoalsAroundTheTable) {
       }
       ++ok;
       EXPECT_TRUE(DenseFree(req.start, left, res.trajectory)) << x << "," << y;
-      EXPECT_NEAR((res.trajectory.positions.front() - GroupValues(req.start, left)).norm(), 0, 1e-9);
+      EXPECT_NEAR((res.trajectory.positions.front() - GroupValues(req.start, left)).norm(), 0,
+                  1e-9);
       const auto [pe, oe] = ik.PoseError(res.goal_state, left.tip_link, req.pose_goal->pose);
       EXPECT_LE(pe, 1e-3);
       EXPECT_LE(oe, 0.5 * M_PI / 180);
@@ -97,8 +98,8 @@ TEST_F(MotionPlannerTest, JointGoalThroughClutterNeedsRrt) {
   PlanRequest req;
   req.group = &left;
   req.start = r.model->DefaultState();
-  IkResult goal = ik.Solve(req.start, left, left.tip_link, Pose(0.55, 0.0, 0.95, Down()), {},
-                           r.checker.get());
+  IkResult goal =
+      ik.Solve(req.start, left, left.tip_link, Pose(0.55, 0.0, 0.95, Down()), {}, r.checker.get());
   ASSERT_TRUE(goal.status.ok()) << goal.status.message;
   req.joint_goal = GroupValues(goal.state, left);
   const PlanResult res = dut.Plan(req, {});
@@ -123,14 +124,15 @@ TEST_F(MotionPlannerTest, StatusCodes) {
   req.pose_goal.reset();
   IkParams no_check;
   no_check.check_collision = false;
-  const IkResult sunk = ik.Solve(req.start, left, left.tip_link, Pose(0.55, 0.0, 0.70, Down()),
-                                 no_check, nullptr);
+  const IkResult sunk =
+      ik.Solve(req.start, left, left.tip_link, Pose(0.55, 0.0, 0.70, Down()), no_check, nullptr);
   ASSERT_TRUE(sunk.status.ok());
   const Eigen::VectorXd in_table = GroupValues(sunk.state, left);  // the fingers in the table
   req.joint_goal = in_table;
   const PlanResult goal_hit = dut.Plan(req, {});
   EXPECT_EQ(goal_hit.status.code, StatusCode::kGoalInCollision);
-  EXPECT_NE(goal_hit.status.message.find("object 'table'"), std::string::npos) << goal_hit.status.message;
+  EXPECT_NE(goal_hit.status.message.find("object 'table'"), std::string::npos)
+      << goal_hit.status.message;
   PlanRequest swapped = req;
   swapped.start = WithGroup(req.start, left, in_table);
   swapped.joint_goal = GroupValues(req.start, left);
@@ -152,7 +154,8 @@ TEST_F(MotionPlannerTest, StatusCodes) {
   const auto caged = dut.Plan(req, quick);
   EXPECT_TRUE(caged.status.code == StatusCode::kTimeout ||
               caged.status.code == StatusCode::kGoalInCollision ||
-              caged.status.code == StatusCode::kUnreachable) << caged.status.message;
+              caged.status.code == StatusCode::kUnreachable)
+      << caged.status.message;
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
 #include "sati/planning/robot_model.h"
 
-#include <filesystem>
-
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "test_robot.h"
 
@@ -12,7 +12,8 @@ namespace {
 using testing::RobotPath;
 
 TEST(RobotModelTest, LoadsDualPanda) {
-  const RobotModel dut = RobotModel::Load(RobotPath("dual_panda.urdf"), RobotPath("dual_panda.srdf"));
+  const RobotModel dut =
+      RobotModel::Load(RobotPath("dual_panda.urdf"), RobotPath("dual_panda.srdf"));
   EXPECT_EQ(dut.name(), "dual_panda");
   // 7 arm joints + 1 finger joint per arm (finger joint 2 mimics joint 1).
   EXPECT_EQ(dut.num_variables(), 16);
@@ -28,7 +29,8 @@ TEST(RobotModelTest, LoadsDualPanda) {
 }
 
 TEST(RobotModelTest, ForwardKinematicsMatchesTheReadme) {
-  const RobotModel dut = RobotModel::Load(RobotPath("dual_panda.urdf"), RobotPath("dual_panda.srdf"));
+  const RobotModel dut =
+      RobotModel::Load(RobotPath("dual_panda.urdf"), RobotPath("dual_panda.srdf"));
   const Eigen::VectorXd q = dut.DefaultState();
   // README: left_panda_link0 at (0.10, 0.25, 0.82); the ready hands at ~(0.18, +-0.58, 0.99).
   const Eigen::Vector3d base = dut.LinkPose(q, dut.FindLink("left_panda_link0")).translation();
@@ -50,7 +52,8 @@ TEST(RobotModelTest, StockPandaLoadsWithPybulletMeshes) {
 }
 
 TEST(RobotModelTest, PybulletDataPandaResolvesPackageUris) {
-  const std::string urdf = std::string(SATI_SOURCE_DIR) +
+  const std::string urdf =
+      std::string(SATI_SOURCE_DIR) +
       "/.venv/lib/python3.11/site-packages/pybullet_data/franka_panda/panda.urdf";
   if (!std::filesystem::exists(urdf)) GTEST_SKIP() << "pybullet_data is not installed in .venv";
   const RobotModel dut = RobotModel::Load(urdf, RobotPath("panda.srdf"));

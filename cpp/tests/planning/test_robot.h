@@ -20,7 +20,8 @@ struct TestRobot {
   std::unique_ptr<CollisionChecker> checker;
 };
 
-inline TestRobot MakeRobot(const std::string& name, CollisionShape shape = CollisionShape::kConvex) {
+inline TestRobot MakeRobot(const std::string& name,
+                           CollisionShape shape = CollisionShape::kConvex) {
   TestRobot r;
   r.model = std::make_shared<RobotModel>(
       RobotModel::Load(RobotPath(name + ".urdf"), RobotPath(name + ".srdf")));

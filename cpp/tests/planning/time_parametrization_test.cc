@@ -1,6 +1,6 @@
-#include "sati/planning/trajectory.h"
-
 #include <gtest/gtest.h>
+
+#include "sati/planning/trajectory.h"
 
 namespace sati::planning {
 namespace {

@@ -39,7 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _stats(values: list[float]) -> dict[str, float]:
     a = np.asarray(values, dtype=float)
-    return {"median": round(float(np.median(a)), 3), "p95": round(float(np.percentile(a, 95)), 3)}
+    return {"median": round(float(np.median(a)), 3), "p95": round(float(np.percentile(a, 95)), 3),
+            "min": round(float(a.min()), 3)}
 
 
 def _stage_stats(runs: list[dict[str, float]]) -> dict[str, dict[str, float]]:

@@ -173,7 +173,8 @@ class SatiPlanner:
         except CoreError as e:
             return Outcome(False, time.perf_counter() - start, error=e.code)
         wall = time.perf_counter() - start
-        return Outcome(res.planning_time <= self.timeout, res.planning_time, res.path,
+        ok = res.planning_time <= self.timeout
+        return Outcome(ok, res.planning_time, res.path, error="" if ok else "over time",
                        method=res.method, wall_seconds=wall)
 
 
@@ -232,7 +233,8 @@ class MplibPlanner:
         seconds = time.perf_counter() - start
         if res["status"] != "Success":
             return Outcome(False, seconds, error=str(res["status"])[:60])
-        return Outcome(seconds <= self.timeout, seconds, np.asarray(res["position"])[:, : len(idx)])
+        ok = seconds <= self.timeout
+        return Outcome(ok, seconds, np.asarray(res["position"])[:, : len(idx)], error="" if ok else "over time")
 
 
 def _text(name: str | bytes) -> str:
@@ -329,7 +331,8 @@ class PybulletPlanningPlanner:
         pp.set_joint_positions(self.robot, joints, start_conf)
         if path is None:
             return Outcome(False, seconds, error="no path")
-        return Outcome(seconds <= self.timeout, seconds, np.asarray(path))
+        ok = seconds <= self.timeout
+        return Outcome(ok, seconds, np.asarray(path), error="" if ok else "over time")
 
     def close(self) -> None:
         self.pp.disconnect()
@@ -436,11 +439,11 @@ def format(result: dict[str, Any]) -> str:
     head = (f"{result['problems']} tabletop problems {result['goal_kinds']}, seed {result['seed']}, "
             f"timeout {result['timeout_s']} s")
     lines = [head, result["judge"], "",
-             f"{'planner':<20}{'median ms':>11}{'p95 ms':>10}{'success':>9}{'free':>7}{'path rad':>10}"]
+             f"{'planner':<26}{'median ms':>11}{'p95 ms':>10}{'success':>9}{'free':>7}{'path rad':>10}"]
     for name, s in result["planners"].items():
         free = s["collision_free_rate"]
         length = s["path_length_rad"]["median"] if s["path_length_rad"] else float("nan")
-        lines.append(f"{name:<20}{s['planning_time']['median_ms']:>11.2f}{s['planning_time']['p95_ms']:>10.1f}"
+        lines.append(f"{name:<26}{s['planning_time']['median_ms']:>11.2f}{s['planning_time']['p95_ms']:>10.1f}"
                      f"{s['success_rate']:>9.0%}{(free if free is not None else float('nan')):>7.0%}{length:>10.2f}")
-    lines.append(f"{'vamp (published)':<20}{result['vamp']['published_median_ms']:>11.3f}")
+    lines.append(f"{'vamp (published)':<26}{result['vamp']['published_median_ms']:>11.3f}")
     return "\n".join(lines)

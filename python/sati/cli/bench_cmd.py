@@ -29,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         parser.set_defaults(func=_runner(module))
 
 
-def _runner(module):  # noqa: ANN001, ANN202
+def _runner(module):
     def run(args: argparse.Namespace) -> int:
         result = module.run(args)
         if args.json:

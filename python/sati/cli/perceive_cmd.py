@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 import time
 from typing import Any
@@ -109,11 +110,20 @@ def _run(args: argparse.Namespace) -> int:
         from sati.perception.show import draw
 
         vis = meshcat.Visualizer()
-        draw(vis, cloud.xyz, cloud.rgb, seg)
-        print(f"meshcat: {vis.url()} (Ctrl+C to quit)", file=sys.stderr)
+        server = vis.window.server_proc  # the meshcat server subprocess this command owns
         try:
-            while True:
-                time.sleep(1.0)
+            draw(vis, cloud.xyz, cloud.rgb, seg)
+            print(f"meshcat: {vis.url()} (Ctrl+C to quit)", file=sys.stderr, flush=True)
+            while server.poll() is None:
+                time.sleep(0.5)
         except KeyboardInterrupt:
             pass
+        finally:
+            if server.poll() is None:
+                server.terminate()
+                try:
+                    server.wait(timeout=5.0)
+                except subprocess.TimeoutExpired:
+                    server.kill()
+                    server.wait()
     return 0

@@ -6,6 +6,8 @@ Every op of the protocol schema has a typed method of the same name on :class:`C
 
 from __future__ import annotations
 
+from typing import Self
+
 from sati.core.client import Transport
 from sati.core.perception_api import PerceptionApi
 from sati.core.planning_api import CartesianResult, PlanningApi, PlanResult, Trajectory
@@ -18,7 +20,7 @@ class Core(ServiceApi, PerceptionApi, PlanningApi, Transport):
     """A client of a core that runs elsewhere (docker, another machine, ``sati core serve``)."""
 
     @classmethod
-    def connect(cls, endpoint: str, *, timeout: float = 30.0, connect_timeout: float = 5.0) -> "Core":
+    def connect(cls, endpoint: str, *, timeout: float = 30.0, connect_timeout: float = 5.0) -> Core:
         """Attaches to a running core and checks its versions.
 
         Args:
@@ -38,7 +40,7 @@ class Core(ServiceApi, PerceptionApi, PlanningApi, Transport):
             raise
         return core
 
-    def __enter__(self) -> "Core":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:

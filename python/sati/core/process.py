@@ -12,7 +12,7 @@ import tempfile
 import threading
 import weakref
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 from sati.core.client import Transport
 from sati.errors import CoreDied, CoreUnavailable
@@ -20,7 +20,7 @@ from sati.errors import CoreDied, CoreUnavailable
 _log = logging.getLogger("sati.core")
 
 #: Every live CoreProcess, so that interpreter exit stops them all.
-_LIVE: "weakref.WeakSet[CoreProcess]" = weakref.WeakSet()
+_LIVE: weakref.WeakSet[CoreProcess] = weakref.WeakSet()
 
 
 def find_core_binary() -> Path:
@@ -160,7 +160,7 @@ class CoreProcess(Transport):
             shutil.rmtree(self._runtime_dir, ignore_errors=True)
             _LIVE.discard(self)
 
-    def __enter__(self) -> "CoreProcess":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -169,7 +169,7 @@ class CoreProcess(Transport):
     def __del__(self) -> None:
         try:
             self.close()
-        except Exception:
+        except Exception:  # noqa: BLE001, S110 -- nothing may escape a finalizer
             pass
 
     # -- Transport hooks ---------------------------------------------------------------------

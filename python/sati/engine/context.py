@@ -154,8 +154,8 @@ class ActionContext:
             target = goal if attempt == 0 else self._disturbed(goal)
             try:
                 trajectory = self._timed_plan(
-                    lambda: self.motion.plan_to_pose(side, target, self.joint_state(), symmetric=symmetric,
-                                                     timeout=self.params.plan_timeout))
+                    lambda target=target: self.motion.plan_to_pose(
+                        side, target, self.joint_state(), symmetric=symmetric, timeout=self.params.plan_timeout))
             except PlanningFailed as e:
                 last = e
                 if e.code == "unreachable":
@@ -185,8 +185,11 @@ class ActionContext:
         trajectory, fraction = self._timed_plan(
             lambda: self.motion.plan_line(side, self.joint_state(), waypoints, collisions=collisions))
         if fraction < self.params.min_cartesian_fraction:
+            blockers = self.motion.blockers(side, waypoints[-1], self.joint_state()) if collisions else []
+            why = f" (at the end it would hit: {', '.join(blockers)})" if blockers else ""
             raise ActionFailed(
-                "blocked", f"the {side} hand cannot move in a straight line {what}: only {fraction:.0%} of the path is free"
+                "blocked",
+                f"the {side} hand cannot move in a straight line {what}: only {fraction:.0%} of the path is free{why}",
             )
         self.execute(trajectory, contact=contact)
 

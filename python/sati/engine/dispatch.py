@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from typing import TYPE_CHECKING, Any
 
 from sati.engine.actions import pick as pick_action
@@ -25,12 +26,12 @@ ESCAPE_LIFT = 0.08
 MOVED = 0.01
 
 
-def gripper_holds(session: "Session", side: str) -> bool:
+def gripper_holds(session: Session, side: str) -> bool:
     """The gripper's own sensing: the fingers stopped apart, on something."""
     return session.sim.gripper_width(side) > 0.004
 
 
-def _object(session: "Session", object_id: Any) -> PerceivedObject:
+def _object(session: Session, object_id: Any) -> PerceivedObject:
     if not isinstance(object_id, str):
         raise ActionFailed("invalid_argument", f"an object id must be a string, got {object_id!r}")
     try:
@@ -46,7 +47,7 @@ def _number(args: dict[str, Any], name: str, default: float | None = None) -> fl
     return float(value)
 
 
-def _holding(session: "Session") -> tuple[str, PerceivedObject, Any]:
+def _holding(session: Session) -> tuple[str, PerceivedObject, Any]:
     hand = session.motion.holding()
     if hand is None:
         raise ActionFailed("not_holding", "the robot holds nothing")
@@ -60,7 +61,7 @@ def _entry(action: str, args: dict[str, Any], before: Snapshot, state: State, ar
                         subject=subject.id if subject else None, subject_before=subject, **extra)
 
 
-def perform(session: "Session", ctx: ActionContext, action: str, args: dict[str, Any],
+def perform(session: Session, ctx: ActionContext, action: str, args: dict[str, Any],
             before: Snapshot) -> HistoryEntry:
     """Runs one action to its end; returns its history entry (result filled in by the session).
 
@@ -71,11 +72,17 @@ def perform(session: "Session", ctx: ActionContext, action: str, args: dict[str,
         return _undo(session, ctx, before)
     entry = _do(session, ctx, action, args, before)
     session._set_state(entry.after.state)
-    session._perceive()
+    _perceive(session, ctx)
     return entry
 
 
-def _do(session: "Session", ctx: ActionContext, action: str, args: dict[str, Any], before: Snapshot) -> HistoryEntry:
+def _perceive(session: Session, ctx: ActionContext) -> None:
+    start = time.monotonic()
+    session._perceive()
+    ctx.timings.perceive_s += time.monotonic() - start
+
+
+def _do(session: Session, ctx: ActionContext, action: str, args: dict[str, Any], before: Snapshot) -> HistoryEntry:
     if action == "pick":
         obj = _object(session, args.get("id"))
         side, t_hand_obj = pick_action.pick(ctx, obj)
@@ -105,14 +112,14 @@ def _do(session: "Session", ctx: ActionContext, action: str, args: dict[str, Any
     raise ActionFailed("invalid_argument", f"unknown action {action!r}")
 
 
-def _last_reversible(session: "Session") -> HistoryEntry | None:
+def _last_reversible(session: Session) -> HistoryEntry | None:
     for entry in reversed(session.history):
         if entry.reversible:
             return entry
     return None
 
 
-def _undo(session: "Session", ctx: ActionContext, before: Snapshot) -> HistoryEntry:
+def _undo(session: Session, ctx: ActionContext, before: Snapshot) -> HistoryEntry:
     last = _last_reversible(session)
     if last is None:
         raise ActionFailed("nothing_to_undo", "there is nothing to undo")
@@ -123,13 +130,13 @@ def _undo(session: "Session", ctx: ActionContext, before: Snapshot) -> HistoryEn
     entry = _do(session, ctx, inverse_action, inverse_args, before)
     last.undone = True
     session._set_state(entry.after.state)
-    session._perceive()
+    _perceive(session, ctx)
     return HistoryEntry(action="undo", args={"of": last.action, "by": inverse_action, **inverse_args},
                         result=entry.result, before=before, after=entry.after, subject=entry.subject,
                         subject_before=entry.subject_before, t_hand_obj=entry.t_hand_obj)
 
 
-def inverse(session: "Session", entry: HistoryEntry) -> tuple[str, dict[str, Any]]:
+def inverse(session: Session, entry: HistoryEntry) -> tuple[str, dict[str, Any]]:
     """The action that reverses a history entry, with its arguments."""
     was = entry.subject_before
     assert was is not None
@@ -144,7 +151,7 @@ def inverse(session: "Session", entry: HistoryEntry) -> tuple[str, dict[str, Any
     raise ActionFailed("cannot_undo", f"{entry.action} cannot be undone")
 
 
-def revert_interrupted(session: "Session", ctx: ActionContext, action: str, args: dict[str, Any],
+def revert_interrupted(session: Session, ctx: ActionContext, action: str, args: dict[str, Any],
                        before: Snapshot) -> None:
     """Undo issued during an action: the motion has stopped; put things back as before it."""
     return_to_ready(session, ctx)
@@ -169,7 +176,7 @@ def revert_interrupted(session: "Session", ctx: ActionContext, action: str, args
     session._perceive()
 
 
-def return_to_ready(session: "Session", ctx: ActionContext) -> None:
+def return_to_ready(session: Session, ctx: ActionContext) -> None:
     """Both arms to ready: a hand near the table first lifts straight up, then plans to ready."""
     table = session.world.table
     table_z = table.height if table is not None else 0.75
@@ -188,7 +195,7 @@ def return_to_ready(session: "Session", ctx: ActionContext) -> None:
         ctx.go_ready(side)
 
 
-def feasibility(session: "Session", action: str, args: dict[str, Any]) -> tuple[bool, str]:
+def feasibility(session: Session, action: str, args: dict[str, Any]) -> tuple[bool, str]:
     """Whether ``action`` with ``args`` can be done now, by checks and planning (no motion)."""
     from sati.engine.arms import arms_for
     from sati.engine.types import ACTIONS_BY_STATE
@@ -234,7 +241,7 @@ def feasibility(session: "Session", action: str, args: dict[str, Any]) -> tuple[
     return False, f"unknown action {action!r}"
 
 
-def preview(session: "Session", action: str, args: dict[str, Any]) -> list[Any]:
+def preview(session: Session, action: str, args: dict[str, Any]) -> list[Any]:
     """The first joint-space motion an action would make (planned, not executed)."""
     ok, reason = feasibility(session, action, args)
     if not ok:

@@ -43,7 +43,7 @@ class EventBus:
         for callback in subscribers:
             try:
                 callback(event)
-            except Exception:  # a broken subscriber must not break the robot
+            except Exception:  # noqa: BLE001 -- a broken subscriber must not break the robot
                 _log.exception("event subscriber %r failed on %s", callback, kind)
         return event
 

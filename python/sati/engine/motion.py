@@ -199,6 +199,20 @@ class MotionPlanner:
         pose = result["poses"][link]
         return Pose(tuple(pose["position"]), tuple(pose["orientation"]))
 
+    def blockers(self, side: str, pose: Pose, start: dict[str, float]) -> list[str]:
+        """What ``side``'s arm would collide with with its hand at ``pose`` (for error messages):
+        "table", object ids, or robot links. Empty when that cannot be told."""
+        try:
+            result = self.core.request("ik", {"group": f"{side}_arm", "pose": _pose(pose), "link": f"{side}_hand",
+                                              "state": self._state(start), "check_collision": False,
+                                              "timeout": 0.1}, timeout=10.0)
+            state = dict(self._state(start))
+            state.update(zip(result["joint_names"], result["positions"]))
+            check = self.core.request("check_state", {"state": state}, timeout=10.0)
+        except CoreError:
+            return []
+        return sorted({f"{c['a']} / {c['b']}" for c in check["collisions"]})
+
     def ik(self, side: str, pose: Pose, start: dict[str, float], timeout: float = 0.2) -> dict[str, float]:
         """Joint positions putting ``side``'s hand at ``pose``. Raises PlanningFailed."""
         result = self._call("ik", {"group": f"{side}_arm", "pose": _pose(pose), "link": f"{side}_hand",

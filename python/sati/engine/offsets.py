@@ -58,6 +58,7 @@ class MotionParams:
     release_clearance: float = 0.006  #: a placed object's bottom above the table when released
     push_height: float = 0.02     #: tool point above the table while pushing
     tool_clearance: float = 0.012  #: a held tool's bottom above the table while it pushes
+    tool_standoff: float = 0.05   #: gap between a held tool and the object before a tool push
     push_standoff: float = 0.03   #: gap between the hand and the object before a push
     push_overshoot: float = 0.0   #: extra push distance beyond the target
     max_grasp_width: float = 0.075  #: the Panda opens 8 cm; keep a margin

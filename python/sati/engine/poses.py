@@ -17,7 +17,7 @@ class Pose:
     orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
     @staticmethod
-    def from_xyz_rpy(x: float, y: float, z: float, roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> "Pose":
+    def from_xyz_rpy(x: float, y: float, z: float, roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> Pose:
         """A pose from a position and fixed-axis roll, pitch, yaw (applied in that order)."""
         cr, sr = math.cos(roll / 2), math.sin(roll / 2)
         cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
@@ -31,7 +31,7 @@ class Pose:
         return Pose((float(x), float(y), float(z)), q)
 
     @staticmethod
-    def from_matrix(m: np.ndarray) -> "Pose":
+    def from_matrix(m: np.ndarray) -> Pose:
         """A pose from a 4x4 homogeneous matrix."""
         return Pose(tuple(float(v) for v in m[:3, 3]), _quat_from_rotation(m[:3, :3]))
 
@@ -42,11 +42,11 @@ class Pose:
         m[:3, 3] = self.position
         return m
 
-    def __mul__(self, other: "Pose") -> "Pose":
+    def __mul__(self, other: Pose) -> Pose:
         """Composition: (self * other) maps other's frame through self."""
         return Pose.from_matrix(self.matrix() @ other.matrix())
 
-    def inverse(self) -> "Pose":
+    def inverse(self) -> Pose:
         return Pose.from_matrix(np.linalg.inv(self.matrix()))
 
     @property
@@ -55,7 +55,7 @@ class Pose:
         x, y, z, w = self.orientation
         return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
-    def translated(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0) -> "Pose":
+    def translated(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0) -> Pose:
         """The same orientation, moved by (dx, dy, dz) in the parent (world) frame."""
         p = self.position
         return Pose((p[0] + dx, p[1] + dy, p[2] + dz), self.orientation)

@@ -13,14 +13,11 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
 from sati.engine import dispatch
-from sati.engine.actions import pick as pick_action
-from sati.engine.actions import place as place_action
-from sati.engine.actions import push as push_action
 from sati.engine.context import ActionContext
 from sati.engine.errors import ActionFailed, Interrupted
 from sati.engine.events import EventBus
@@ -28,9 +25,15 @@ from sati.engine.history import HistoryEntry, Snapshot
 from sati.engine.motion import MotionPlanner
 from sati.engine.params import EngineParams
 from sati.engine.perception import segment_cloud
-from sati.engine.poses import Pose
 from sati.engine.session_log import SessionLog
-from sati.engine.types import ACTIONS_BY_STATE, ActionError, ActionResult, Event, PerceivedObject, State
+from sati.engine.types import (
+    ACTIONS_BY_STATE,
+    ActionError,
+    ActionResult,
+    Event,
+    PerceivedObject,
+    State,
+)
 from sati.engine.world_model import WorldModel
 from sati.errors import CoreDied, CoreError
 
@@ -88,7 +91,7 @@ class Session:
             log_path: JSONL session log of every command (``sati replay`` reads it).
         """
         from sati.core import Core, CoreProcess
-        from sati.sim import SimParams, Simulation
+        from sati.sim import DUAL_PANDA_URDF, SimParams, Simulation
 
         self.params = params or EngineParams()
         self.scene_name = str(scene)
@@ -101,10 +104,8 @@ class Session:
         except Exception:
             self.sim.close()
             raise
-        self.robot_urdf = self.sim.robot.urdf if hasattr(self.sim.robot, "urdf") else None
-        from sati.sim import DUAL_PANDA_URDF
-
-        self.robot_urdf = Path(self.robot_urdf or DUAL_PANDA_URDF)
+        #: The one robot description, read by pybullet and sent to the core.
+        self.robot_urdf = Path(getattr(self.sim.robot, "urdf", None) or DUAL_PANDA_URDF)
         self.world = WorldModel(self.params.association)
         self.motion = MotionPlanner(self.core, self.robot_urdf, padding=self.params.padding)
         self.events = EventBus()
@@ -130,14 +131,14 @@ class Session:
             return
         self._closed = True
         self._stop.set()
-        if self._current is not None:
-            self._current.result(timeout=30.0) if not self._current.done() else None
+        if self._current is not None and not self._current.done():
+            self._current.result(timeout=30.0)
         if self._owns_core:
             self.core.close()
         self.sim.close()
         self.log.close()
 
-    def __enter__(self) -> "Session":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -306,8 +307,11 @@ class Session:
                              log=self.events.log, rng=self._rng)
 
     def _core_alive(self) -> bool:
-        process = getattr(self.core, "_process", None)
-        return process is None or process.poll() is None if hasattr(self.core, "_process") else True
+        """False once a core this session owns has exited (checked at every simulation step)."""
+        if not hasattr(self.core, "_process"):
+            return True  # a remote core: its death shows at the next request
+        process = self.core._process
+        return process is not None and process.poll() is None
 
     def _progress(self, phase: str, fraction: float) -> None:
         self.events.emit("progress", action=self._current_action, phase=phase, fraction=float(fraction))
@@ -347,7 +351,7 @@ class Session:
         except CoreError as e:
             error = ActionError(e.code, f"{action.replace('_', ' ')} failed in the core: {e.message}")
             self._recover(ctx, before)
-        except Exception as e:  # a bug must not leave the engine wedged in "executing"
+        except Exception as e:  # noqa: BLE001 -- a bug must not leave the engine wedged in "executing"
             _log.exception("%s failed unexpectedly", action)
             error = ActionError("internal", f"{action.replace('_', ' ')} failed unexpectedly: {e}")
             self._recover(ctx, before)
@@ -415,7 +419,7 @@ class Session:
             self._set_state(State.TOOLED if hand is not None else State.READY)
         try:
             self._perceive()
-        except Exception as e:  # perception after a failure is best effort
+        except Exception as e:  # noqa: BLE001 -- perception after a failure is best effort
             self.events.log("warning", f"re-perception after the failure did not work: {e}")
 
     # -- feasibility and preview ---------------------------------------------------------------

@@ -40,6 +40,12 @@ class AssociationParams:
     max_cost: float = 3.0
 
 
+#: A detection is a known stack when it is this close to the base (m, in the plane) ...
+STACK_XY_TOLERANCE = 0.03
+#: ... and this close to the base's and the top's heights added up (m).
+STACK_HEIGHT_TOLERANCE = 0.02
+
+
 @dataclass(frozen=True)
 class Table:
     """The supporting plane, world frame."""
@@ -89,6 +95,7 @@ class WorldModel:
         self._objects: dict[str, PerceivedObject] = {}
         self._expected: dict[str, tuple[float, float, float]] = {}
         self._held: PerceivedObject | None = None
+        self._stacks: dict[str, str] = {}  # top object id -> the id of the object it rests on
         self._table: Table | None = None
         self._ids = itertools.count(1)
         self._lock = threading.Lock()
@@ -131,7 +138,15 @@ class WorldModel:
         with self._lock:
             if obj is not None:
                 self._objects.pop(obj.id, None)
+                self._stacks = {t: b for t, b in self._stacks.items() if obj.id not in (t, b)}
             self._held = obj
+
+    def stack_on(self, top_id: str, base_id: str) -> None:
+        """Records that ``top_id`` rests on ``base_id``. Seen from above the two form one
+        cluster; the next perceptions split it back into the two known boxes while its height
+        says the top object is still there."""
+        with self._lock:
+            self._stacks[top_id] = base_id
 
     def put_down(self, obj: PerceivedObject) -> None:
         """The held object is back on the table at ``obj``'s pose (until re-perceived)."""
@@ -155,6 +170,7 @@ class WorldModel:
         table = segment_result["table"]
         detections = [_detection(o, (round_footprints or {}).get(i, False)) for i, o in enumerate(segment_result["objects"])]
         with self._lock:
+            detections = self._split_stacks(detections)
             self._table = Table(
                 normal=tuple(table["normal"]), centroid=tuple(table["centroid"]),
                 hull=tuple(tuple(p) for p in table["hull"]), coefficients=tuple(table["coefficients"]),
@@ -169,6 +185,27 @@ class WorldModel:
             self._objects = _with_unique_names(updated)
             self._expected.clear()
             return sorted(self._objects.values(), key=lambda o: int(o.id.split("-")[1]))
+
+    def _split_stacks(self, detections: list[PerceivedObject]) -> list[PerceivedObject]:
+        """Replaces each detection that is a known stack (base footprint, base + top height) by
+        the base and the top object; forgets stacks whose top is no longer there."""
+        out = list(detections)
+        for top_id, base_id in list(self._stacks.items()):
+            top, base = self._objects.get(top_id), self._objects.get(base_id)
+            if top is None or base is None:
+                self._stacks.pop(top_id, None)
+                continue
+            height = base.size[2] + top.size[2]
+            match = next((d for d in out if math.dist(d.position[:2], base.position[:2]) < STACK_XY_TOLERANCE
+                          and abs(d.size[2] - height) < STACK_HEIGHT_TOLERANCE), None)
+            if match is None:
+                self._stacks.pop(top_id, None)
+                continue
+            out.remove(match)
+            base_z = match.position[2] - match.size[2] / 2 + base.size[2] / 2
+            out.append(replace(base, id="", position=(base.position[0], base.position[1], base_z)))
+            out.append(replace(top, id=""))
+        return out
 
     def _associate(self, detections: list[PerceivedObject]) -> dict[int, str]:
         p = self.params

@@ -39,6 +39,8 @@ class SceneStyle:
     Attributes:
         cloud_max_points: the cloud is decimated to at most this many points for the browser.
         cloud_point_size: point size (m).
+        cloud_below_table: points more than this below the perceived table top (the floor, the
+            table's sides) are not drawn (m); None draws them all.
         object_opacity: opacity of the perceived boxes (0..1).
         table_rgba: table colour.
         hull_rgb: colour of the perceived table hull line.
@@ -47,6 +49,7 @@ class SceneStyle:
 
     cloud_max_points: int = 40000
     cloud_point_size: float = 0.006
+    cloud_below_table: float | None = 0.03
     object_opacity: float = 0.55
     table_rgba: tuple[float, float, float, float] = (0.62, 0.52, 0.42, 1.0)
     hull_rgb: tuple[float, float, float] = (1.0, 0.85, 0.1)
@@ -65,7 +68,7 @@ def encode(cmd: Command) -> bytes:
 
 def rgb_hex(rgb: Sequence[float]) -> int:
     """0..1 RGB to the 0xRRGGBB integer three.js materials take."""
-    r, gr, b = (max(0, min(255, int(round(c * 255)))) for c in rgb[:3])
+    r, gr, b = (max(0, min(255, round(c * 255))) for c in rgb[:3])
     return (r << 16) | (gr << 8) | b
 
 
@@ -117,16 +120,19 @@ def table_object(center_xy: Sequence[float], size_xy: Sequence[float], top_z: fl
 
 
 def cloud_object(xyz: np.ndarray, rgb: np.ndarray, style: SceneStyle = SceneStyle(),
-                 seed: int = 0) -> Command:
+                 seed: int = 0, table_z: float | None = None) -> Command:
     """The coloured cloud, decimated to ``style.cloud_max_points`` (a seeded random subset).
 
     Args:
         xyz: (N, 3) points, world frame (m); non-finite rows are dropped.
         rgb: (N, 3) uint8 colours.
+        table_z: height of the perceived table top (m), for ``style.cloud_below_table``.
     """
     xyz = np.asarray(xyz, dtype=np.float32).reshape(-1, 3)
     rgb = np.asarray(rgb).reshape(-1, 3)
     keep = np.all(np.isfinite(xyz), axis=1)
+    if table_z is not None and style.cloud_below_table is not None:
+        keep &= xyz[:, 2] >= table_z - style.cloud_below_table
     xyz, rgb = xyz[keep], rgb[keep]
     if len(xyz) > style.cloud_max_points:
         idx = np.random.default_rng(seed).choice(len(xyz), style.cloud_max_points, replace=False)

@@ -14,7 +14,7 @@ import json
 import logging
 import mimetypes
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +24,13 @@ from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
 
-from sati.gui.messages import CONTROL_TYPES, MAX_MESSAGE_BYTES, PROTOCOL_VERSION, MessageError, parse
+from sati.gui.messages import (
+    CONTROL_TYPES,
+    MAX_MESSAGE_BYTES,
+    PROTOCOL_VERSION,
+    MessageError,
+    parse,
+)
 from sati.gui.security import AccessPolicy
 from sati.gui.session_bridge import BridgeParams, SessionBridge
 
@@ -56,7 +62,7 @@ class GuiParams:
     send_queue: int = 512
     ping_interval_s: float = 20.0
     ping_timeout_s: float = 20.0
-    bridge: BridgeParams = BridgeParams()
+    bridge: BridgeParams = field(default_factory=BridgeParams)
 
 
 class _Client:
@@ -149,7 +155,9 @@ class GuiServer:
     def _process_request(self, connection: ServerConnection, request: Request) -> Response | None:
         path = request.path.split("?", 1)[0]
         if path == "/ws":
-            reason = self.policy.check(request.path, request.headers.get("Origin"), request.headers.get("Host"))
+            origin, host = request.headers.get_all("Origin"), request.headers.get_all("Host")
+            reason = "repeated Origin or Host header" if len(origin) > 1 or len(host) > 1 else \
+                self.policy.check(request.path, origin[0] if origin else None, host[0] if host else None)
             if reason is not None:
                 log.warning("refused a websocket from %s: %s", connection.remote_address, reason)
                 return connection.respond(403, f"refused: {reason}\n")
@@ -238,7 +246,7 @@ class GuiServer:
     async def _run_request(self, client: _Client, msg: Any) -> None:
         try:
             await self.bridge.handle(msg, lambda m: client.send(m))
-        except Exception:  # noqa: BLE001 - a failing request must not take the server down
+        except Exception:
             log.exception("request %s failed", msg.type)
             client.send({"type": "error", "action": msg.type, "code": "internal",
                          "message": f"the server failed on {msg.type}; see its log"})

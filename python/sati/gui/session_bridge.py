@@ -14,7 +14,7 @@ import logging
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -66,7 +66,7 @@ class BridgeParams:
     action_timeout_s: float = 600.0
     log_history: int = 200
     scene: str = "default"
-    style: sc.SceneStyle = sc.SceneStyle()
+    style: sc.SceneStyle = field(default_factory=sc.SceneStyle)
 
 
 class SessionBridge:
@@ -296,8 +296,9 @@ class SessionBridge:
             log.info("no cloud to draw yet: %s", e)
             return
         cmds = []
+        table_z = float(table["centroid"][2]) if table and table.get("centroid") else None
         if xyz is not None and len(xyz):
-            cmds.append(sc.cloud_object(xyz, rgb, self.params.style))
+            cmds.append(sc.cloud_object(xyz, rgb, self.params.style, table_z=table_z))
         if table and table.get("hull"):
             cmds.append(sc.hull_object(table["hull"], table.get("normal", (0, 0, 1)), self.params.style))
         self._cloud_frames = [sc.encode(c) for c in cmds]
@@ -316,7 +317,7 @@ class SessionBridge:
                     self._transforms = {"type": "transforms", "paths": paths, "matrices": matrices,
                                         "time": time.time()}
                     self.hub.broadcast(self._transforms, droppable=True)
-            except Exception:  # noqa: BLE001 - keep streaming; say why once per failure
+            except Exception:
                 log.exception("reading joint states failed")
             await asyncio.sleep(max(0.0, period - (time.perf_counter() - started)))
 

@@ -31,6 +31,11 @@ struct OrganizedCloud {
 /// \throws std::invalid_argument if a size is zero.
 OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb);
 
+/// As MakeOrganizedCloud, into out, reusing its storage when the point count is unchanged.
+/// out.xyz must not be shared with a reader while this runs.
+/// \throws std::invalid_argument if a size is zero.
+void AssignOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb, OrganizedCloud& out);
+
 /// Number of points with finite x, y and z.
 std::size_t CountFinitePoints(const pcl::PointCloud<pcl::PointXYZ>& cloud);
 

@@ -22,7 +22,7 @@ enum class ClusteringMethod {
 struct SegmentParams {
   /// Normals and planes are computed on the cloud sub-sampled by this factor in each image
   /// direction (1 = full resolution). Objects are always extracted at full resolution.
-  int plane_decimation = 3;
+  int plane_decimation = 4;
   NormalMethod normal_method = NormalMethod::kAverage3dGradient;
   /// Integral-image smoothing window, full-resolution pixels (divided by plane_decimation).
   double normal_smoothing_size = 20.0;

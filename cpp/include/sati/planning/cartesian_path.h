@@ -2,9 +2,8 @@
 /// \file
 /// Straight-line tool paths through Cartesian waypoints, like MoveIt's computeCartesianPath.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "sati/planning/collision_checker.h"
 #include "sati/planning/ik_solver.h"
@@ -51,9 +50,8 @@ struct CartesianResult {
 /// \param[in] start full state.
 /// \param[in] waypoints tool poses in the world frame.
 CartesianResult ComputeCartesianPath(const RobotModel& model, const CollisionChecker& checker,
-                                     IkSolver& ik, const Eigen::VectorXd& start,
-                                     const Group& group, int tool_link,
-                                     const std::vector<Eigen::Isometry3d>& waypoints,
+                                     IkSolver& ik, const Eigen::VectorXd& start, const Group& group,
+                                     int tool_link, const std::vector<Eigen::Isometry3d>& waypoints,
                                      const CartesianParams& params);
 
 }  // namespace sati::planning

@@ -2,12 +2,11 @@
 /// \file
 /// Collision checking of robot states against themselves and the scene, with FCL.
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "sati/planning/allowed_collisions.h"
 #include "sati/planning/robot_model.h"
@@ -24,8 +23,13 @@ enum class CollisionShape {
   kMesh,
 };
 
+/// FCL's GJK implementation for convex shapes.
+enum class GjkSolver { kLibccd, kIndep };
+
 struct CollisionParams {
   CollisionShape shape = CollisionShape::kConvex;
+  /// libccd measured 4x faster than FCL's own GJK on the Panda hulls (docs/planning.md).
+  GjkSolver gjk = GjkSolver::kLibccd;
 };
 
 /// A colliding pair, named for messages: a link name, "object 'id'" or "attached 'id'".
@@ -61,7 +65,10 @@ class CollisionChecker {
   std::vector<NamedPair> CollidingPairs(const Eigen::VectorXd& q, std::size_t max_pairs = 16) const;
   /// Every pair of robot links in contact at q, ignoring the allowed collisions and the scene
   /// (used to compute the disabled pairs). Pairs are (lower index, higher index).
-  std::vector<std::pair<int, int>> CollidingLinkPairs(const Eigen::VectorXd& q) const;
+  /// \param[out] near when given, receives every pair whose world bounding boxes overlap at q
+  ///   (a superset of the colliding pairs: links that come within a few centimetres).
+  std::vector<std::pair<int, int>> CollidingLinkPairs(
+      const Eigen::VectorXd& q, std::vector<std::pair<int, int>>* near = nullptr) const;
   /// True when the link has at least one collision geometry.
   bool HasGeometry(int link) const;
   /// Number of fcl collision calls made so far (for benchmarks).

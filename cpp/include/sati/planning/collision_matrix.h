@@ -16,6 +16,11 @@ struct CollisionMatrixParams {
   int samples = 10000;
   /// A pair in collision in at least this fraction of the samples is "Always" disabled.
   double always_fraction = 0.95;
+  /// "Never" also requires that the pair's bounding boxes never overlapped in any sample
+  /// (they never came within a few centimetres). MoveIt only asks for no collision, which
+  /// disables rare pairs such as one arm's wrist against the other arm's finger; set false for
+  /// MoveIt's rule.
+  bool never_requires_separation = true;
   /// Seed of the sampler, so the matrix is reproducible.
   unsigned seed = 20261213;
   /// Read / write the cache file.
@@ -36,7 +41,7 @@ struct CollisionMatrixResult {
 /// Disabled pairs: the SRDF's ("User"), adjacent links ("Adjacent": parent and child, skipping
 /// links without geometry), pairs in collision at the default state ("Default"), pairs in
 /// collision in >= always_fraction of the samples ("Always"), and pairs never in collision
-/// over the samples ("Never").
+/// (and, with never_requires_separation, never near) over the samples ("Never").
 /// The cache file lives next to the URDF, named .<urdf name>.sati-acm-<hash>.json, where hash
 /// covers the URDF's and SRDF's bytes, the collision shape and the sampling parameters.
 /// \param[in] checker a checker of the same model; only its link geometry is used.

@@ -4,10 +4,9 @@
 /// style) on the group's chain, with joint limits, random restarts, collision rejection and
 /// a time limit.
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <random>
-
-#include <Eigen/Geometry>
 
 #include "sati/planning/collision_checker.h"
 #include "sati/planning/robot_model.h"
@@ -40,9 +39,9 @@ struct IkParams {
 
 struct IkResult {
   Status status;
-  Eigen::VectorXd state;          ///< the full state; the group's variables are solved
-  double position_error = 0.0;    ///< m, of the returned state
-  double orientation_error = 0.0; ///< rad, of the returned state
+  Eigen::VectorXd state;           ///< the full state; the group's variables are solved
+  double position_error = 0.0;     ///< m, of the returned state
+  double orientation_error = 0.0;  ///< rad, of the returned state
   int attempts = 0;
   int collisions = 0;  ///< converged attempts rejected for collisions
   double seconds = 0.0;

@@ -3,12 +3,11 @@
 /// Collision-free joint trajectories for one group: OMPL RRTConnect over the group's
 /// variables with FCL validity checks, shortcutting, then time parametrization.
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "sati/planning/collision_checker.h"
 #include "sati/planning/ik_solver.h"
@@ -45,25 +44,25 @@ struct PlannerParams {
 struct PoseGoal {
   int link = -1;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< in the world (root) frame
-  std::vector<double> yaw_offsets;                          ///< rad
+  std::vector<double> yaw_offsets;                         ///< rad
 };
 
 struct PlanRequest {
   const Group* group = nullptr;
-  Eigen::VectorXd start;                     ///< full state
-  std::optional<Eigen::VectorXd> joint_goal; ///< the group's variables
-  std::optional<PoseGoal> pose_goal;         ///< used when joint_goal is empty
+  Eigen::VectorXd start;                      ///< full state
+  std::optional<Eigen::VectorXd> joint_goal;  ///< the group's variables
+  std::optional<PoseGoal> pose_goal;          ///< used when joint_goal is empty
 };
 
 struct PlanResult {
   Status status;
-  Trajectory trajectory;                 ///< the group's variables, timed
-  std::vector<Eigen::VectorXd> path;     ///< the geometric path (group variables), vertices only
-  Eigen::VectorXd goal_state;            ///< full state at the end
-  double planning_time = 0.0;            ///< s, whole query
-  double path_length = 0.0;              ///< rad, joint-space length of path
-  int goal_candidates = 0;               ///< goal states offered to the planner
-  std::string method;                    ///< "direct" or "rrtconnect"
+  Trajectory trajectory;              ///< the group's variables, timed
+  std::vector<Eigen::VectorXd> path;  ///< the geometric path (group variables), vertices only
+  Eigen::VectorXd goal_state;         ///< full state at the end
+  double planning_time = 0.0;         ///< s, whole query
+  double path_length = 0.0;           ///< rad, joint-space length of path
+  int goal_candidates = 0;            ///< goal states offered to the planner
+  std::string method;                 ///< "direct" or "rrtconnect"
 };
 
 class MotionPlanner {

@@ -4,11 +4,10 @@
 /// geometry, joints, joint-position variables with limits, planning groups, named states and
 /// forward kinematics. Immutable after Load; safe to share between threads.
 
+#include <Eigen/Geometry>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "sati/planning/srdf.h"
 
@@ -41,7 +40,7 @@ struct Joint {
   int parent_link = -1;
   int child_link = -1;
   Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< child frame in parent frame
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();            ///< unit axis in the child frame
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           ///< unit axis in the child frame
   /// Index into the state vector, or -1 for fixed and mimic joints.
   int variable = -1;
   /// For a mimic joint: position = multiplier * state[mimic_variable] + offset.

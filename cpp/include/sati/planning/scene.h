@@ -4,26 +4,25 @@
 /// perception reports them) and boxes attached to robot links (a grasped object, a tool).
 /// Updated incrementally by id; every change bumps revision() so checkers resync cheaply.
 
+#include <Eigen/Geometry>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace sati::planning {
 
 /// A box fixed in the world.
 struct SceneBox {
   std::string id;
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();            ///< full edge lengths, m
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();    ///< box centre in the world frame
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();          ///< full edge lengths, m
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< box centre in the world frame
 };
 
 /// A box that moves with a robot link.
 struct AttachedBox {
   std::string id;
-  int link = -1;                                             ///< robot link it is attached to
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();            ///< full edge lengths, m
+  int link = -1;                                                   ///< robot link it is attached to
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();                  ///< full edge lengths, m
   Eigen::Isometry3d pose_in_link = Eigen::Isometry3d::Identity();  ///< box centre in the link frame
   /// Robot links the box may touch (the fingers holding it); the attach link is always allowed.
   std::vector<int> touch_links;

@@ -2,9 +2,8 @@
 /// \file
 /// A timed joint trajectory and the time parametrization of a geometric path.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 namespace sati::planning {
 

@@ -1,11 +1,12 @@
 #include "sati/planning/collision_checker.h"
 
+#include <fcl/fcl.h>
+
 #include <algorithm>
 #include <map>
 #include <set>
 
-#include <fcl/fcl.h>
-
+#include "fcl/convex_hull.h"
 #include "fcl/mesh_loader.h"
 
 namespace sati::planning {
@@ -32,14 +33,15 @@ struct PairLists {
 };
 
 GeometryPtr MakeConvex(const internal::TriangleMesh& mesh) {
-  auto vertices = std::make_shared<std::vector<fcl::Vector3d>>(mesh.vertices.begin(),
-                                                               mesh.vertices.end());
+  auto vertices =
+      std::make_shared<std::vector<fcl::Vector3d>>(mesh.vertices.begin(), mesh.vertices.end());
   auto faces = std::make_shared<std::vector<int>>();
   faces->reserve(mesh.triangles.size() * 4);
   for (const auto& t : mesh.triangles) {
     faces->insert(faces->end(), {3, t[0], t[1], t[2]});
   }
   // GJK only queries the support function, so a non-convex input acts as its convex hull.
+  // Given a proper hull, fcl::Convex finds support points by walking its vertex graph.
   return std::make_shared<fcl::Convexd>(vertices, static_cast<int>(mesh.triangles.size()), faces);
 }
 
@@ -90,10 +92,14 @@ struct CollisionChecker::Impl {
 GeometryPtr CollisionChecker::Impl::MakeGeometry(const CollisionGeometry& g,
                                                  std::map<std::string, GeometryPtr>& meshes) {
   switch (g.type) {
-    case GeometryType::kBox: return std::make_shared<fcl::Boxd>(g.size);
-    case GeometryType::kSphere: return std::make_shared<fcl::Sphered>(g.size.x());
-    case GeometryType::kCylinder: return std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y());
-    case GeometryType::kMesh: break;
+    case GeometryType::kBox:
+      return std::make_shared<fcl::Boxd>(g.size);
+    case GeometryType::kSphere:
+      return std::make_shared<fcl::Sphered>(g.size.x());
+    case GeometryType::kCylinder:
+      return std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y());
+    case GeometryType::kMesh:
+      break;
   }
   std::ostringstream key;
   key << g.mesh_path << '|' << g.mesh_scale.transpose();
@@ -105,8 +111,16 @@ GeometryPtr CollisionChecker::Impl::MakeGeometry(const CollisionGeometry& g,
   } catch (const std::exception& e) {
     throw RobotLoadError(e.what());
   }
-  GeometryPtr geometry =
-      params.shape == CollisionShape::kConvex ? MakeConvex(mesh) : MakeBvh(mesh);
+  GeometryPtr geometry;
+  if (params.shape == CollisionShape::kConvex) {
+    try {
+      geometry = MakeConvex(internal::ConvexHull(mesh));
+    } catch (const std::runtime_error&) {
+      geometry = MakeConvex(mesh);  // flat or tiny mesh: GJK on the raw vertices is still exact
+    }
+  } else {
+    geometry = MakeBvh(mesh);
+  }
   meshes[key.str()] = geometry;
   return geometry;
 }
@@ -119,7 +133,8 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
   const auto& links = impl_->model->links();
   impl_->acm = AllowedCollisions(static_cast<int>(links.size()));
   impl_->has_geometry.assign(links.size(), false);
-  impl_->request.gjk_solver_type = fcl::GST_LIBCCD;
+  impl_->request.gjk_solver_type =
+      params.gjk == GjkSolver::kLibccd ? fcl::GST_LIBCCD : fcl::GST_INDEP;
   std::map<std::string, GeometryPtr> meshes;
   for (std::size_t l = 0; l < links.size(); ++l) {
     for (const auto& g : links[l].collision) {
@@ -193,12 +208,14 @@ const PairLists& CollisionChecker::Impl::Pairs(const Group* group) const {
     const Body& box = attached[a];
     const bool box_moves = moves(box.link);
     if (box_moves) {
-      for (int w = 0; w < static_cast<int>(world.size()); ++w) lists.attached_world.emplace_back(a, w);
+      for (int w = 0; w < static_cast<int>(world.size()); ++w)
+        lists.attached_world.emplace_back(a, w);
     }
     for (int r = 0; r < static_cast<int>(robot.size()); ++r) {
       const int link = robot[r].link;
       if (link == box.link) continue;
-      if (std::find(box.touch_links.begin(), box.touch_links.end(), link) != box.touch_links.end()) {
+      if (std::find(box.touch_links.begin(), box.touch_links.end(), link) !=
+          box.touch_links.end()) {
         continue;
       }
       if (box_moves || moves(link)) lists.attached_robot.emplace_back(a, r);
@@ -252,18 +269,21 @@ std::vector<NamedPair> CollisionChecker::CollidingPairs(const Eigen::VectorXd& q
   return {found.begin(), found.end()};
 }
 
-std::vector<std::pair<int, int>> CollisionChecker::CollidingLinkPairs(const Eigen::VectorXd& q) const {
+std::vector<std::pair<int, int>> CollisionChecker::CollidingLinkPairs(
+    const Eigen::VectorXd& q, std::vector<std::pair<int, int>>* near) const {
   const Impl& m = *impl_;
   m.Update(q);
-  std::set<std::pair<int, int>> found;
+  std::set<std::pair<int, int>> found, close;
   for (std::size_t i = 0; i < m.robot.size(); ++i) {
     for (std::size_t j = i + 1; j < m.robot.size(); ++j) {
       const int a = m.robot[i].link, b = m.robot[j].link;
       if (a == b) continue;
       const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      if (near != nullptr && Overlap(*m.robot[i].obj, *m.robot[j].obj)) close.insert(key);
       if (found.count(key) == 0 && m.Collide(m.robot[i], m.robot[j])) found.insert(key);
     }
   }
+  if (near != nullptr) near->assign(close.begin(), close.end());
   return {found.begin(), found.end()};
 }
 

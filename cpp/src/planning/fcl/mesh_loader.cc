@@ -1,13 +1,13 @@
 #include "fcl/mesh_loader.h"
 
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <assimp/Importer.hpp>
 #include <cmath>
 #include <map>
 #include <stdexcept>
 #include <tuple>
-
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 
 namespace sati::planning::internal {
 
@@ -15,7 +15,8 @@ TriangleMesh LoadTriangleMesh(const std::string& path, const Eigen::Vector3d& sc
   Assimp::Importer importer;
   // Drop point and line primitives at import (SortByPType splits them out, RemoveComponent via
   // AI_CONFIG_PP_SBP_REMOVE discards them); the face loop below checks again.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const aiScene* scene = importer.ReadFile(
       path, aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_JoinIdenticalVertices);
   if (scene == nullptr || scene->mRootNode == nullptr) {

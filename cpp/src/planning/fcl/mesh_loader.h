@@ -2,10 +2,9 @@
 /// \file
 /// Internal: reads a collision mesh with assimp as a welded triangle list.
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace sati::planning::internal {
 

@@ -1,9 +1,5 @@
 #include "sati/planning/motion_planner.h"
 
-#include <chrono>
-#include <map>
-#include <sstream>
-
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/goals/GoalStates.h>
@@ -12,6 +8,10 @@
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
+
+#include <chrono>
+#include <map>
+#include <sstream>
 
 namespace sati::planning {
 
@@ -108,7 +108,8 @@ GroupContext& MotionPlanner::Impl::Context(const Group& group, const PlannerPara
 }
 
 Status MotionPlanner::Impl::CollectGoals(const PlanRequest& req, const PlannerParams& params,
-                                         Clock::time_point t0, std::vector<Eigen::VectorXd>& goals) {
+                                         Clock::time_point t0,
+                                         std::vector<Eigen::VectorXd>& goals) {
   const Group& group = *req.group;
   const PoseGoal& goal = *req.pose_goal;
   std::vector<double> yaws = goal.yaw_offsets.empty() ? std::vector<double>{0.0} : goal.yaw_offsets;
@@ -163,8 +164,8 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   const ob::PlannerStatus st = ctx.planner->solve(ob::timedPlannerTerminationCondition(time_left));
   if (st != ob::PlannerStatus::EXACT_SOLUTION) {
     std::ostringstream ss;
-    ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000)
-       << " ms (" << st.asString() << ")";
+    ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000) << " ms ("
+       << st.asString() << ")";
     return {StatusCode::kTimeout, ss.str()};
   }
   auto* geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
@@ -226,13 +227,13 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   }
   result.goal_candidates = static_cast<int>(goals.size());
   const Eigen::VectorXd start = GroupValues(start_full, group);
-  std::sort(goals.begin(), goals.end(), [&](const auto& a, const auto& b) {
-    return (a - start).norm() < (b - start).norm();
-  });
+  std::sort(goals.begin(), goals.end(),
+            [&](const auto& a, const auto& b) { return (a - start).norm() < (b - start).norm(); });
   std::vector<Eigen::VectorXd> path;
   if (params.try_direct) {
     for (const auto& g : goals) {
-      if (!MotionInCollision(*impl_->checker, group, start_full, start, g, params.motion_resolution)) {
+      if (!MotionInCollision(*impl_->checker, group, start_full, start, g,
+                             params.motion_resolution)) {
         path = {start, g};
         result.method = "direct";
         break;

@@ -111,6 +111,6 @@ def _grasp_and_lift(ctx: ActionContext, side: str, obj: PerceivedObject, grasp: 
 def _out_of_reach(name: str, failures: list[tuple[str, ActionFailed]]) -> ActionFailed:
     if failures and all(e.code == "unreachable" for _, e in failures):
         return ActionFailed("unreachable", f"{name} is out of reach of both arms")
-    side, first = failures[0]
+    first = failures[0][1]
     details = "; ".join(sorted({f"{s} arm: {e.message}" for s, e in failures}))
     return ActionFailed(first.code, f"cannot pick {name}: {details}")

@@ -53,7 +53,9 @@ def stack(ctx: ActionContext, side: str, held: PerceivedObject, t_hand_obj: Pose
     z = top + held.size[2] / 2 + ctx.params.motion.release_clearance
     yaw = base.yaw + orientation * math.pi / 2
     goal = Pose.from_xyz_rpy(base.position[0], base.position[1], z, 0, 0, yaw)
-    return _put(ctx, side, held, t_hand_obj, goal, f"onto {base.name}", ignore=(base.id,))
+    placed = _put(ctx, side, held, t_hand_obj, goal, f"onto {base.name}", ignore=(base.id,))
+    ctx.world.stack_on(held.id, base.id)
+    return placed
 
 
 def _put(ctx: ActionContext, side: str, held: PerceivedObject, t_hand_obj: Pose, object_goal: Pose,

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from sati.engine.arms import arms_for
-from sati.engine.context import ActionContext, top_down
+from sati.engine.context import ActionContext, end_state, top_down
 from sati.engine.errors import ActionFailed
 from sati.engine.footprint import half_extent_along
 from sati.engine.poses import Pose
@@ -47,7 +47,7 @@ def push(ctx: ActionContext, obj: PerceivedObject, x: float, y: float, yaw: floa
         (the arm used, the object where it is expected to be).
     """
     _check_target(ctx, obj, x, y)
-    u, distance = _direction(obj, x, y)
+    u, _ = _direction(obj, x, y)
     reach = half_extent_along(obj, u) + FINGER_HALF_THICKNESS
     m = ctx.params.motion
     table_z = ctx.world.table.height  # type: ignore[union-attr]
@@ -81,14 +81,14 @@ def use_as_tool(ctx: ActionContext, side: str, tool: PerceivedObject, t_hand_obj
     planning scene since the pick). Returns the target where it is expected to be.
     """
     _check_target(ctx, target, x, y)
-    u, distance = _direction(target, x, y)
+    u, _ = _direction(target, x, y)
     m = ctx.params.motion
     table_z = ctx.world.table.height  # type: ignore[union-attr]
     tool_half_width = min(tool.size[0], tool.size[1]) / 2
     reach = half_extent_along(target, u) + tool_half_width
     tool_yaw = math.atan2(u[1], u[0]) + math.pi / 2  # the tool's long (x) axis across the push
     tool_z = table_z + tool.size[2] / 2 + m.tool_clearance
-    start = np.array(target.position[:2]) - u * (reach + m.push_standoff)
+    start = np.array(target.position[:2]) - u * (reach + m.tool_standoff)
     end = np.array([x, y]) - u * reach + u * m.push_overshoot
     contact = Pose.from_xyz_rpy(start[0], start[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse()
     finish = Pose.from_xyz_rpy(end[0], end[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse()
@@ -100,22 +100,55 @@ def use_as_tool(ctx: ActionContext, side: str, tool: PerceivedObject, t_hand_obj
 
 def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, finish: Pose,
            u: np.ndarray, *, close_fingers: bool) -> None:
+    """Above the start, down, the push, back off, up, ready. The pusher (fingers or a held box) is
+    symmetric under a half turn about the vertical, so both hand orientations are planned
+    before anything moves, and the first whose whole straight-line part is feasible is used."""
     m = ctx.params.motion
     ctx.plan_phases(PHASES)
     ctx.begin("approach")
-    ctx.motion.sync_scene(ctx.world)
-    if close_fingers:
-        ctx.close_gripper(side)
-    ctx.move_to(side, contact.translated(dz=m.approach), what=f"above the push start behind {obj.name}", symmetric=False)
+    half_turn = Pose.from_xyz_rpy(0, 0, 0, 0, 0, math.pi)
+    failures: list[ActionFailed] = []
+    for c, f in ((contact, finish), (_turned(contact, half_turn), _turned(finish, half_turn))):
+        ctx.motion.sync_scene(ctx.world)
+        try:
+            approach = ctx.plan_to(side, c.translated(dz=m.approach), what=f"above the push start behind {obj.name}",
+                                   symmetric=False)
+        except ActionFailed as e:
+            failures.append(e)
+            continue
+        with ctx.motion.padding_of(CONTACT_PADDING):
+            ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))
+            feasible = ctx.line_is_free(side, end_state(ctx.joint_state(), approach), [c, f])
+        if not feasible:
+            failures.append(ActionFailed("blocked", f"the push of {obj.name} is blocked"))
+            continue
+        ctx.motion.sync_scene(ctx.world)
+        if close_fingers:
+            ctx.close_gripper(side)
+        ctx.execute(approach)
+        _push(ctx, side, obj, c, f, u)
+        return
+    raise failures[0] if len({e.code for e in failures}) == 1 else ActionFailed(
+        failures[-1].code, "; ".join(e.message for e in failures))
+
+
+def _turned(pose: Pose, half_turn: Pose) -> Pose:
+    """The hand pose turned by a half turn about the world vertical through its tool point."""
+    return Pose(pose.position, (half_turn * Pose((0, 0, 0), pose.orientation)).orientation)
+
+
+def _push(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, finish: Pose, u: np.ndarray) -> None:
+    m = ctx.params.motion
     with ctx.motion.padding_of(CONTACT_PADDING):  # the push runs a few millimetres above the table
         ctx.begin("descend")
-        ctx.move_line(side, [contact], what=f"down behind {obj.name}")
+        ctx.move_line(side, [contact], what=f"down behind {obj.name}", contact=True)
         ctx.begin("push")
         ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))  # contact with the pushed object is the point
         ctx.move_line(side, [finish], what=f"pushing {obj.name}", contact=True)
     ctx.begin("retreat")
     back = finish.translated(dx=-u[0] * m.push_standoff, dy=-u[1] * m.push_standoff)
-    ctx.move_line(side, [back, back.translated(dz=m.approach)], what="back from the push", collisions=False)
+    ctx.move_line(side, [back, back.translated(dz=m.approach)], what="back from the push", collisions=False,
+                  contact=True)
     ctx.begin("return")
     ctx.motion.sync_scene(ctx.world)
     ctx.go_ready(side)

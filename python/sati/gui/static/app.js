@@ -18,7 +18,7 @@ const app = {
   ws: null, clientId: null, control: false, holder: null,
   state: "unknown", held: null, tableZ: 0.75, sceneReady: false,
   mode: null,            // null | {kind:"choose", action} | {kind:"dialog", action, objectId}
-  menuFor: null, requestId: 0, pending: new Map(), preview: null, lastError: null,
+  menuFor: null, requestId: 0, pongs: new Map(), pending: new Map(), preview: null, lastError: null,
   stats: { transformTimes: [], clickAt: null, menuShownAt: null, menuPaintedAt: null,
            menuCheckedAt: null, confirmAt: null, motionAt: null, messages: 0, binary: 0 },
 };
@@ -101,7 +101,7 @@ const HANDLERS = {
   menu(m) { fillMenu(m); },
   feasibility(m) { showFeasibility(m); },
   preview(m) { playPreview(m); },
-  pong() {},
+  pong(m) { const r = app.pongs.get(m.t); if (r) { app.pongs.delete(m.t); r(performance.now() - m.t); } },
   event() {},
 };
 
@@ -150,7 +150,7 @@ function onViewClick(e) {
   }
   if (app.mode && app.mode.kind === "dialog") return;  // the dialog owns the view until closed
   if (!id) { closeMenu(); view.select(null); return; }
-  app.stats.clickAt = performance.now();
+  app.stats.clickAt = e.timeStamp;  // when the button went up (same clock as performance.now)
   view.select(id);
   openMenu(id, e.clientX, e.clientY);
 }
@@ -181,6 +181,7 @@ function openMenu(id, x, y) {
   menu.dataset.objectId = id;
   app.menuFor = id;
   app.stats.menuShownAt = performance.now();
+  app.stats.menuPaintedAt = app.stats.menuCheckedAt = null;
   requestAnimationFrame(() => { app.stats.menuPaintedAt = performance.now(); });
   request({ type: "menu", object_id: id });
 }
@@ -390,12 +391,19 @@ function playPreview(m) {
   app.preview = stopPreview(app.preview);
   if (!m.ok) { $("target-feasibility").textContent = `no plan: ${m.reason}`; $("target-feasibility").className = "bad"; return; }
   if (!m.frames.length) return;
-  const ghost = view.makeRobotGhost(m.links);
+  // only the links that move: a ghost of the whole robot would hide the real one
+  const last = m.frames[m.frames.length - 1];
+  const moving = m.links.map((_, k) => k).filter((k) => m.frames.some((f) => f[k].some((v, i) => Math.abs(v - last[k][i]) > 1e-4)));
+  const ghost = view.makeRobotGhost(moving.map((k) => m.links[k]));
   const started = performance.now();
   const state = { ghost, timer: null };
   const step = () => {
     const i = Math.floor((performance.now() - started) / 1000 / m.dt) % m.frames.length;
-    m.links.forEach((name, k) => ghost.links.get(name).matrix.fromArray(m.frames[i][k]));
+    for (const k of moving) {
+      const link = ghost.links.get(m.links[k]);
+      link.matrix.fromArray(m.frames[i][k]);
+      link.matrixWorldNeedsUpdate = true;
+    }
     view.viewer.set_dirty();
     state.timer = requestAnimationFrame(step);
   };
@@ -442,6 +450,7 @@ window.sati = {
   },
   stats: () => ({ ...app.stats, transformTimes: app.stats.transformTimes.slice() }),
   send: (msg) => send(msg),                 // raw access, for the validation tests
+  ping() { const t = performance.now(); return new Promise((resolve) => { app.pongs.set(t, resolve); send({ type: "ping", t }); }); },
   resetUi() { closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError(); view.select(null); },
   view, marker,
 };

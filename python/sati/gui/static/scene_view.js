@@ -24,7 +24,7 @@ export class SceneView {
     this.outline = null;
     this.raycaster = new THREE.Raycaster();
     this.robotLinks = new Map();    // link path -> THREE object (for the preview ghost)
-    this.setCamera([1.75, -1.05, 1.85], [0.5, 0.0, 0.8]);
+    this.setCamera([1.55, -0.95, 1.45], [0.55, 0.12, 0.82]);
     this.viewer.set_property(["Grid"], "visible", false);
     this.viewer.set_property(["Axes"], "visible", false);
     requestAnimationFrame(() => this.frame());
@@ -80,6 +80,7 @@ export class SceneView {
       this.outline = new THREE.LineSegments(geom, new THREE.LineBasicMaterial({ color: 0xf0a500 }));
       this.outline.matrixAutoUpdate = false;
       this.outline.matrix.copy(poseMatrix(o.position, o.orientation));
+      this.outline.matrixWorldNeedsUpdate = true;
       this.overlay.add(this.outline);
     }
     this.viewer.set_dirty();
@@ -92,7 +93,9 @@ export class SceneView {
   }
 
   ray(event) {
-    this.viewer.camera.updateMatrixWorld();
+    // Poses set since the last rendered frame are not in matrixWorld yet (rendering is slow
+    // in software WebGL): bring them up to date before casting.
+    this.viewer.scene.updateMatrixWorld();
     this.raycaster.setFromCamera(this.ndc(event), this.viewer.camera);
     return this.raycaster;
   }
@@ -123,7 +126,7 @@ export class SceneView {
 
   // Page (CSS pixel) position of a world point, {x, y, visible}.
   worldToScreen(p) {
-    this.viewer.camera.updateMatrixWorld();
+    this.viewer.scene.updateMatrixWorld();
     const v = new THREE.Vector3(p[0], p[1], p[2]).applyMatrix4(this.viewer.scene.matrixWorld).project(this.viewer.camera);
     const r = this.viewer.renderer.domElement.getBoundingClientRect();
     return { x: r.left + ((v.x + 1) / 2) * r.width, y: r.top + ((1 - v.y) / 2) * r.height, visible: v.z < 1 && Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 };

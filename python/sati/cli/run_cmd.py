@@ -1,0 +1,58 @@
+"""``sati run``: the core, the simulation and the browser GUI (http://127.0.0.1:7000 by default)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import sys
+import threading
+import webbrowser
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 7000
+#: Environment variable that fixes the access token (otherwise a fresh one per run).
+TOKEN_ENV = "SATI_GUI_TOKEN"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    run = subparsers.add_parser("run", help="start the simulation and the browser GUI")
+    run.add_argument("--host", default=DEFAULT_HOST,
+                     help=f"address to listen on (default {DEFAULT_HOST}); any other needs the printed token")
+    run.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT})")
+    run.add_argument("--scene", default="default", help="scene name or file (default: default)")
+    run.add_argument("--seed", type=int, default=0, help="seed of the object placement (default 0)")
+    run.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    run.add_argument("--core", default=None, metavar="ENDPOINT",
+                     help="a running sati-core (e.g. tcp://core:5757); default: start a private one")
+    run.add_argument("--fast", action="store_true", help="simulate as fast as possible, not in real time")
+    run.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from sati.engine import Session
+    from sati.gui import GuiParams, GuiServer
+    from sati.gui.session_bridge import BridgeParams
+
+    print(f"sati: starting the simulation ({args.scene}, seed {args.seed}) and the core…", flush=True)
+    session = Session(scene=args.scene, headless=True, seed=args.seed, realtime=not args.fast, core=args.core)
+    try:
+        params = GuiParams(host=args.host, port=args.port, token=os.environ.get(TOKEN_ENV) or None,
+                           bridge=BridgeParams(scene=args.scene))
+        server = GuiServer(session, params).start_in_thread()
+        try:
+            url = server.url
+            print(f"sati: the GUI is at {url}", flush=True)
+            if server.policy.token is not None and args.host in ("0.0.0.0", "::"):
+                print(f"sati: from another machine: {server.policy.url(socket.gethostname())}", flush=True)
+            if not args.no_browser:
+                webbrowser.open(url, new=2)
+            print("sati: press Ctrl-C to stop", flush=True)
+            threading.Event().wait()
+        finally:
+            server.shutdown()
+    except KeyboardInterrupt:
+        print("sati: stopping", file=sys.stderr)
+    finally:
+        session.close()
+    return 0

@@ -1,0 +1,216 @@
+"""The websocket's gatekeeping and robustness: Origin / Host / token checks, the handshake,
+malformed messages, and several viewers with one in control (two real Chromium tabs)."""
+
+from __future__ import annotations
+
+import json
+import socket
+from collections.abc import Iterator
+
+import pytest
+from websockets.exceptions import ConnectionClosed, InvalidStatus
+from websockets.sync.client import connect
+
+from gui.fake_session import FakeSession
+from gui.gui_support import (
+    click_object,
+    hello,
+    open_page,
+    origin_of,
+    screenshot,
+    wait_state,
+    ws_url,
+)
+from sati.gui import GuiParams, GuiServer
+
+TIMEOUT_S = 10.0
+
+#: Each of these must be ignored (logged), never crash or wedge the server.
+MALFORMED: list[str | bytes] = [
+    "not json", "", "[]", "42", "null", '"hello"', "{}", '{"type": 7}', '{"type": "no_such_type"}',
+    '{"type": "menu"}', '{"type": "menu", "object_id": 5}', '{"type": "menu", "object_id": ""}',
+    '{"type": "menu", "object_id": "obj-1", "extra": 1}',
+    '{"type": "action", "action": "pick", "args": {}}',
+    '{"type": "action", "action": "pick", "args": {"id": "obj-1", "evil": "rm -rf"}}',
+    '{"type": "action", "action": "fly", "args": {}}',
+    '{"type": "action", "action": "place", "args": {"x": NaN, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "place", "args": {"x": Infinity, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "place", "args": {"x": 1e400, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "place", "args": {"x": true, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "stack", "args": {"on_id": "obj-2", "orientation": 2}}',
+    '{"type": "action", "action": "place", "args": [1, 2, 3]}',
+    '{"type": "feasibility", "action": "push", "args": {"id": "obj-1", "x": "0.5", "y": 0, "yaw": 0}}',
+    '{"type": "hello", "protocol": 1}',
+    "[" * 100_000,
+    '{"type": "menu", "object_id": "' + "x" * 5000 + '"}',
+    b"\x00\x01binary",
+    "\ud800".encode("utf-8", "surrogatepass").decode("utf-8", "replace"),
+]
+
+
+@pytest.fixture(scope="module")
+def fake() -> FakeSession:
+    return FakeSession(motion_s=3.0)
+
+
+@pytest.fixture(scope="module")
+def server(fake: FakeSession) -> Iterator[GuiServer]:
+    dut = GuiServer(fake, GuiParams(port=0)).start_in_thread()
+    yield dut
+    dut.shutdown()
+
+
+@pytest.fixture(scope="module")
+def token_server(fake: FakeSession) -> Iterator[GuiServer]:
+    """Loopback, but with a token, as a non-loopback bind would have."""
+    dut = GuiServer(fake, GuiParams(port=0, token="s3cret-token")).start_in_thread()
+    yield dut
+    dut.shutdown()
+
+
+def _open(url: str, origin: str | None):
+    return connect(ws_url(url), origin=origin, open_timeout=TIMEOUT_S, close_timeout=2)
+
+
+def _greeting(ws) -> dict:
+    ws.send(hello())
+    while True:
+        raw = ws.recv(timeout=TIMEOUT_S)
+        if isinstance(raw, str):
+            msg = json.loads(raw)
+            if msg["type"] == "welcome":
+                return msg
+
+
+def _drain_until(ws, kind: str) -> dict:
+    while True:
+        raw = ws.recv(timeout=TIMEOUT_S)
+        if isinstance(raw, str) and json.loads(raw)["type"] == kind:
+            return json.loads(raw)
+
+
+def test_same_origin_is_accepted_and_greeted(server: GuiServer) -> None:
+    with _open(server.url, origin_of(server.url)) as ws:
+        welcome = _greeting(ws)
+        assert welcome["protocol"] == 1 and welcome["state"] == "ready"
+        assert {o["id"] for o in welcome["objects"]} >= {"obj-1", "obj-2"}
+        _drain_until(ws, "scene_ready")
+
+
+@pytest.mark.parametrize("origin", [None, "http://evil.example", "null", "http://127.0.0.1:1"])
+def test_foreign_or_missing_origin_is_refused(server: GuiServer, origin: str | None) -> None:
+    with pytest.raises(InvalidStatus) as e, _open(server.url, origin):
+        pass
+    assert e.value.response.status_code == 403
+
+
+def _raw_handshake(port: int, headers: list[str]) -> str:
+    """Sends a websocket upgrade request by hand; returns the status line."""
+    with socket.create_connection(("127.0.0.1", port), timeout=TIMEOUT_S) as sock:
+        lines = ["GET /ws HTTP/1.1", "Upgrade: websocket", "Connection: Upgrade",
+                 "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==", "Sec-WebSocket-Version: 13", *headers]
+        sock.sendall(("\r\n".join(lines) + "\r\n\r\n").encode())
+        return sock.recv(4096).decode("latin-1").splitlines()[0]
+
+
+def test_foreign_or_repeated_host_header_is_refused(server: GuiServer) -> None:
+    """A page on another name that resolves here (DNS rebinding) must not get in."""
+    port = server.policy.port
+    ok = [f"Host: 127.0.0.1:{port}", f"Origin: http://127.0.0.1:{port}"]
+    assert " 101 " in _raw_handshake(port, ok)
+    rebound = ["Host: rebound.example:7000", "Origin: http://rebound.example:7000"]
+    assert " 403 " in _raw_handshake(port, rebound)
+    assert " 403 " in _raw_handshake(port, [*ok, "Host: rebound.example:7000"])
+    assert " 403 " in _raw_handshake(port, [*ok, "Origin: http://evil.example"])
+
+
+def test_token_is_required_when_set(token_server: GuiServer) -> None:
+    assert token_server.url.endswith("?token=s3cret-token")
+    bare = token_server.url.split("?")[0]
+    for url in (bare, bare + "?token=wrong"):
+        with pytest.raises(InvalidStatus) as e, _open(url, origin_of(bare)):
+            pass
+        assert e.value.response.status_code == 403
+    with _open(token_server.url, origin_of(bare)) as ws:
+        assert _greeting(ws)["type"] == "welcome"
+
+
+def test_wrong_protocol_version_is_refused_with_a_reason(server: GuiServer) -> None:
+    with _open(server.url, origin_of(server.url)) as ws:
+        ws.send(json.dumps({"type": "hello", "protocol": 99}))
+        msg = json.loads(ws.recv(timeout=TIMEOUT_S))
+        assert msg["type"] == "refused" and "protocol 1" in msg["reason"]
+        with pytest.raises(ConnectionClosed):
+            ws.recv(timeout=TIMEOUT_S)
+
+
+def test_malformed_messages_are_ignored_and_the_server_still_serves(server: GuiServer, fake: FakeSession) -> None:
+    warnings_before = server.warnings
+    with _open(server.url, origin_of(server.url)) as ws:
+        _greeting(ws)
+        _drain_until(ws, "scene_ready")
+        for raw in MALFORMED:
+            try:
+                ws.send(raw)
+            except ConnectionClosed:
+                break  # an oversized frame closes this socket (1009); the server goes on
+        # a connection that sent only bad messages (but no oversize frame) still answers
+    with _open(server.url, origin_of(server.url)) as ws:
+        _greeting(ws)
+        for raw in [m for m in MALFORMED if not (isinstance(m, str) and len(m) > 4000)]:
+            ws.send(raw)
+        ws.send(json.dumps({"type": "ping", "t": 1.5}))
+        assert _drain_until(ws, "pong")["t"] == 1.5
+        ws.send(json.dumps({"type": "menu", "object_id": "obj-1", "request_id": 3}))
+        menu = _drain_until(ws, "menu")
+        assert menu["request_id"] == 3 and [i["action"] for i in menu["items"]] == ["pick", "push"]
+    assert server.warnings - warnings_before >= len(MALFORMED) - 3
+    assert fake.calls == []  # none of them reached the engine
+
+
+def test_no_hello_means_no_scene(server: GuiServer) -> None:
+    with _open(server.url, origin_of(server.url)) as ws:
+        ws.send(json.dumps({"type": "perceive"}))
+        with pytest.raises((ConnectionClosed, TimeoutError)):
+            while True:  # nothing but the close arrives
+                raw = ws.recv(timeout=TIMEOUT_S)
+                assert not isinstance(raw, bytes), "scene data sent before the hello"
+
+
+@pytest.mark.browser
+def test_two_tabs_one_in_control(browser, server: GuiServer, fake: FakeSession) -> None:
+    first = open_page(browser, server.url)
+    second = open_page(browser, server.url)
+    try:
+        first.wait_for_selector("[data-testid=control-badge][data-control=yes]")
+        second.wait_for_selector("[data-testid=control-badge][data-control=no]")
+        assert second.get_by_test_id("take-control").is_visible()
+        # the watcher sees the menu, greyed out
+        click_object(second, "obj-1")
+        second.get_by_test_id("action-menu").wait_for(state="visible")
+        assert "disabled" in (second.get_by_test_id("menu-pick").get_attribute("class") or "")
+        second.keyboard.press("Escape")
+        # a watcher's action is refused by the server even if the page is bypassed
+        second.evaluate("window.sati.send({type: 'action', action: 'pick', args: {id: 'obj-1'}})")
+        second.get_by_test_id("error-window").wait_for(state="visible")
+        assert "control" in second.get_by_test_id("error-message").inner_text()
+        second.get_by_test_id("error-close").click()
+        assert fake.calls == []
+        # take control, act, and the other tab sees it all
+        second.get_by_test_id("take-control").click()
+        second.wait_for_selector("[data-testid=control-badge][data-control=yes]")
+        first.wait_for_selector("[data-testid=control-badge][data-control=no]")
+        click_object(second, "obj-1")
+        second.get_by_test_id("menu-pick").click()
+        wait_state(first, "executing")
+        screenshot(first, "07-watcher-sees-execution")
+        wait_state(first, "tooled", timeout_ms=30_000)
+        assert first.get_by_test_id("held-badge").inner_text() == "holding red box"
+        first.wait_for_function("() => !window.sati.objects().some((o) => o.id === 'obj-1')")
+        assert first.get_by_test_id("subaction-popup").is_hidden()  # only the operator gets it
+        second.get_by_test_id("subaction-popup").wait_for(state="visible")
+        assert first.errors == [] and second.errors == []
+    finally:
+        first.context.close()
+        second.context.close()
+        fake.reset_scene()
