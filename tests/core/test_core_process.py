@@ -190,3 +190,24 @@ def test_interrupted_parent_leaves_no_core(tmp_path) -> None:
         if parent.poll() is None:
             parent.kill()
             parent.wait()
+
+
+def test_log_levels_control_what_the_core_writes_to_stderr(core: CoreProcess, tmp_path) -> None:  # noqa: ANN001
+    bad = subprocess.run([str(core.binary), "--log-level", "loud"], capture_output=True, text=True, timeout=10,
+                         check=False)
+    assert bad.returncode == 2
+    assert "unknown log level 'loud'" in bad.stderr
+    endpoint = f"ipc://{tmp_path}/debug.sock"
+    process = subprocess.Popen([str(core.binary), "--endpoint", endpoint, "--log-level", "debug"],
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        with Core.connect(endpoint, connect_timeout=10.0) as client:
+            client.ping()
+            client.shutdown()
+        _, stderr = process.communicate(timeout=10)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert "sati-core DEBUG op ping" in stderr
+    assert "sati-core INFO serving protocol 1 on " + endpoint in stderr

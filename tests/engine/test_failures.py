@@ -97,3 +97,20 @@ def test_actions_invalid_in_the_state_are_refused_with_a_reason(ready: Session) 
     result = ready.pick("obj-999")
     assert not result.ok and result.error.code == "not_found"
     assert ready.state == State.READY
+
+
+def test_an_object_beyond_both_arms_is_refused_with_the_reason() -> None:
+    with Session(scene="far_reach", seed=0) as s:
+        far = perceived(s, "far_box")
+        near = perceived(s, "near_box")
+        ok, reason = s.feasibility("pick", id=far.id)
+        assert not ok
+        assert reason == f"{far.name} is out of reach of both arms"
+        assert s.feasibility("pick", id=near.id) == (True, "left arm")
+        joints = s.joint_state()
+        result = s.pick(far.id)
+        assert not result.ok and result.error.code == "unreachable"
+        assert result.error.message == f"{far.name} is out of reach of both arms"
+        assert s.state == State.READY
+        assert max(abs(joints[k] - v) for k, v in s.joint_state().items() if "finger" not in k) < 0.02
+        assert math.dist(true_xy_yaw(s, "far_box")[:2], (1.12, -0.05)) < 0.005

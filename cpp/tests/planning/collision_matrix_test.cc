@@ -22,10 +22,12 @@ TEST(CollisionMatrixTest, DisablesAdjacentNeverAndKeepsArmsAgainstEachOther) {
   EXPECT_TRUE(disabled("left_panda_link1", "left_panda_link2"));
   EXPECT_TRUE(disabled("left_panda_link7", "left_panda_hand"));  // through geometry-less link8
   EXPECT_TRUE(disabled("left_panda_link0", "base_link"));
-  // link0 and link1 of one arm never reach link 6 of the same arm? They can: the wrist folds
-  // back. The two hands, however, can meet in the middle: that pair must stay checked.
+  // The two hands can meet in the middle: that pair must stay checked.
   EXPECT_FALSE(disabled("left_panda_hand", "right_panda_hand"));
   EXPECT_FALSE(disabled("left_panda_link7", "base_link"));
+  // Rare in random samples, but the hands meet over the table: MoveIt would disable these.
+  EXPECT_FALSE(disabled("left_panda_link7", "right_panda_leftfinger"));
+  EXPECT_FALSE(disabled("left_panda_leftfinger", "right_panda_rightfinger"));
   EXPECT_GT(dut.Count("Never"), 0);
   EXPECT_GT(dut.Count("Adjacent"), 0);
 }

@@ -212,15 +212,20 @@ def feasibility(session: Session, action: str, args: dict[str, Any]) -> tuple[bo
         if action == "pick":
             obj = _object(session, args.get("id"))
             pick_action.check_graspable(obj, ctx)
-            goal = pick_action.grasp_pose(obj, ctx).translated(dz=ctx.params.motion.approach)
-            session.motion.sync_scene(session.world)
+            grasp = pick_action.grasp_pose(obj, ctx)
+            above = grasp.translated(dz=ctx.params.motion.approach)
             reasons = []
             for side in arms_for(obj.position[1]):
                 try:
-                    session.motion.ik(side, goal, session.sim.joint_state())
+                    session.motion.sync_scene(session.world)
+                    seed = session.motion.ik(side, above, session.sim.joint_state())
+                    session.motion.sync_scene(session.world, ignore=(obj.id,))
+                    session.motion.ik(side, grasp, {**session.sim.joint_state(), **seed})
                     return True, f"{side} arm"
                 except PlanningFailed as e:
                     reasons.append(e.code)
+                finally:
+                    session.motion.sync_scene(session.world)
             if all(r == "unreachable" for r in reasons):
                 return False, f"{obj.name} is out of reach of both arms"
             return False, f"no collision-free grasp of {obj.name} ({', '.join(reasons)})"

@@ -287,8 +287,8 @@ class Session:
     def _refusal(self, action: str) -> ActionError | None:
         if self._closed:
             return ActionError("closed", "the session is closed")
-        if self._state == State.EXECUTING:
-            return ActionError("busy", f"{self._current_action} is still running; stop it or wait")
+        if self._state == State.EXECUTING or (self._current is not None and not self._current.done()):
+            return ActionError("busy", f"{self._current_action or 'an action'} is still running; stop it or wait")
         if action != "undo" and action not in ACTIONS_BY_STATE[self._state]:
             allowed = ", ".join(ACTIONS_BY_STATE[self._state])
             return ActionError("invalid_state", f"cannot {action.replace('_', ' ')} while {self._state.value}; "
@@ -425,9 +425,16 @@ class Session:
     # -- feasibility and preview ---------------------------------------------------------------
 
     def feasibility(self, action: str, **args: Any) -> tuple[bool, str]:
-        """Whether an action can be done now, and why not. Plans without moving the robot."""
-        return dispatch.feasibility(self, action, args)
+        """Whether an action can be done now, and why not. Plans without moving the robot.
+        Holds the session lock, so no action starts while the planning scene is borrowed."""
+        with self._lock:
+            return dispatch.feasibility(self, action, args)
 
     def preview(self, action: str, **args: Any) -> list[Any]:
-        """The first planned motion of an action (for the GUI's ghost arm), without executing it."""
-        return dispatch.preview(self, action, args)
+        """The first planned motion of an action (for the GUI's ghost arm), without executing it.
+
+        Raises:
+            ActionFailed: the action is not feasible now (the message says why).
+        """
+        with self._lock:
+            return dispatch.preview(self, action, args)
