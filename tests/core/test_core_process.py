@@ -192,7 +192,7 @@ def test_interrupted_parent_leaves_no_core(tmp_path) -> None:
             parent.wait()
 
 
-def test_log_levels_control_what_the_core_writes_to_stderr(core: CoreProcess, tmp_path) -> None:  # noqa: ANN001
+def test_log_levels_control_what_the_core_writes_to_stderr(core: CoreProcess, tmp_path) -> None:
     bad = subprocess.run([str(core.binary), "--log-level", "loud"], capture_output=True, text=True, timeout=10,
                          check=False)
     assert bad.returncode == 2

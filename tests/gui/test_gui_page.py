@@ -184,7 +184,7 @@ def test_preview_ghost_plays_and_stop_interrupts(page, fake: FakeSession) -> Non
     page.get_by_test_id("toggle-preview").uncheck()
 
 
-def test_stack_offers_two_orientation_ghosts(page, fake: FakeSession) -> None:  # noqa: ANN001
+def test_stack_offers_two_orientation_ghosts(page, fake: FakeSession) -> None:
     click_object(page, "obj-1")
     page.get_by_test_id("menu-pick").click()
     page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=30_000)
@@ -202,7 +202,7 @@ def test_stack_offers_two_orientation_ghosts(page, fake: FakeSession) -> None:  
     assert stacked.position[2] > 0.79  # on top of the blue box
 
 
-def test_use_as_tool_targets_the_other_object(page, fake: FakeSession) -> None:  # noqa: ANN001
+def test_use_as_tool_targets_the_other_object(page, fake: FakeSession) -> None:
     click_object(page, "obj-4")
     page.get_by_test_id("menu-pick").click()
     page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=30_000)
@@ -218,7 +218,7 @@ def test_use_as_tool_targets_the_other_object(page, fake: FakeSession) -> None: 
     assert abs(args["x"] - 0.55) < 0.01 and abs(args["y"] + 0.10) < 0.01
 
 
-def test_undo_mid_action_from_the_toolbar(page, fake: FakeSession) -> None:  # noqa: ANN001
+def test_undo_mid_action_from_the_toolbar(page, fake: FakeSession) -> None:
     fake.motion_s = 20.0
     click_object(page, "obj-1")
     page.get_by_test_id("menu-pick").click()

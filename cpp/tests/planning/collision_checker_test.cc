@@ -110,7 +110,7 @@ TEST(CollisionCheckerTest, SelfCollisionOfFoldedArm) {
 }
 
 TEST(CollisionCheckerTest, ConvexAndMeshAgreeOnRandomStates) {
-  auto mesh = testing::MakeRobot("panda", CollisionShape::kMesh);
+  auto mesh = testing::MakeRobot("panda", CollisionShape::kMesh, 500);
   auto& convex = Panda();
   Scene scene;
   scene.Upsert(Box("table", {0.5, 0, 0.2}, {0.6, 1.0, 0.05}));

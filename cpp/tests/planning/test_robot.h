@@ -14,14 +14,14 @@ inline std::string RobotPath(const std::string& file) {
   return std::string(SATI_SOURCE_DIR) + "/python/sati/robots/" + file;
 }
 
-/* A robot with its checker and a sampled collision matrix (not cached, 2000 samples). */
+/* A robot with its checker and a sampled collision matrix (cached beside the URDF like load_robot). */
 struct TestRobot {
   std::shared_ptr<const RobotModel> model;
   std::unique_ptr<CollisionChecker> checker;
 };
 
-inline TestRobot MakeRobot(const std::string& name,
-                           CollisionShape shape = CollisionShape::kConvex) {
+inline TestRobot MakeRobot(const std::string& name, CollisionShape shape = CollisionShape::kConvex,
+                           int samples = 10000) {
   TestRobot r;
   r.model = std::make_shared<RobotModel>(
       RobotModel::Load(RobotPath(name + ".urdf"), RobotPath(name + ".srdf")));
@@ -29,8 +29,8 @@ inline TestRobot MakeRobot(const std::string& name,
   cp.shape = shape;
   r.checker = std::make_unique<CollisionChecker>(r.model, cp);
   CollisionMatrixParams mp;
-  mp.samples = 2000;
-  mp.use_cache = false;
+  mp.samples = samples;  // load_robot uses 10000 (about 1 s for the dual-arm robot)
+  mp.use_cache = true;  // the same cache file as load_robot: computed once, then read
   r.checker->SetAllowedCollisions(
       ComputeCollisionMatrix(*r.model, *r.checker, RobotPath(name + ".srdf"), cp, mp).allowed);
   return r;

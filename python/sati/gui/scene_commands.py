@@ -104,7 +104,7 @@ def robot_transforms(model: UrdfModel, positions: dict[str, float]) -> tuple[lis
     """Paths and column-major 4x4 matrices (meshcat's set_transform layout) of every link."""
     poses = model.forward_kinematics(positions)
     links = [link for link in model.links if model.visuals[link]]
-    return [f"{ROBOT}/{link}" for link in links], [_column_major(poses[link]) for link in links]
+    return [f"{ROBOT}/{link}" for link in links], [column_major(poses[link]) for link in links]
 
 
 def table_object(center_xy: Sequence[float], size_xy: Sequence[float], top_z: float,
@@ -221,5 +221,6 @@ def _scale(v: Visual) -> np.ndarray:
     return m
 
 
-def _column_major(m: np.ndarray) -> list[float]:
+def column_major(m: np.ndarray) -> list[float]:
+    """A 4x4 pose as meshcat's set_transform wants it (column-major, 16 floats)."""
     return [round(float(x), 6) for x in m.T.flatten()]

@@ -76,6 +76,8 @@ class _Client:
         """Queues a message; False when the browser is hopelessly behind."""
         if isinstance(message, dict):
             message = json.dumps(message, separators=(",", ":"), allow_nan=False)
+        if droppable and self.queue.qsize() >= self.queue.maxsize // 2:
+            return True  # superseded by the next one; keep room for what must arrive
         try:
             self.queue.put_nowait(message)
             return True

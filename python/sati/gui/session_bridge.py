@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import collections
 import logging
+import math
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -25,6 +26,11 @@ from sati.gui.snapshot import object_dict, to_plain
 from sati.gui.urdf_model import UrdfModel
 
 log = logging.getLogger("sati.gui")
+
+#: Where the held object's box is drawn (under the boxes, so the boxes toggle hides it too).
+HELD_PATH = f"{sc.OBJECTS}/__held__"
+#: Tool frames of the hands (the point between the fingertips), for finding the held body.
+HAND_FRAMES = ("left_hand", "right_hand")
 
 #: Menu items per state, and the feasibility question for each (None: always offered).
 #: The question's arguments are built from the clicked object's id.
@@ -52,6 +58,7 @@ class BridgeParams:
 
     Attributes:
         joint_rate_hz: how often joint states are read and, when they changed, sent (Hz).
+        progress_period_s: progress events are forwarded at most this often (s).
         preview_fps: frames per second of the plan-preview ghost animation.
         preview_max_frames: a preview longer than this is sampled more coarsely.
         action_timeout_s: how long to wait for one action's result before reporting it lost.
@@ -61,6 +68,7 @@ class BridgeParams:
     """
 
     joint_rate_hz: float = 30.0
+    progress_period_s: float = 0.1
     preview_fps: float = 25.0
     preview_max_frames: int = 200
     action_timeout_s: float = 600.0
@@ -92,6 +100,9 @@ class SessionBridge:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._unsubscribe: Callable[[], None] | None = None
         self._tasks: list[asyncio.Task] = []
+        self._last_progress = 0.0
+        self._held_body: str | None = None
+        self._held_frames: list[bytes] = []
 
     # ----------------------------------------------------------------- life cycle
     async def start(self) -> None:
@@ -126,7 +137,8 @@ class SessionBridge:
 
     def scene_frames(self) -> list[bytes]:
         """Every meshcat command (encoded) that draws the current scene from nothing."""
-        return self._robot_frames + self._static_frames + self._cloud_frames + self._object_frames
+        return (self._robot_frames + self._static_frames + self._cloud_frames + self._object_frames
+                + self._held_frames)
 
     def transforms_message(self) -> dict | None:
         """The latest joint transforms message, or None before the first."""
@@ -250,13 +262,19 @@ class SessionBridge:
         elif kind == "state":
             self.hub.broadcast({"type": "state", "state": data.get("state"),
                                 "previous": data.get("previous"), "held": self._held()})
+            self._track_held()
         elif kind == "log":
             self.add_log(data.get("level", "info"), data.get("message", ""), event.time)
         elif kind == "error":
             self.hub.broadcast({"type": "error", "time": event.time, **data})
             self.add_log("error", data.get("message", ""), event.time)
-        elif kind in ("progress", "action_started", "action_finished"):
-            self.hub.broadcast({"type": kind, "time": event.time, **data}, droppable=kind == "progress")
+        elif kind == "progress":
+            now = time.monotonic()
+            if now - self._last_progress >= self.params.progress_period_s or data.get("fraction", 0) >= 1:
+                self._last_progress = now
+                self.hub.broadcast({"type": kind, "time": event.time, **data}, droppable=True)
+        elif kind in ("action_started", "action_finished"):
+            self.hub.broadcast({"type": kind, "time": event.time, **data})
         else:
             self.hub.broadcast({"type": "event", "kind": kind, "data": data, "time": event.time})
 
@@ -314,12 +332,53 @@ class SessionBridge:
                 if _changed(joints, self._last_joints) or self._transforms is None:
                     self._last_joints = dict(joints)
                     paths, matrices = sc.robot_transforms(self.model, joints)
+                    held = self._held_matrix()
+                    if held is not None:
+                        paths, matrices = [*paths, HELD_PATH], [*matrices, held]
                     self._transforms = {"type": "transforms", "paths": paths, "matrices": matrices,
                                         "time": time.time()}
                     self.hub.broadcast(self._transforms, droppable=True)
             except Exception:
                 log.exception("reading joint states failed")
             await asyncio.sleep(max(0.0, period - (time.perf_counter() - started)))
+
+    def _track_held(self) -> None:
+        """Draws the held object's box where the simulation has it (renderer-only truth).
+
+        Perception does not see an object in the hand, so the box follows the simulated body
+        nearest to a hand's tool frame; it goes when the hand is empty.
+        """
+        held, sim = self.session.held, getattr(self.session, "sim", None)
+        if held is None or sim is None or not hasattr(sim, "object_pose"):
+            if self._held_body is not None:
+                self._held_body = None
+                self._held_frames = []
+                self.hub.broadcast(sc.encode(sc.delete(HELD_PATH)))
+            return
+        if self._held_body is not None:
+            return
+        try:
+            poses = self.model.forward_kinematics(self.session.joint_state())
+            hands = [poses[t][:3, 3] for t in HAND_FRAMES if t in poses]
+            self._held_body = min(sim.object_names(), key=lambda n: min(
+                math.dist(sim.object_pose(n)[0], h) for h in hands))
+        except Exception:  # noqa: BLE001 - no ground truth: the held box is not drawn
+            return
+        view = _ObjectView("held", held.position, held.orientation, held.size, held.color)
+        cmd = sc.object_commands(view, self.params.style)[0]
+        cmd["path"] = HELD_PATH
+        self._held_frames = [sc.encode(cmd)]
+        self.hub.broadcast(self._held_frames[0])
+        self._last_joints = {}  # send the transforms (with the held box) at the next tick
+
+    def _held_matrix(self) -> list[float] | None:
+        if self._held_body is None:
+            return None
+        try:
+            position, orientation = self.session.sim.object_pose(self._held_body)
+        except Exception:  # noqa: BLE001
+            return None
+        return sc.column_major(sc.pose_matrix(position, orientation))
 
     def _table_commands(self) -> list[dict]:
         top = self._table_top()

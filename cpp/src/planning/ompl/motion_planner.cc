@@ -54,7 +54,12 @@ struct MotionPlanner::Impl {
 
   GroupContext& Context(const Group& group, const PlannerParams& params);
   Status CollectGoals(const PlanRequest& req, const PlannerParams& params, Clock::time_point t0,
-                      std::vector<Eigen::VectorXd>& goals);
+                      int first_round, std::vector<Eigen::VectorXd>& goals);
+  Status CheckJointGoal(const Eigen::VectorXd& start_full, const Group& group,
+                        const Eigen::VectorXd& goal, std::vector<Eigen::VectorXd>& goals);
+  bool TryDirect(const Eigen::VectorXd& start_full, const Group& group, std::size_t first,
+                 std::vector<Eigen::VectorXd>& goals, double resolution,
+                 std::vector<Eigen::VectorXd>& path);
   Status Search(GroupContext& ctx, const Eigen::VectorXd& start,
                 const std::vector<Eigen::VectorXd>& goals, const PlannerParams& params,
                 double time_left, std::vector<Eigen::VectorXd>& path);
@@ -108,7 +113,7 @@ GroupContext& MotionPlanner::Impl::Context(const Group& group, const PlannerPara
 }
 
 Status MotionPlanner::Impl::CollectGoals(const PlanRequest& req, const PlannerParams& params,
-                                         Clock::time_point t0,
+                                         Clock::time_point t0, int first_round,
                                          std::vector<Eigen::VectorXd>& goals) {
   const Group& group = *req.group;
   const PoseGoal& goal = *req.pose_goal;
@@ -116,12 +121,14 @@ Status MotionPlanner::Impl::CollectGoals(const PlanRequest& req, const PlannerPa
   const double budget = params.timeout * params.ik_time_fraction;
   Status last = {StatusCode::kUnreachable, "no IK solution"};
   IkParams ik_params = params.ik;
-  for (int round = 0; round < params.goal_candidates; ++round) {
+  for (int round = first_round; round < params.goal_candidates; ++round) {
     for (double yaw : yaws) {
       if (static_cast<int>(goals.size()) >= params.goal_candidates) return Status::Ok();
       const double left = budget - Since(t0);
       if (left <= 0 && !goals.empty()) return Status::Ok();
-      ik_params.timeout = std::max(1e-3, std::min(params.ik.timeout, left));
+      // The first candidate may take the whole IK time limit; further ones are a bonus.
+      const double limit = goals.empty() ? params.ik.timeout : params.extra_candidate_timeout;
+      ik_params.timeout = std::max(1e-3, std::min(limit, left));
       ik_params.random_start = round > 0;
       const Eigen::Isometry3d target = goal.pose * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
       IkResult r = ik->Solve(req.start, group, goal.link, target, ik_params, checker);
@@ -182,6 +189,38 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   return Status::Ok();
 }
 
+Status MotionPlanner::Impl::CheckJointGoal(const Eigen::VectorXd& start_full, const Group& group,
+                                           const Eigen::VectorXd& goal,
+                                           std::vector<Eigen::VectorXd>& goals) {
+  if (goal.size() != static_cast<int>(group.variables.size()) ||
+      !model->WithinLimits(WithGroup(start_full, group, goal), 1e-6)) {
+    return {StatusCode::kInvalidArgument,
+            "the joint goal has the wrong size or is outside the joint limits"};
+  }
+  const Eigen::VectorXd goal_full = WithGroup(start_full, group, goal);
+  if (checker->InCollision(goal_full, &group)) {
+    return {StatusCode::kGoalInCollision,
+            "the goal state is in collision: " + DescribePairs(checker->CollidingPairs(goal_full))};
+  }
+  goals.push_back(goal);
+  return Status::Ok();
+}
+
+bool MotionPlanner::Impl::TryDirect(const Eigen::VectorXd& start_full, const Group& group,
+                                    std::size_t first, std::vector<Eigen::VectorXd>& goals,
+                                    double resolution, std::vector<Eigen::VectorXd>& path) {
+  const Eigen::VectorXd start = GroupValues(start_full, group);
+  std::sort(goals.begin() + first, goals.end(),
+            [&](const auto& a, const auto& b) { return (a - start).norm() < (b - start).norm(); });
+  for (std::size_t k = first; k < goals.size(); ++k) {
+    if (!MotionInCollision(*checker, group, start_full, start, goals[k], resolution)) {
+      path = {start, goals[k]};
+      return true;
+    }
+  }
+  return false;
+}
+
 PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& params) {
   const auto t0 = Clock::now();
   PlanResult result;
@@ -203,50 +242,36 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
                     DescribePairs(impl_->checker->CollidingPairs(start_full)));
   }
   std::vector<Eigen::VectorXd> goals;
-  if (req.joint_goal) {
-    const Eigen::VectorXd& g = *req.joint_goal;
-    if (g.size() != static_cast<int>(group.variables.size()) ||
-        !model.WithinLimits(WithGroup(start_full, group, g), 1e-6)) {
-      return fail(StatusCode::kInvalidArgument,
-                  "the joint goal has the wrong size or is outside the joint limits");
-    }
-    const Eigen::VectorXd goal_full = WithGroup(start_full, group, g);
-    if (impl_->checker->InCollision(goal_full, &group)) {
-      return fail(StatusCode::kGoalInCollision,
-                  "the goal state is in collision: " +
-                      DescribePairs(impl_->checker->CollidingPairs(goal_full)));
-    }
-    goals.push_back(g);
-  } else if (req.pose_goal) {
-    PlanRequest clamped = req;
-    clamped.start = start_full;
-    const Status s = impl_->CollectGoals(clamped, params, t0, goals);
-    if (!s.ok()) return fail(s.code, s.message);
-  } else {
-    return fail(StatusCode::kInvalidArgument, "the request has neither a joint nor a pose goal");
-  }
-  result.goal_candidates = static_cast<int>(goals.size());
+  PlanRequest clamped = req;
+  clamped.start = start_full;
+  // With try_direct, a pose goal first gets one IK solution: if the straight motion to it is
+  // free (the common tabletop case) the other candidates are never computed.
+  PlannerParams first = params;
+  if (params.try_direct) first.goal_candidates = 1;
+  const Status s = req.joint_goal ? impl_->CheckJointGoal(start_full, group, *req.joint_goal, goals)
+                   : req.pose_goal ? impl_->CollectGoals(clamped, first, t0, 0, goals)
+                                   : Status{StatusCode::kInvalidArgument,
+                                            "the request has neither a joint nor a pose goal"};
+  if (!s.ok()) return fail(s.code, s.message);
   const Eigen::VectorXd start = GroupValues(start_full, group);
-  std::sort(goals.begin(), goals.end(),
-            [&](const auto& a, const auto& b) { return (a - start).norm() < (b - start).norm(); });
   std::vector<Eigen::VectorXd> path;
   if (params.try_direct) {
-    for (const auto& g : goals) {
-      if (!MotionInCollision(*impl_->checker, group, start_full, start, g,
-                             params.motion_resolution)) {
-        path = {start, g};
-        result.method = "direct";
-        break;
-      }
+    impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, path);
+    const std::size_t tried = goals.size();
+    if (path.empty() && req.pose_goal && params.goal_candidates > 1) {
+      impl_->CollectGoals(clamped, params, t0, 1, goals);  // at least one goal exists already
+      impl_->TryDirect(start_full, group, tried, goals, params.motion_resolution, path);
     }
+    if (!path.empty()) result.method = "direct";
   }
+  result.goal_candidates = static_cast<int>(goals.size());
   if (path.empty()) {
     GroupContext& ctx = impl_->Context(group, params);
     ctx.base = start_full;
     const double left = params.timeout - Since(t0);
     if (left <= 0) return fail(StatusCode::kTimeout, "no time left after collecting IK goals");
-    const Status s = impl_->Search(ctx, start, goals, params, left, path);
-    if (!s.ok()) return fail(s.code, s.message);
+    const Status searched = impl_->Search(ctx, start, goals, params, left, path);
+    if (!searched.ok()) return fail(searched.code, searched.message);
     result.method = "rrtconnect";
   }
   result.path = path;

@@ -5,6 +5,7 @@ import { TargetMarker } from "./target_marker.js";
 import * as P from "./panels.js";
 
 const PROTOCOL = 1;
+const RECONNECT_MS = 2000;       // after a lost connection, try again this often
 const CLICK_SLOP_PX = 5;          // a press that moves further is a camera drag, not a click
 const $ = (id) => document.getElementById(id);
 const ACTIONS_BY_STATE = {
@@ -40,8 +41,13 @@ function connect() {
     if (fn) fn(msg); else console.warn("unknown message", msg.type);
   };
   ws.onclose = (ev) => {
-    $("scene-status").textContent = `disconnected (${ev.code} ${ev.reason || ""})`;
     document.body.dataset.connected = "no";
+    if (ev.code === 4001 || ev.code === 1008) {  // refused for good (protocol mismatch, policy)
+      $("scene-status").textContent = `disconnected: ${ev.reason || ev.code}`;
+      return;
+    }
+    $("scene-status").textContent = `disconnected (${ev.code}); reconnecting…`;
+    setTimeout(connect, RECONNECT_MS);
   };
   app.ws = ws;
 }
@@ -59,6 +65,8 @@ function request(msg) {
 const HANDLERS = {
   welcome(m) {
     app.clientId = m.client_id;
+    document.body.dataset.connected = "yes";
+    $("log-panel").innerHTML = "";
     document.body.dataset.clientId = String(m.client_id);
     if (m.table) { app.tableZ = m.table.top_z; marker.tableZ = m.table.top_z; }
     setState(m.state, m.held);
@@ -151,8 +159,10 @@ function onViewClick(e) {
   if (app.mode && app.mode.kind === "dialog") return;  // the dialog owns the view until closed
   if (!id) { closeMenu(); view.select(null); return; }
   app.stats.clickAt = e.timeStamp;  // when the button went up (same clock as performance.now)
-  view.select(id);
+  // The menu first, the 3D highlight one frame later: in software WebGL a scene render can
+  // take a few hundred ms and would hold the menu's paint back.
   openMenu(id, e.clientX, e.clientY);
+  requestAnimationFrame(() => { if (app.menuFor === id) view.select(id); });
 }
 
 function openMenu(id, x, y) {
@@ -256,9 +266,10 @@ function openDialog(action, objectId) {
   $("target-dialog").hidden = false;
   $("target-dialog").dataset.action = action;
   if (usesMarker) {
-    const ghostSize = action === "place" ? (held && held.size) : (obj && obj.size);
+    const ghostOf = action === "place" ? held : obj;
     const start = startPose(action, obj);
-    marker.show(start, { ghostSize, withRing: action !== "use_as_tool" });
+    marker.show(start, { ghostSize: ghostOf && ghostOf.size, ghostColor: ghostOf ? rgbHex(ghostOf.color) : 0x33aaff,
+                         withRing: action !== "use_as_tool" });
     onTargetMoved(marker.pose, true);
   } else if (action === "stack") {
     showStackGhosts(obj);
@@ -429,6 +440,8 @@ $("toggle-cloud").addEventListener("change", (e) => view.setVisible(PATHS.cloud,
 $("toggle-boxes").addEventListener("change", (e) => view.setVisible(PATHS.objects, e.target.checked));
 $("toggle-robot").addEventListener("change", (e) => view.setVisible(PATHS.robot, e.target.checked));
 window.addEventListener("keydown", (e) => { if (e.key === "Escape") { closeMenu(); if (app.mode) closeDialog(); } });
+
+function rgbHex(c) { return (Math.round(c[0] * 255) << 16) | (Math.round(c[1] * 255) << 8) | Math.round(c[2] * 255); }
 
 function clamp(v, lo, hi) { return Math.max(lo, Math.min(hi, v)); }
 

@@ -155,7 +155,11 @@ export class SceneView {
   makeGhost(size, color = 0x33aaff, opacity = 0.4) {
     const mesh = new THREE.Mesh(new THREE.BoxGeometry(...size),
       new THREE.MeshPhongMaterial({ color, transparent: true, opacity, depthWrite: false }));
-    const edges = new THREE.LineSegments(new THREE.EdgesGeometry(mesh.geometry), new THREE.LineBasicMaterial({ color }));
+    // the outline shows through the marker and the table so the ghost is never lost
+    const edges = new THREE.LineSegments(new THREE.EdgesGeometry(mesh.geometry),
+      new THREE.LineBasicMaterial({ color: 0xffffff, depthTest: false, transparent: true }));
+    edges.renderOrder = 12;
+    mesh.renderOrder = 11;
     mesh.add(edges);
     this.overlay.add(mesh);
     this.viewer.set_dirty();

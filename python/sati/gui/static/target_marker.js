@@ -17,7 +17,7 @@ export class TargetMarker {
     this.drag = null;
     this.group = new THREE.Group();
     this.group.name = "sati-target-marker";
-    const orange = new THREE.MeshBasicMaterial({ color: 0xff7a00, transparent: true, opacity: 0.85, depthTest: false });
+    const orange = new THREE.MeshBasicMaterial({ color: 0xff7a00, transparent: true, opacity: 0.6, depthTest: false });
     this.disc = new THREE.Mesh(new THREE.CircleGeometry(MARKER.discRadius, 32), orange);
     this.arrow = new THREE.Mesh(new THREE.ConeGeometry(0.018, 0.05, 16), orange);
     this.arrow.rotation.z = -Math.PI / 2;       // cone along +x: the target yaw direction
@@ -33,11 +33,11 @@ export class TargetMarker {
     window.addEventListener("pointerup", (e) => this.up(e));
   }
 
-  show(pose, { ghostSize = null, withRing = true } = {}) {
+  show(pose, { ghostSize = null, ghostColor = 0x33aaff, withRing = true } = {}) {
     this.withRing = withRing;
     this.ring.visible = withRing;
     this.view.removeOverlay(this.ghost);
-    this.ghost = ghostSize ? this.view.makeGhost(ghostSize) : null;
+    this.ghost = ghostSize ? this.view.makeGhost(ghostSize, ghostColor, 0.6) : null;
     this.ghostHeight = ghostSize ? ghostSize[2] : 0;
     this.group.visible = true;
     this.set(pose, false);
