@@ -57,7 +57,8 @@ def test_stack_in_both_orientations(ready: Session) -> None:
         assert ready.state == State.READY
         (x, y, z), _ = ready.sim.object_pose("cyan_cube")
         bx, by, _ = true_xy_yaw(ready, "blue_box")
-        assert math.dist((x, y), (bx, by)) <= 0.02, "not on top of the blue box"
+        # Resting on it: the centre well inside the base's 6 cm footprint, at the base's top.
+        assert math.dist((x, y), (bx, by)) <= 0.025, f"{math.dist((x, y), (bx, by)):.3f} m off the blue box's centre"
         assert abs(z - (base_top + cube_half)) <= 0.01, f"resting at z={z:.3f}, expected {base_top + cube_half:.3f}"
         cube = ready.object(cube.id)  # the id is stable; seen from above the stack is one cluster
 

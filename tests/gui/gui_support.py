@@ -1,10 +1,14 @@
-"""Helpers for the browser tests: Chromium launch, page opening, clicks in the 3D view."""
+"""Helpers for the browser tests: the real engine and GUI server, Chromium, clicks in the 3D view."""
 
 from __future__ import annotations
 
 import json
+import math
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -18,6 +22,29 @@ CHROMIUM_ARGS = [
 VIEWPORT = {"width": 1280, "height": 800}
 #: Loading the robot meshes into swiftshader WebGL takes a few seconds on 2 cores.
 SCENE_TIMEOUT_MS = 90_000
+
+
+#: Each of these must be ignored (logged), never crash or wedge the server.
+MALFORMED: list[str | bytes] = [
+    "not json", "", "[]", "42", "null", '"hello"', "{}", '{"type": 7}', '{"type": "no_such_type"}',
+    '{"type": "menu"}', '{"type": "menu", "object_id": 5}', '{"type": "menu", "object_id": ""}',
+    '{"type": "menu", "object_id": "obj-1", "extra": 1}',
+    '{"type": "action", "action": "pick", "args": {}}',
+    '{"type": "action", "action": "pick", "args": {"id": "obj-1", "evil": "rm -rf"}}',
+    '{"type": "action", "action": "fly", "args": {}}',
+    '{"type": "action", "action": "place", "args": {"x": NaN, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "place", "args": {"x": Infinity, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "place", "args": {"x": 1e400, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "place", "args": {"x": true, "y": 0, "yaw": 0}}',
+    '{"type": "action", "action": "stack", "args": {"on_id": "obj-2", "orientation": 2}}',
+    '{"type": "action", "action": "place", "args": [1, 2, 3]}',
+    '{"type": "feasibility", "action": "push", "args": {"id": "obj-1", "x": "0.5", "y": 0, "yaw": 0}}',
+    '{"type": "hello", "protocol": 1}',
+    "[" * 100_000,
+    '{"type": "menu", "object_id": "' + "x" * 5000 + '"}',
+    b"\x00\x01binary",
+    "\ud800".encode("utf-8", "surrogatepass").decode("utf-8", "replace"),
+]
 
 
 def launch_chromium(playwright):
@@ -95,3 +122,100 @@ def origin_of(http_url: str) -> str:
 def hello() -> str:
     """The browser's first message."""
     return json.dumps({"type": "hello", "protocol": 1})
+
+
+# ------------------------------------------------------------------ the real engine and server
+@contextmanager
+def engine_session(scene: str = "default", *, realtime: bool = False) -> Iterator[Any]:
+    """The real ``sati.engine.Session`` (real sati-core, real headless pybullet), seed 0.
+
+    ``realtime`` paces the simulation at wall-clock speed (as ``sati run`` without ``--fast``):
+    a pick then takes seconds, long enough to press Stop or Undo in the browser.
+    Skips the test when no sati-core binary is built.
+    """
+    from sati.core import find_core_binary
+
+    try:
+        find_core_binary()
+    except Exception as e:  # noqa: BLE001
+        pytest.skip(f"no sati-core binary to run the engine against: {e}")
+    from sati.engine import Session
+
+    with Session(scene=scene, headless=True, seed=0, realtime=realtime) as s:
+        yield s
+
+
+@contextmanager
+def gui_server(session: Any, **params: Any) -> Iterator[Any]:
+    """The real GUI server for ``session`` on a free loopback port."""
+    from sati.gui import GuiParams, GuiServer
+
+    dut = GuiServer(session, GuiParams(port=0, **params)).start_in_thread()
+    try:
+        yield dut
+    finally:
+        dut.shutdown()
+
+
+def fresh_scene(page, session) -> None:
+    """Puts the scene back (``Session.reset_scene``) and the page to no menu or dialog open."""
+    session.reset_scene()
+    page.evaluate("window.sati.resetUi()")
+    wait_state(page, "ready")
+    wait_objects(page, session)
+
+
+def by_name(session, name: str):
+    """The perceived object called ``name`` (e.g. "red cube")."""
+    return next(o for o in session.objects() if o.name == name)
+
+
+def truth(session) -> dict[str, tuple]:
+    """The simulator's true pose of every body, by scene name (for checking, never for acting)."""
+    return {n: session.sim.object_pose(n) for n in session.sim.object_names()}
+
+
+def body_of(session, obj) -> str:
+    """The simulated body nearest (in the table plane) to a perceived object."""
+    return min(session.sim.object_names(),
+               key=lambda n: math.dist(session.sim.object_pose(n)[0][:2], obj.position[:2]))
+
+
+def yaw_of(q) -> float:
+    """Yaw (rad) of a quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def assert_unchanged(before: dict, after: dict, tol_m: float) -> None:
+    """Every body within ``tol_m`` of where it was."""
+    for name, (p, _) in before.items():
+        assert math.dist(p, after[name][0]) < tol_m, (name, p, after[name][0])
+
+
+# ------------------------------------------------------------------ what the page went through
+def record_states(page) -> None:
+    """Makes the page remember every state its badge showed (``window.__states``), so that a
+    short ``executing`` (the headless engine acts in about a second) is never missed."""
+    page.evaluate("""() => {
+        const b = document.querySelector('[data-testid=state-badge]');
+        window.__states = [b.dataset.state];
+        if (window.__stateObserver) window.__stateObserver.disconnect();
+        window.__stateObserver = new MutationObserver(() => {
+            const s = b.dataset.state;
+            if (window.__states[window.__states.length - 1] !== s) window.__states.push(s);
+        });
+        window.__stateObserver.observe(b, {attributes: true, attributeFilter: ['data-state']});
+    }""")
+
+
+def wait_went_through(page, states: list[str], timeout_ms: int = 60_000) -> None:
+    """Waits until the badge, since :func:`record_states`, showed ``states`` in this order and
+    now shows the last of them."""
+    page.wait_for_function(
+        """(want) => {
+            const got = window.__states || [];
+            let k = 0;
+            for (const s of got) if (k < want.length && s === want[k]) k++;
+            return k === want.length && got[got.length - 1] === want[want.length - 1];
+        }""", arg=states, timeout=timeout_ms)

@@ -15,6 +15,7 @@ import pytest
 from websockets.sync.client import connect
 
 from gui.gui_support import (
+    MALFORMED,
     click_object,
     drag_marker_to,
     hello,
@@ -25,7 +26,6 @@ from gui.gui_support import (
     wait_state,
     ws_url,
 )
-from gui.test_gui_protocol import MALFORMED
 from sati.gui import GuiParams, GuiServer
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]

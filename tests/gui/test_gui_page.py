@@ -1,5 +1,10 @@
-"""The page in a real headless Chromium against a Session-shaped fake (no core, no physics):
-rendering, picking, menus, target marker, dialogs, toggles, preview, stop."""
+"""The page in a real headless Chromium against the real engine (real sati-core, real pybullet,
+default scene, simulated as fast as it goes): rendering, picking, menus, the target marker,
+pick -> place by dragging, stack ghosts, use as a tool, toggles and the plan preview.
+
+One Session, server and page serve the module; ``Session.reset_scene()`` puts the scene back
+before every test.
+"""
 
 from __future__ import annotations
 
@@ -8,62 +13,82 @@ from collections.abc import Iterator
 
 import pytest
 
-from gui.fake_session import REACH_X, FakeSession
 from gui.gui_support import (
+    body_of,
+    by_name,
     click_object,
     drag_marker_to,
+    engine_session,
+    fresh_scene,
+    gui_server,
     open_page,
+    record_states,
     screenshot,
     wait_objects,
-    wait_state,
+    wait_went_through,
+    yaw_of,
 )
-from sati.gui import GuiParams, GuiServer
 
 pytestmark = pytest.mark.browser
 
-
-@pytest.fixture(scope="module")
-def fake() -> FakeSession:
-    return FakeSession(motion_s=0.8)
-
-
-@pytest.fixture(scope="module")
-def server(fake: FakeSession) -> Iterator[GuiServer]:
-    dut = GuiServer(fake, GuiParams(port=0)).start_in_thread()
-    yield dut
-    dut.shutdown()
+#: Engine tolerances of issue 5 for pick-and-place and stacking.
+PLACE_TOL_M = 0.02
+PLACE_TOL_RAD = math.radians(10)
+#: A drag lands within a few pixels: at this distance a pixel is ~2 mm on the table.
+DRAG_TOL_M = 0.01
+#: Headless actions take 1-5 s of wall time; this is the bound on a stuck one.
+ACTION_TIMEOUT_MS = 60_000
 
 
 @pytest.fixture(scope="module")
-def shared_page(browser, server: GuiServer):
+def session() -> Iterator:
+    with engine_session("default") as s:
+        yield s
+
+
+@pytest.fixture(scope="module")
+def server(session) -> Iterator:
+    with gui_server(session) as dut:
+        yield dut
+
+
+@pytest.fixture(scope="module")
+def shared_page(browser, server, session):
     """One page for the module (loading the robot meshes takes seconds in software WebGL)."""
     p = open_page(browser, server.url)
+    wait_objects(p, session)
     yield p
     p.context.close()
 
 
 @pytest.fixture()
-def page(shared_page, fake: FakeSession):
-    """The shared page with a fresh scene and no dialog open."""
-    fake.motion_s = 0.8
-    fake.reset_scene()
-    shared_page.evaluate("window.sati.resetUi()")
-    wait_state(shared_page, "ready")
-    wait_objects(shared_page, fake)
+def page(shared_page, session):
+    """The shared page on a fresh scene with no menu or dialog open."""
+    fresh_scene(shared_page, session)
+    record_states(shared_page)
     yield shared_page
     assert shared_page.errors == [], f"the page threw: {shared_page.errors}"
 
 
-def test_scene_shows_robot_objects_cloud_and_hull(page) -> None:
+def _pick_from_the_menu(page, obj) -> None:
+    """Click -> Pick -> the sub-action pop-up (state tooled)."""
+    click_object(page, obj.id)
+    page.get_by_test_id("menu-pick").click()
+    page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
+
+
+def test_scene_shows_robot_objects_cloud_and_hull(page, session) -> None:
     counts = page.evaluate("""() => {
         const v = window.sati.view, n = (p) => { let k = 0; v.node(p).object.traverse((o) => { if (o.isMesh || o.isPoints || o.isLine) k++; }); return k; };
         return {robot: n(["meshcat","sati","robot"]), objects: n(["meshcat","sati","objects"]),
                 cloud: n(["meshcat","sati","cloud"]), hull: n(["meshcat","sati","hull"]), table: n(["meshcat","sati","table"])};
     }""")
+    objects = session.objects()
     assert counts["robot"] >= 22, counts  # 2 x (8 links + hand + 2 fingers) + torso and head
-    assert counts["objects"] == 5 and counts["cloud"] == 1 and counts["hull"] == 1 and counts["table"] == 1, counts
-    for oid, name in [("obj-1", "red box"), ("obj-2", "green cylinder")]:
-        assert page.get_by_test_id(f"label-{oid}").inner_text() == name
+    assert counts["objects"] == len(objects) == 7, counts
+    assert counts["cloud"] == 1 and counts["hull"] == 1 and counts["table"] == 1, counts
+    for o in objects:
+        assert page.get_by_test_id(f"label-{o.id}").inner_text() == o.name
     assert page.get_by_test_id("state-badge").inner_text() == "ready"
     assert page.get_by_test_id("control-badge").get_attribute("data-control") == "yes"
     screenshot(page, "01-scene")
@@ -71,60 +96,67 @@ def test_scene_shows_robot_objects_cloud_and_hull(page) -> None:
 
 def test_toggles_hide_cloud_boxes_and_robot(page) -> None:
     visible = "(p) => window.sati.view.node(p).object.visible"
-    for testid, path in [("toggle-cloud", "cloud"), ("toggle-boxes", "objects"), ("toggle-robot", "robot")]:
+    toggles = [("toggle-cloud", "cloud"), ("toggle-boxes", "objects"), ("toggle-robot", "robot")]
+    for testid, path in toggles:
         page.get_by_test_id(testid).uncheck()
         assert page.evaluate(visible, ["meshcat", "sati", path]) is False
     screenshot(page, "toggles-off")
-    for testid, path in [("toggle-cloud", "cloud"), ("toggle-boxes", "objects"), ("toggle-robot", "robot")]:
+    for testid, path in toggles:
         page.get_by_test_id(testid).check()
         assert page.evaluate(visible, ["meshcat", "sati", path]) is True
 
 
-def test_click_opens_menu_and_greys_out_unreachable(page) -> None:
-    click_object(page, "obj-1", button="right")
+def test_click_opens_a_checked_menu_and_highlights(page, session) -> None:
+    obj = by_name(session, "red cube")
+    click_object(page, obj.id, button="right")
     menu = page.get_by_test_id("action-menu")
     menu.wait_for(state="visible")
     assert [li.get_attribute("data-action") for li in menu.locator("li[data-action]").all()] == ["pick", "push"]
     page.wait_for_selector("[data-testid=action-menu][data-checked=yes]")
     assert page.get_by_test_id("menu-pick").get_attribute("data-disabled") is None
-    assert "selected" in (page.get_by_test_id("label-obj-1").get_attribute("class") or "")
+    assert page.get_by_test_id("menu-push").get_attribute("data-disabled") is None
+    page.wait_for_selector(f"[data-testid=label-{obj.id}].selected")  # highlighted the frame after
+    screenshot(page, "02-menu")
     page.keyboard.press("Escape")
+    assert menu.is_hidden()
 
-    click_object(page, "obj-5")
+
+def test_pick_subaction_place_by_dragging(page, session) -> None:
+    obj = by_name(session, "blue box")
+    body = body_of(session, obj)
+    click_object(page, obj.id)
     page.wait_for_selector("[data-testid=action-menu][data-checked=yes]")
-    assert page.get_by_test_id("menu-pick").get_attribute("data-disabled") == "yes"
-    assert page.get_by_test_id("menu-reason-pick").inner_text() == "far purple box is out of reach of both arms"
-    screenshot(page, "02-menu-infeasible")
-    page.get_by_test_id("menu-pick").click()  # greyed out: nothing happens
-    assert page.get_by_test_id("action-menu").is_visible()
-
-
-def test_pick_subaction_place_by_dragging(page, fake: FakeSession) -> None:
-    click_object(page, "obj-1")
     page.get_by_test_id("menu-pick").click()
-    popup = page.get_by_test_id("subaction-popup")
-    popup.wait_for(state="visible", timeout=30_000)
-    assert fake.held is not None and fake.held.id == "obj-1"
-    assert page.get_by_test_id("state-badge").inner_text() == "tooled"
+    page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
+    wait_went_through(page, ["ready", "executing", "tooled"])
+    assert session.held is not None and session.held.id == obj.id and session.sim.is_held(body)
+    assert page.get_by_test_id("held-badge").inner_text() == "holding blue box"
     screenshot(page, "03-subaction-popup")
     page.get_by_test_id("subaction-place").click()
     page.get_by_test_id("target-dialog").wait_for(state="visible")
-    drag_marker_to(page, 0.60, 0.05)
+    target = (0.56, -0.05)
+    drag_marker_to(page, *target)
     pose = page.evaluate("window.sati.markerPose()")
-    # The drag lands within a few pixels: at this distance a pixel is ~2 mm on the table.
-    assert abs(pose["x"] - 0.60) < 0.01 and abs(pose["y"] - 0.05) < 0.01, pose
+    assert math.dist((pose["x"], pose["y"]), target) < DRAG_TOL_M, pose
     assert float(page.get_by_test_id("target-x").input_value()) == pytest.approx(pose["x"], abs=1e-3)
     page.wait_for_selector("[data-testid=target-feasibility][data-ok=yes]")
     screenshot(page, "04-place-target")
+    record_states(page)
     page.get_by_test_id("confirm-button").click()
-    wait_state(page, "ready")
-    placed = next(o for o in fake.objects() if o.id == "obj-1")
-    assert placed.position[0] == pytest.approx(pose["x"], abs=1e-6)
-    assert placed.position[1] == pytest.approx(pose["y"], abs=1e-6)
+    wait_went_through(page, ["tooled", "executing", "ready"], ACTION_TIMEOUT_MS)
+    assert page.get_by_test_id("error-window").is_hidden(), page.get_by_test_id("error-message").inner_text()
+    (x, y, _), q = session.sim.object_pose(body)
+    assert math.dist((x, y), (pose["x"], pose["y"])) < PLACE_TOL_M
+    # a box looks the same turned by 180 degrees
+    assert abs(math.remainder(yaw_of(q) - pose["yaw"], math.pi)) < PLACE_TOL_RAD
+    # the engine re-perceives after the action: the page shows the box where it now is
+    page.wait_for_function("([id, x, y]) => window.sati.objects().some((o) => o.id === id &&"
+                           " Math.hypot(o.position[0] - x, o.position[1] - y) < 0.02)", arg=[obj.id, x, y])
+    screenshot(page, "04b-placed")
 
 
-def test_ring_rotates_the_target(page) -> None:
-    click_object(page, "obj-2")
+def test_ring_rotates_the_target(page, session) -> None:
+    click_object(page, by_name(session, "green cylinder").id)
     page.get_by_test_id("menu-push").click()
     page.get_by_test_id("target-dialog").wait_for(state="visible")
     before = page.evaluate("window.sati.markerPose()")
@@ -145,87 +177,77 @@ def test_ring_rotates_the_target(page) -> None:
     assert page.get_by_test_id("target-yaw").input_value() == f"{math.degrees(after['yaw']):.1f}"
     page.get_by_test_id("cancel-button").click()
     assert not page.get_by_test_id("target-dialog").is_visible()
+    assert session.history == []  # turning a marker never acts
 
 
-def test_out_of_reach_target_shows_error_and_keeps_scene(page, fake: FakeSession) -> None:
-    before = {o.id: o.position for o in fake.objects()}
-    click_object(page, "obj-3")
-    page.get_by_test_id("menu-push").click()
-    page.get_by_test_id("target-dialog").wait_for(state="visible")
-    page.get_by_test_id("target-x").fill(str(REACH_X + 0.05))
-    page.get_by_test_id("target-x").dispatch_event("change")
-    page.wait_for_selector("[data-testid=target-feasibility][data-ok=no]")
-    page.get_by_test_id("confirm-button").click()
-    page.get_by_test_id("error-window").wait_for(state="visible")
-    assert "out of reach" in page.get_by_test_id("error-message").inner_text()
-    screenshot(page, "05-error-window")
-    assert {o.id: o.position for o in fake.objects()} == before
-    assert page.get_by_test_id("state-badge").inner_text() == "ready"
-    assert page.locator("[data-testid=log-entry].log-error").count() >= 1
-    page.get_by_test_id("error-close").click()
-
-
-def test_preview_ghost_plays_and_stop_interrupts(page, fake: FakeSession) -> None:
-    fake.motion_s = 20.0  # long enough to press Stop; Stop ends it at once
-    page.get_by_test_id("toggle-preview").check()
-    click_object(page, "obj-2")
-    page.get_by_test_id("menu-pick").click()
-    page.wait_for_selector("body[data-preview=playing]")
-    screenshot(page, "06-plan-preview")
-    page.get_by_test_id("confirm-button").click()
-    wait_state(page, "executing")
-    page.get_by_test_id("progress").wait_for(state="visible")
-    page.get_by_test_id("stop-button").click()
-    page.get_by_test_id("error-window").wait_for(state="visible")
-    assert "stopped" in page.get_by_test_id("error-message").inner_text()
-    wait_state(page, "ready")
-    assert fake.held is None
-    page.get_by_test_id("error-close").click()
-    page.get_by_test_id("toggle-preview").uncheck()
-
-
-def test_stack_offers_two_orientation_ghosts(page, fake: FakeSession) -> None:
-    click_object(page, "obj-1")
-    page.get_by_test_id("menu-pick").click()
-    page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=30_000)
+def test_stack_offers_two_orientation_ghosts(page, session) -> None:
+    held, base = by_name(session, "red cube"), by_name(session, "blue box")
+    held_body, base_body = body_of(session, held), body_of(session, base)
+    _pick_from_the_menu(page, held)
     page.get_by_test_id("subaction-stack").click()
     assert "stack on" in page.get_by_test_id("hint").inner_text()
-    click_object(page, "obj-3")
+    click_object(page, base.id)
     page.get_by_test_id("stack-choice").wait_for(state="visible")
     assert page.evaluate("window.sati.view.overlay.children.filter((c) => c.isMesh).length") == 2
     page.get_by_test_id("stack-orientation-1").check()
     screenshot(page, "08-stack-orientations")
+    record_states(page)
     page.get_by_test_id("confirm-button").click()
-    wait_state(page, "ready")
-    assert fake.calls[-1] == ("stack", {"on_id": "obj-3", "orientation": 1})
-    stacked = next(o for o in fake.objects() if o.id == "obj-1")
-    assert stacked.position[2] > 0.79  # on top of the blue box
+    wait_went_through(page, ["tooled", "executing", "ready"], ACTION_TIMEOUT_MS)
+    assert page.get_by_test_id("error-window").is_hidden(), page.get_by_test_id("error-message").inner_text()
+    last = session.history[-1]
+    assert last.action == "stack" and last.args == {"on_id": base.id, "orientation": 1}
+    (x, y, z), _ = session.sim.object_pose(held_body)
+    (bx, by, bz), _ = session.sim.object_pose(base_body)
+    assert math.dist((x, y), (bx, by)) < PLACE_TOL_M
+    # resting on the blue box: its centre half a cube above the box's top
+    assert z == pytest.approx(bz + base.size[2] / 2 + held.size[2] / 2, abs=0.01)
 
 
-def test_use_as_tool_targets_the_other_object(page, fake: FakeSession) -> None:
-    click_object(page, "obj-4")
-    page.get_by_test_id("menu-pick").click()
-    page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=30_000)
+def test_use_as_tool_targets_the_other_object(page, session) -> None:
+    tool, target = by_name(session, "orange stick"), by_name(session, "blue box")
+    target_body = body_of(session, target)
+    _pick_from_the_menu(page, tool)
     page.get_by_test_id("subaction-use_as_tool").click()
-    click_object(page, "obj-2")
+    click_object(page, target.id)
     page.get_by_test_id("target-dialog").wait_for(state="visible")
     assert page.get_by_test_id("target-yaw").is_hidden()  # a tool push sets no yaw
-    drag_marker_to(page, 0.55, -0.10)
+    goal = (0.58, -0.15)
+    drag_marker_to(page, *goal)
+    page.wait_for_selector("[data-testid=target-feasibility][data-ok=yes]")
+    start = session.sim.object_pose(target_body)[0]
+    record_states(page)
     page.get_by_test_id("confirm-button").click()
-    wait_state(page, "tooled")
-    action, args = fake.calls[-1]
-    assert action == "use_as_tool" and args["target_id"] == "obj-2" and set(args) == {"target_id", "x", "y"}
-    assert abs(args["x"] - 0.55) < 0.01 and abs(args["y"] + 0.10) < 0.01
+    wait_went_through(page, ["tooled", "executing", "tooled"], ACTION_TIMEOUT_MS)
+    assert page.get_by_test_id("error-window").is_hidden(), page.get_by_test_id("error-message").inner_text()
+    last = session.history[-1]
+    assert last.action == "use_as_tool" and set(last.args) == {"target_id", "x", "y"}
+    assert last.args["target_id"] == target.id and math.dist((last.args["x"], last.args["y"]), goal) < DRAG_TOL_M
+    # a tool push is coarse: the box ends within 5 cm of the goal, having moved towards it
+    end = session.sim.object_pose(target_body)[0]
+    assert math.dist(end[:2], goal) < 0.05 < math.dist(start[:2], goal), (start, end)
+    assert page.get_by_test_id("held-badge").inner_text() == "holding orange stick"
 
 
-def test_undo_mid_action_from_the_toolbar(page, fake: FakeSession) -> None:
-    fake.motion_s = 20.0
-    click_object(page, "obj-1")
-    page.get_by_test_id("menu-pick").click()
-    wait_state(page, "executing")
-    page.get_by_test_id("undo-button").click()
-    wait_state(page, "ready")
-    assert ("undo", {"during": True}) in fake.calls
-    assert fake.held is None
-    page.get_by_test_id("error-window").wait_for(state="visible")  # the pick was interrupted
-    page.get_by_test_id("error-close").click()
+def test_plan_preview_plays_a_ghost_arm_before_pick_and_place(page, session) -> None:
+    page.get_by_test_id("toggle-preview").check()
+    try:
+        obj = by_name(session, "red cube")
+        click_object(page, obj.id)
+        page.get_by_test_id("menu-pick").click()
+        page.get_by_test_id("target-dialog").wait_for(state="visible")
+        page.wait_for_selector("body[data-preview=playing]", timeout=ACTION_TIMEOUT_MS)
+        assert session.state.value == "ready" and session.history == []  # a preview never moves
+        screenshot(page, "06-plan-preview")
+        page.get_by_test_id("confirm-button").click()
+        assert page.get_attribute("body", "data-preview") == "no"
+        page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
+        assert session.held is not None and session.held.id == obj.id
+        page.get_by_test_id("subaction-place").click()
+        page.get_by_test_id("target-dialog").wait_for(state="visible")
+        page.wait_for_selector("body[data-preview=playing]", timeout=ACTION_TIMEOUT_MS)
+        page.get_by_test_id("cancel-button").click()
+        assert page.get_attribute("body", "data-preview") == "no"
+        assert session.state.value == "tooled"
+    finally:
+        page.get_by_test_id("toggle-preview").uncheck()

@@ -13,6 +13,7 @@ from websockets.sync.client import connect
 
 from gui.fake_session import FakeSession
 from gui.gui_support import (
+    MALFORMED,
     click_object,
     hello,
     open_page,
@@ -25,27 +26,6 @@ from sati.gui import GuiParams, GuiServer
 
 TIMEOUT_S = 10.0
 
-#: Each of these must be ignored (logged), never crash or wedge the server.
-MALFORMED: list[str | bytes] = [
-    "not json", "", "[]", "42", "null", '"hello"', "{}", '{"type": 7}', '{"type": "no_such_type"}',
-    '{"type": "menu"}', '{"type": "menu", "object_id": 5}', '{"type": "menu", "object_id": ""}',
-    '{"type": "menu", "object_id": "obj-1", "extra": 1}',
-    '{"type": "action", "action": "pick", "args": {}}',
-    '{"type": "action", "action": "pick", "args": {"id": "obj-1", "evil": "rm -rf"}}',
-    '{"type": "action", "action": "fly", "args": {}}',
-    '{"type": "action", "action": "place", "args": {"x": NaN, "y": 0, "yaw": 0}}',
-    '{"type": "action", "action": "place", "args": {"x": Infinity, "y": 0, "yaw": 0}}',
-    '{"type": "action", "action": "place", "args": {"x": 1e400, "y": 0, "yaw": 0}}',
-    '{"type": "action", "action": "place", "args": {"x": true, "y": 0, "yaw": 0}}',
-    '{"type": "action", "action": "stack", "args": {"on_id": "obj-2", "orientation": 2}}',
-    '{"type": "action", "action": "place", "args": [1, 2, 3]}',
-    '{"type": "feasibility", "action": "push", "args": {"id": "obj-1", "x": "0.5", "y": 0, "yaw": 0}}',
-    '{"type": "hello", "protocol": 1}',
-    "[" * 100_000,
-    '{"type": "menu", "object_id": "' + "x" * 5000 + '"}',
-    b"\x00\x01binary",
-    "\ud800".encode("utf-8", "surrogatepass").decode("utf-8", "replace"),
-]
 
 
 @pytest.fixture(scope="module")

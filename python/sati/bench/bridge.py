@@ -44,6 +44,8 @@ def _time(fn: Callable[[], object], n: int, warmup: int = 20) -> list[float]:
 
 def _bare_echo(endpoint: str, pings: int, clouds: int) -> dict[str, Any]:
     binary = find_core_binary().parent / "sati-bare-echo"
+    if not binary.is_file():
+        raise FileNotFoundError(f"{binary} is missing: build it with `make build`")
     process = subprocess.Popen([str(binary), endpoint], stdin=subprocess.DEVNULL)
     context = zmq.Context.instance()
     socket = context.socket(zmq.DEALER)

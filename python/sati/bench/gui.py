@@ -66,6 +66,7 @@ def _measure(page, session, trials: int) -> dict[str, Any]:
     page.keyboard.press("Escape")
     idle = page.evaluate("new Promise((r) => setTimeout(() => r(window.sati.jointRate(1000)), 1000))")
     for _ in range(trials):
+        page.evaluate(_SETTLE)
         _click(page, target.id)
         page.wait_for_function("() => { const s = window.sati.stats(); return s.menuPaintedAt !== null && "
                                "s.menuCheckedAt !== null; }", timeout=60_000)
@@ -83,7 +84,10 @@ def _measure(page, session, trials: int) -> dict[str, Any]:
         page.wait_for_selector('[data-testid=state-badge][data-state="ready"]', timeout=180_000)
         page.wait_for_function(f"() => window.sati.objects().some((o) => o.id === '{target.id}')")
     pings = [page.evaluate("window.sati.ping()") / 1e3 for _ in range(20)]
-    dom = [page.evaluate(_DOM_PEER) / 1e3 for _ in range(20)]
+    dom = []
+    for _ in range(20):
+        page.evaluate(_SETTLE)
+        dom.append(page.evaluate(_DOM_PEER) / 1e3)
     return {
         "object": target.name,
         "click_to_menu": summarize(menu),
@@ -95,6 +99,18 @@ def _measure(page, session, trials: int) -> dict[str, Any]:
                     "confirm_to_motion_ms": CONFIRM_TO_MOTION_TARGET_MS,
                     "joint_rate_hz": JOINT_RATE_TARGET_HZ},
     }
+
+
+# Wait until the page draws frames quickly again (software WebGL renders a changed scene in
+# hundreds of ms): the operator clicks a settled view. Gives up after 10 s.
+_SETTLE = """() => new Promise((resolve) => {
+    let last = performance.now(), calm = 0; const t0 = last;
+    const tick = (now) => {
+        calm = now - last < 40 ? calm + 1 : 0; last = now;
+        if (calm >= 5 || now - t0 > 10000) resolve(now - t0); else requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+})"""
 
 
 # Show a hidden element and wait for the frame that paints it (same measure as the menu's).

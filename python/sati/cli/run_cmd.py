@@ -12,7 +12,7 @@ import webbrowser
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 7000
 #: Environment variable that fixes the access token (otherwise a fresh one per run).
-TOKEN_ENV = "SATI_GUI_TOKEN"
+TOKEN_ENV = "SATI_TOKEN"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

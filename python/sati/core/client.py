@@ -53,6 +53,9 @@ class Transport:
         socket = self._context.socket(zmq.DEALER)
         socket.setsockopt(zmq.LINGER, 0)
         socket.setsockopt(zmq.SNDTIMEO, 2000)
+        # A blocking receive that wakes every slice to check the deadline and the core's health;
+        # cheaper per request than a poll followed by a receive.
+        socket.setsockopt(zmq.RCVTIMEO, int(_POLL_SLICE_S * 1000))
         socket.connect(self.endpoint)
         return socket
 
@@ -123,16 +126,19 @@ class Transport:
         assert self._socket is not None
         deadline = time.monotonic() + limit
         while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                self._reset_socket()
-                self._on_timeout()
-                raise CoreTimeout(f"the core did not answer '{op}' within {limit:g} s")
-            if self._socket.poll(int(min(remaining, _POLL_SLICE_S) * 1000) + 1, zmq.POLLIN):
-                reply = msgpack.unpackb(self._socket.recv(copy=False).buffer, raw=False)  # zero-copy read
+            try:
+                frame = self._socket.recv(copy=False)
+            except zmq.Again:
+                frame = None
+            if frame is not None:
+                reply = msgpack.unpackb(frame.buffer, raw=False)  # zero-copy read
                 if isinstance(reply, dict) and reply.get("id") == request_id:
                     return reply
                 continue  # a late reply to an earlier, timed-out request
+            if time.monotonic() >= deadline:
+                self._reset_socket()
+                self._on_timeout()
+                raise CoreTimeout(f"the core did not answer '{op}' within {limit:g} s")
             try:
                 self._check_alive()
             except CoreError:

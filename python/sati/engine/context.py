@@ -182,8 +182,11 @@ class ActionContext:
             ActionFailed: less than ``min_cartesian_fraction`` of the path is feasible.
         """
         self.check_stop()
-        trajectory, fraction = self._timed_plan(
-            lambda: self.motion.plan_line(side, self.joint_state(), waypoints, collisions=collisions))
+        try:
+            trajectory, fraction = self._timed_plan(
+                lambda: self.motion.plan_line(side, self.joint_state(), waypoints, collisions=collisions))
+        except PlanningFailed as e:
+            raise ActionFailed(e.code, f"the {side} hand cannot move in a straight line {what}: {e.message}") from e
         if fraction < self.params.min_cartesian_fraction:
             blockers = self.motion.blockers(side, waypoints[-1], self.joint_state()) if collisions else []
             why = f" (at the end it would hit: {', '.join(blockers)})" if blockers else ""
@@ -195,15 +198,38 @@ class ActionContext:
 
     def line_is_free(self, side: str, start: dict[str, float], waypoints: list[Pose]) -> bool:
         """Whether a straight-line motion from a (planned) state is feasible, without moving."""
-        _, fraction = self._timed_plan(lambda: self.motion.plan_line(side, start, waypoints))
+        try:
+            _, fraction = self._timed_plan(lambda: self.motion.plan_line(side, start, waypoints))
+        except PlanningFailed:
+            return False
         return fraction >= self.params.min_cartesian_fraction
+
+    def retreat(self, side: str, waypoints: list[Pose], *, what: str) -> None:
+        """The straight-line motion away from a finished contact (after a push or a release),
+        then ready. The action's work is done by then: when the straight line is not
+        feasible the arm plans to ready from where it is (with the boxes at their true size if
+        the padded scene calls the start a collision)."""
+        try:
+            self.move_line(side, waypoints, what=what, collisions=False, contact=True)
+        except ActionFailed as e:
+            self.log("info", f"{e.message}; planning straight to ready instead")
+        try:
+            self.go_ready(side)
+        except ActionFailed as e:
+            if e.code != "start_in_collision":
+                raise
+            with self.motion.padding_of(0.0):
+                self.go_ready(side)
 
     def go_ready(self, side: str) -> None:
         """Joint-space motion of one arm to its ``ready`` state."""
         self.check_stop()
-        trajectory = self._timed_plan(
-            lambda: self.motion.plan_to_joints(side, self.sim.ready_positions(side), self.joint_state(),
-                                               timeout=self.params.plan_timeout))
+        try:
+            trajectory = self._timed_plan(
+                lambda: self.motion.plan_to_joints(side, self.sim.ready_positions(side), self.joint_state(),
+                                                   timeout=self.params.plan_timeout))
+        except PlanningFailed as e:
+            raise ActionFailed(e.code, f"cannot return the {side} arm to ready: {e.message}") from e
         self.execute(trajectory)
 
     def hand_pose(self, side: str) -> Pose:

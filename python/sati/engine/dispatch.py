@@ -28,7 +28,7 @@ MOVED = 0.01
 
 def gripper_holds(session: Session, side: str) -> bool:
     """The gripper's own sensing: the fingers stopped apart, on something."""
-    return session.sim.gripper_width(side) > 0.004
+    return session.sim.gripper_width(side) > pick_action.HOLDING_MIN_WIDTH
 
 
 def _object(session: Session, object_id: Any) -> PerceivedObject:
@@ -192,7 +192,15 @@ def return_to_ready(session: Session, ctx: ActionContext) -> None:
             except ActionFailed:
                 pass  # plan to ready from where it is
         session.motion.sync_scene(session.world)
-        ctx.go_ready(side)
+        try:
+            ctx.go_ready(side)
+        except ActionFailed as e:
+            if e.code != "start_in_collision":
+                raise
+            # Stopped touching something (a held tool on the table, fingers at an object): the
+            # padded scene calls that a collision; leave it with the boxes at their true size.
+            with session.motion.padding_of(0.0):
+                ctx.go_ready(side)
 
 
 def feasibility(session: Session, action: str, args: dict[str, Any]) -> tuple[bool, str]:
@@ -248,28 +256,48 @@ def feasibility(session: Session, action: str, args: dict[str, Any]) -> tuple[bo
 
 def preview(session: Session, action: str, args: dict[str, Any]) -> list[Any]:
     """The first joint-space motion an action would make (planned, not executed)."""
+    from sati.engine.arms import arms_for
+    from sati.engine.poses import Pose
+
     ok, reason = feasibility(session, action, args)
     if not ok:
         raise ActionFailed("infeasible", reason)
     ctx = session._context()
-    if action == "pick":
-        obj = _object(session, args.get("id"))
-        from sati.engine.arms import arms_for
+    approach = ctx.params.motion.approach
+    now = session.sim.joint_state()
+    session.motion.sync_scene(session.world)
 
-        goal = pick_action.grasp_pose(obj, ctx).translated(dz=ctx.params.motion.approach)
-        for side in arms_for(obj.position[1]):
+    def first(sides: tuple[str, ...], goal: Pose, what: str) -> list[Any]:
+        for side in sides:
             try:
-                return [session.motion.plan_to_pose(side, goal, session.sim.joint_state())]
+                return [session.motion.plan_to_pose(side, goal, now)]
             except PlanningFailed:
                 continue
-        raise ActionFailed("unreachable", f"{obj.name} is out of reach of both arms")
-    if action == "place":
-        side, held, t_hand_obj = _holding(session)
-        from sati.engine.poses import Pose
+        raise ActionFailed("unreachable", f"no motion found {what}")
 
-        table_z = session.world.table.height  # type: ignore[union-attr]
+    if action == "pick":
+        obj = _object(session, args.get("id"))
+        return first(arms_for(obj.position[1]), pick_action.grasp_pose(obj, ctx).translated(dz=approach),
+                     f"above {obj.name}")
+    if action == "push":
+        obj = _object(session, args.get("id"))
+        x, y = _number(args, "x"), _number(args, "y")
+        _, contact, _ = push_action.push_poses(ctx, obj, x, y)
+        return first(push_action.push_arms(obj, x, y), contact.translated(dz=approach), f"behind {obj.name}")
+    side, held, t_hand_obj = _holding(session)
+    table_z = session.world.table.height  # type: ignore[union-attr]
+    if action == "place":
         z = table_z + held.size[2] / 2 + ctx.params.motion.release_clearance
         goal = Pose.from_xyz_rpy(_number(args, "x"), _number(args, "y"), z, 0, 0, _number(args, "yaw", 0.0))
-        hand = (goal * t_hand_obj.inverse()).translated(dz=ctx.params.motion.approach)
-        return [session.motion.plan_to_pose(side, hand, session.sim.joint_state())]
+        return first((side,), (goal * t_hand_obj.inverse()).translated(dz=approach), "above the place target")
+    if action == "stack":
+        base = _object(session, args.get("on_id"))
+        z = base.position[2] + base.size[2] / 2 + held.size[2] / 2 + ctx.params.motion.release_clearance
+        yaw = base.yaw + int(args.get("orientation", 0)) * math.pi / 2
+        goal = Pose.from_xyz_rpy(base.position[0], base.position[1], z, 0, 0, yaw)
+        return first((side,), (goal * t_hand_obj.inverse()).translated(dz=approach), f"above {base.name}")
+    if action == "use_as_tool":
+        target = _object(session, args.get("target_id"))
+        _, contact, _ = push_action.tool_poses(ctx, held, t_hand_obj, target, _number(args, "x"), _number(args, "y"))
+        return first((side,), contact.translated(dz=approach), f"behind {target.name}")
     return []

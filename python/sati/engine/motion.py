@@ -25,6 +25,9 @@ from sati.sim.trajectory import JointTrajectory
 
 #: Core error codes that mean "no motion found", as opposed to a broken request.
 PLANNING_CODES = ("unreachable", "start_in_collision", "goal_in_collision", "timeout")
+#: Fraction of the URDF velocity limits, and the acceleration limit (rad/s^2), while carrying.
+CARRY_VELOCITY_SCALING = 0.5
+CARRY_MAX_ACCELERATION = 1.5
 #: Thickness of the table slab in the planning scene, below the perceived plane (m).
 TABLE_THICKNESS = 0.05
 
@@ -145,6 +148,12 @@ class MotionPlanner:
 
     # -- plans -------------------------------------------------------------------------------
 
+    def _speed(self) -> dict[str, float]:
+        """Joint-space speed limits: gentler while a hand carries an object, so that it stays put."""
+        if self._attached:
+            return {"velocity_scaling": CARRY_VELOCITY_SCALING, "max_acceleration": CARRY_MAX_ACCELERATION}
+        return {"velocity_scaling": 1.0, "max_acceleration": 3.0}
+
     def _state(self, joint_state: dict[str, float]) -> dict[str, float]:
         return {k: float(v) for k, v in joint_state.items() if k in self._variables}
 
@@ -169,7 +178,7 @@ class MotionPlanner:
         if symmetric:
             goal["yaw_offsets"] = [0.0, math.pi]
         result = self._call("plan", {"group": f"{side}_arm", "state": self._state(start), "goal": goal,
-                                     "timeout": timeout}, timeout + 10.0)
+                                     "timeout": timeout, **self._speed()}, timeout + 10.0)
         return _trajectory(result["trajectory"])
 
     def plan_to_joints(self, side: str, goal: dict[str, float], start: dict[str, float], *,
@@ -178,7 +187,7 @@ class MotionPlanner:
         self.ensure_robot()
         result = self._call("plan", {"group": f"{side}_arm", "state": self._state(start),
                                      "goal": {"joints": {k: float(v) for k, v in goal.items()}},
-                                     "timeout": timeout}, timeout + 10.0)
+                                     "timeout": timeout, **self._speed()}, timeout + 10.0)
         return _trajectory(result["trajectory"])
 
     def plan_line(self, side: str, start: dict[str, float], waypoints: list[Pose], *,

@@ -225,13 +225,6 @@ class Session:
 
     def undo(self) -> ActionResult:
         """Reverses the last action; during an action, stops it and reverts it."""
-        if self._state == State.EXECUTING and self._current is not None:
-            handle = self._current
-            self.log.write("command", action="undo", args={"during": self._current_action})
-            self._undo_requested = True
-            self._stop.set()
-            self.sim.interrupt()
-            return handle.result()
         return self.start("undo").result()
 
     def stop(self) -> ActionResult | None:
@@ -268,6 +261,10 @@ class Session:
         """
         if action not in ACTIONS:
             raise ValueError(f"unknown action {action!r}; one of {', '.join(ACTIONS)}")
+        if action == "undo":
+            running = self._interrupt_for_undo()
+            if running is not None:
+                return running
         handle = ActionHandle(action)
         with self._lock:
             refusal = self._refusal(action)
@@ -282,6 +279,19 @@ class Session:
         self.log.write("command", action=action, args=args)
         threading.Thread(target=self._run, args=(handle, action, args, before), daemon=True,
                          name=f"sati-{action}").start()
+        return handle
+
+    def _interrupt_for_undo(self) -> ActionHandle | None:
+        """Undo during an action (the paper's mid-execution undo): stops the motion; the running
+        action then reverts itself. Returns its handle, or None when no action runs."""
+        handle = self._current
+        if handle is None or handle.done() or self._state != State.EXECUTING:
+            return None
+        self.log.write("command", action="undo", args={"during": self._current_action})
+        self.events.log("info", f"undo requested during {self._current_action}")
+        self._undo_requested = True
+        self._stop.set()
+        self.sim.interrupt()
         return handle
 
     def _refusal(self, action: str) -> ActionError | None:
@@ -327,6 +337,22 @@ class Session:
     # -- the worker ----------------------------------------------------------------------------
 
     def _run(self, handle: ActionHandle, action: str, args: dict[str, Any], before: Snapshot) -> None:
+        try:
+            self._run_action(handle, action, args, before)
+        finally:
+            if not handle.done():  # a bug in the recovery itself: never leave the engine wedged
+                _log.error("%s ended without a result; the engine returns to a resting state", action)
+                with self._lock:
+                    self._current = None
+                    self._current_action = None
+                    self._stop.clear()
+                    self._undo_requested = False
+                    self._set_state(State.TOOLED if self.motion.holding() is not None else State.READY)
+                error = ActionError("internal", f"{action.replace('_', ' ')} ended unexpectedly")
+                self.events.emit("error", action=action, code=error.code, message=error.message)
+                handle._finish(ActionResult(action=action, ok=False, error=error, args=args))
+
+    def _run_action(self, handle: ActionHandle, action: str, args: dict[str, Any], before: Snapshot) -> None:
         started = time.monotonic()
         ctx = self._context()
         self.events.emit("action_started", action=action, args=args)
@@ -358,14 +384,17 @@ class Session:
         total = time.monotonic() - started
         timings = {**ctx.timings.as_dict(), "total_s": total}
         if error is None and entry is not None:
-            result = ActionResult(action=action, ok=True, arm=arm, attempts=ctx.attempts, timings=timings, args=args)
-            entry.result = result
+            entry.result = ActionResult(action=action, ok=True, arm=arm, attempts=ctx.attempts, timings=timings,
+                                        args=args)
             entry.after = self._snapshot_resting(entry.after.state)
             self.history.append(entry)
-        else:
-            result = ActionResult(action=action, ok=False, error=error, arm=arm, attempts=ctx.attempts,
-                                  timings=timings, args=args)
-            assert error is not None
+            if self._undo_requested and action != "undo":
+                error = self._undo_completed(ctx, action)  # undo came as the action was finishing
+        result = entry.result if error is None and entry is not None else ActionResult(
+            action=action, ok=False, error=error, arm=arm, attempts=ctx.attempts, timings=timings, args=args)
+        if error is not None and error.code == "undone":
+            self.events.log("info", error.message)  # what the operator asked for: not an error window
+        elif error is not None:
             self.events.emit("error", action=action, code=error.code, message=error.message)
             self.events.log("error", f"{action.replace('_', ' ')} failed: {error.message}")
         self.log.write("outcome", action=action, ok=result.ok, error=asdict(error) if error else None,
@@ -380,6 +409,18 @@ class Session:
 
     def _snapshot_resting(self, state: State) -> Snapshot:
         return Snapshot(state, tuple(self.world.objects()), self.world.held)
+
+    def _undo_completed(self, ctx: ActionContext, action: str) -> ActionError:
+        """Undo that arrived while the action was completing: the action is undone as a whole."""
+        self._stop.clear()
+        try:
+            entry = dispatch.perform(self, ctx, "undo", {}, self._snapshot())
+            self.history.append(entry)
+        except (ActionFailed, CoreError, Interrupted) as e:
+            self._recover(ctx, self._snapshot())
+            return ActionError("undo_failed", f"could not undo the {action.replace('_', ' ')}: "
+                                              f"{getattr(e, 'message', str(e))}")
+        return ActionError("undone", f"{action.replace('_', ' ')} was completed and then undone")
 
     def _revert_interrupted(self, ctx: ActionContext, action: str, args: dict[str, Any],
                             before: Snapshot) -> ActionError | None:
@@ -400,13 +441,13 @@ class Session:
         fresh perception of the world."""
         self._stop.clear()
         ctx.stop.clear()
-        for attempt in range(2):
+        for _ in range(2):
             try:
                 dispatch.return_to_ready(self, ctx)
                 break
             except CoreDied:
                 continue  # the core was restarted: try once more on the new one
-            except (ActionFailed, CoreError, Interrupted) as e:
+            except Exception as e:  # noqa: BLE001 -- the robot stays where it is; the state stays consistent
                 self.events.log("error", f"the robot could not return to ready: {getattr(e, 'message', e)}")
                 break
         hand = self.motion.holding()

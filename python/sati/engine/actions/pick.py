@@ -14,6 +14,8 @@ from sati.engine.types import PerceivedObject
 PHASES = ["approach", "descend", "grasp", "lift", "return"]
 
 
+#: The fingers of a hand that holds something stay at least this far apart (m).
+HOLDING_MIN_WIDTH = 0.004
 #: Objects whose in-plane sides differ by less than this ratio may also be grasped across x.
 SQUARE_RATIO = 1.4
 
@@ -105,7 +107,14 @@ def _grasp_and_lift(ctx: ActionContext, side: str, obj: PerceivedObject, grasp: 
     ctx.move_line(side, [grasp.translated(dz=ctx.params.motion.lift)], what=f"up with {obj.name}", collisions=False)
     ctx.begin("return")
     ctx.go_ready(side)
+    ensure_holding(ctx, side, obj)
     return t_hand_obj
+
+
+def ensure_holding(ctx: ActionContext, side: str, obj: PerceivedObject) -> None:
+    """Raises ActionFailed when the gripper's fingers have closed on nothing: the object slipped."""
+    if ctx.sim.gripper_width(side) <= HOLDING_MIN_WIDTH:
+        raise ActionFailed("dropped", f"{obj.name} slipped out of the {side} gripper")
 
 
 def _out_of_reach(name: str, failures: list[tuple[str, ActionFailed]]) -> ActionFailed:

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import math
 
+from sati.engine.actions.pick import ensure_holding
 from sati.engine.context import ActionContext, aligned
 from sati.engine.errors import ActionFailed
 from sati.engine.footprint import footprint, object_footprint, separation
 from sati.engine.poses import Pose
 from sati.engine.types import PerceivedObject
 
-PHASES = ["approach", "lower", "release", "retreat", "return"]
+PHASES = ["approach", "lower", "release", "retreat"]
 
 
 def check_place_target(ctx: ActionContext, held: PerceivedObject, x: float, y: float, yaw: float,
@@ -66,6 +67,7 @@ def _put(ctx: ActionContext, side: str, held: PerceivedObject, t_hand_obj: Pose,
     ctx.begin("approach")
     ctx.motion.sync_scene(ctx.world, ignore=ignore)
     ctx.move_to(side, above, what=f"with {held.name} above its target {where}")
+    ensure_holding(ctx, side, held)
     hand_goal = aligned(hand_goal, ctx.hand_pose(side))  # the approach may have turned the hand by pi
     ctx.begin("lower")
     ctx.motion.sync_scene(ctx.world, ignore=ignore + tuple(o.id for o in ctx.world.objects()))
@@ -79,8 +81,6 @@ def _put(ctx: ActionContext, side: str, held: PerceivedObject, t_hand_obj: Pose,
     )
     ctx.world.put_down(placed)
     ctx.begin("retreat")
-    ctx.move_line(side, [hand_goal.translated(dz=ctx.params.motion.lift)], what="up from the release", collisions=False)
-    ctx.begin("return")
     ctx.motion.sync_scene(ctx.world)
-    ctx.go_ready(side)
+    ctx.retreat(side, [hand_goal.translated(dz=ctx.params.motion.lift)], what="up from the release")
     return placed

@@ -14,7 +14,7 @@ from sati.engine.footprint import half_extent_along
 from sati.engine.poses import Pose
 from sati.engine.types import PerceivedObject
 
-PHASES = ["approach", "descend", "push", "retreat", "return"]
+PHASES = ["approach", "descend", "push", "retreat"]
 #: Half the thickness of the closed fingertips along the push (m).
 FINGER_HALF_THICKNESS = 0.012
 #: Box padding (m) while the hand or the tool moves just above the table.
@@ -37,6 +37,38 @@ def _check_target(ctx: ActionContext, obj: PerceivedObject, x: float, y: float) 
         raise ActionFailed("target_off_table", f"the push target ({x:.2f}, {y:.2f}) for {obj.name} is off the table")
 
 
+def push_poses(ctx: ActionContext, obj: PerceivedObject, x: float, y: float) -> tuple[np.ndarray, Pose, Pose]:
+    """(push direction, hand pose at the push start, hand pose at its end) for pushing ``obj``'s
+    centre to (x, y) with the closed fingers."""
+    _check_target(ctx, obj, x, y)
+    u, _ = _direction(obj, x, y)
+    reach = half_extent_along(obj, u) + FINGER_HALF_THICKNESS
+    m = ctx.params.motion
+    table_z = ctx.world.table.height  # type: ignore[union-attr]
+    hand_yaw = math.atan2(u[1], u[0])  # fingers side by side across the push: a wide pad
+    start = np.array(obj.position[:2]) - u * (reach + m.push_standoff)
+    end = np.array([x, y]) - u * reach + u * m.push_overshoot
+    return (u, top_down(start[0], start[1], table_z + m.push_height, hand_yaw),
+            top_down(end[0], end[1], table_z + m.push_height, hand_yaw))
+
+
+def tool_poses(ctx: ActionContext, tool: PerceivedObject, t_hand_obj: Pose, target: PerceivedObject,
+               x: float, y: float) -> tuple[np.ndarray, Pose, Pose]:
+    """(push direction, hand pose at the start, hand pose at the end) for pushing ``target``'s
+    centre to (x, y) with the long side of the held ``tool``."""
+    _check_target(ctx, target, x, y)
+    u, _ = _direction(target, x, y)
+    m = ctx.params.motion
+    table_z = ctx.world.table.height  # type: ignore[union-attr]
+    reach = half_extent_along(target, u) + min(tool.size[0], tool.size[1]) / 2
+    tool_yaw = math.atan2(u[1], u[0]) + math.pi / 2  # the tool's long (x) axis across the push
+    tool_z = table_z + tool.size[2] / 2 + m.tool_clearance
+    start = np.array(target.position[:2]) - u * (reach + m.tool_standoff)
+    end = np.array([x, y]) - u * reach + u * m.push_overshoot
+    return (u, Pose.from_xyz_rpy(start[0], start[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse(),
+            Pose.from_xyz_rpy(end[0], end[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse())
+
+
 def push(ctx: ActionContext, obj: PerceivedObject, x: float, y: float, yaw: float | None = None) -> tuple[str, PerceivedObject]:
     """Pushes ``obj`` so that its centre ends at (x, y), with the closed fingers.
 
@@ -46,18 +78,9 @@ def push(ctx: ActionContext, obj: PerceivedObject, x: float, y: float, yaw: floa
     Returns:
         (the arm used, the object where it is expected to be).
     """
-    _check_target(ctx, obj, x, y)
-    u, _ = _direction(obj, x, y)
-    reach = half_extent_along(obj, u) + FINGER_HALF_THICKNESS
-    m = ctx.params.motion
-    table_z = ctx.world.table.height  # type: ignore[union-attr]
-    hand_yaw = math.atan2(u[1], u[0])  # fingers side by side across the push: a wide pad
-    start = np.array(obj.position[:2]) - u * (reach + m.push_standoff)
-    end = np.array([x, y]) - u * reach + u * m.push_overshoot
-    contact = top_down(start[0], start[1], table_z + m.push_height, hand_yaw)
-    finish = top_down(end[0], end[1], table_z + m.push_height, hand_yaw)
+    u, contact, finish = push_poses(ctx, obj, x, y)
     failures = []
-    for side in _push_arms(obj, x, y):
+    for side in push_arms(obj, x, y):
         try:
             _sweep(ctx, side, obj, contact, finish, u, close_fingers=True)
         except ActionFailed as e:
@@ -80,18 +103,7 @@ def use_as_tool(ctx: ActionContext, side: str, tool: PerceivedObject, t_hand_obj
     The held object is part of the hand's collision geometry throughout (it is attached in the
     planning scene since the pick). Returns the target where it is expected to be.
     """
-    _check_target(ctx, target, x, y)
-    u, _ = _direction(target, x, y)
-    m = ctx.params.motion
-    table_z = ctx.world.table.height  # type: ignore[union-attr]
-    tool_half_width = min(tool.size[0], tool.size[1]) / 2
-    reach = half_extent_along(target, u) + tool_half_width
-    tool_yaw = math.atan2(u[1], u[0]) + math.pi / 2  # the tool's long (x) axis across the push
-    tool_z = table_z + tool.size[2] / 2 + m.tool_clearance
-    start = np.array(target.position[:2]) - u * (reach + m.tool_standoff)
-    end = np.array([x, y]) - u * reach + u * m.push_overshoot
-    contact = Pose.from_xyz_rpy(start[0], start[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse()
-    finish = Pose.from_xyz_rpy(end[0], end[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse()
+    u, contact, finish = tool_poses(ctx, tool, t_hand_obj, target, x, y)
     _sweep(ctx, side, target, contact, finish, u, close_fingers=False)
     expected = _moved(target, x, y, None)
     ctx.world.expect(target.id, expected.position)
@@ -147,14 +159,11 @@ def _push(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, fi
         ctx.move_line(side, [finish], what=f"pushing {obj.name}", contact=True)
     ctx.begin("retreat")
     back = finish.translated(dx=-u[0] * m.push_standoff, dy=-u[1] * m.push_standoff)
-    ctx.move_line(side, [back, back.translated(dz=m.approach)], what="back from the push", collisions=False,
-                  contact=True)
-    ctx.begin("return")
     ctx.motion.sync_scene(ctx.world)
-    ctx.go_ready(side)
+    ctx.retreat(side, [back, back.translated(dz=m.approach)], what="back from the push")
 
 
-def _push_arms(obj: PerceivedObject, x: float, y: float) -> tuple[str, str]:
+def push_arms(obj: PerceivedObject, x: float, y: float) -> tuple[str, str]:
     return arms_for((obj.position[1] + y) / 2)
 
 

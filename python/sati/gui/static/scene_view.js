@@ -25,6 +25,9 @@ export class SceneView {
     this.raycaster = new THREE.Raycaster();
     this.robotLinks = new Map();    // link path -> THREE object (for the preview ghost)
     this.setCamera([1.55, -0.95, 1.45], [0.55, 0.12, 0.82]);
+    // meshcat re-renders on every press ('start') although only a camera 'change' needs it;
+    // in software WebGL that render would delay the menu a click opens.
+    if (this.viewer.controls._listeners) this.viewer.controls._listeners.start = [];
     this.viewer.set_property(["Grid"], "visible", false);
     this.viewer.set_property(["Axes"], "visible", false);
     requestAnimationFrame(() => this.frame());
