@@ -84,6 +84,11 @@ def test_core_killed_mid_action_reports_and_recovers(ready: Session) -> None:
     assert not result.ok
     assert result.error.code == "core_died", result.error
     assert ready.state == State.READY
+    journal = "\n".join(f"{e.kind}: {e.data.get('message', '')}" for e in ready.events.backlog()[-30:]
+                        if e.kind in ("log", "error"))
+    ready_joints = ready.sim.ready_positions()
+    assert max(abs(ready.joint_state()[k] - v) for k, v in ready_joints.items()) < 0.05, (
+        f"the robot did not return to ready:\n{journal}")
     again = perceived(ready, "purple_box")
     result = ready.pick(again.id)
     assert result.ok, result.error

@@ -213,16 +213,25 @@ class ActionContext:
             self.move_line(side, waypoints, what=what, collisions=False, contact=True)
         except ActionFailed as e:
             self.log("info", f"{e.message}; planning straight to ready instead")
+        self.go_ready(side, leaving_contact=True)
+
+    def go_ready(self, side: str, *, leaving_contact: bool = False) -> None:
+        """Joint-space motion of one arm to its ``ready`` state.
+
+        Args:
+            leaving_contact: the arm may start touching something (a held tool on the table,
+                fingers at an object), which the padded scene calls a collision; then the
+                plan is made again with the boxes at their true size.
+        """
         try:
-            self.go_ready(side)
+            self._go_ready(side)
         except ActionFailed as e:
-            if e.code != "start_in_collision":
+            if not leaving_contact or e.code != "start_in_collision":
                 raise
             with self.motion.padding_of(0.0):
-                self.go_ready(side)
+                self._go_ready(side)
 
-    def go_ready(self, side: str) -> None:
-        """Joint-space motion of one arm to its ``ready`` state."""
+    def _go_ready(self, side: str) -> None:
         self.check_stop()
         try:
             trajectory = self._timed_plan(

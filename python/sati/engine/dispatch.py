@@ -192,15 +192,7 @@ def return_to_ready(session: Session, ctx: ActionContext) -> None:
             except ActionFailed:
                 pass  # plan to ready from where it is
         session.motion.sync_scene(session.world)
-        try:
-            ctx.go_ready(side)
-        except ActionFailed as e:
-            if e.code != "start_in_collision":
-                raise
-            # Stopped touching something (a held tool on the table, fingers at an object): the
-            # padded scene calls that a collision; leave it with the boxes at their true size.
-            with session.motion.padding_of(0.0):
-                ctx.go_ready(side)
+        ctx.go_ready(side, leaving_contact=True)  # it may have stopped touching something
 
 
 def feasibility(session: Session, action: str, args: dict[str, Any]) -> tuple[bool, str]:

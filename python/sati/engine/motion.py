@@ -72,9 +72,10 @@ class MotionPlanner:
         self.robot = self.core.request("load_robot", {"urdf": str(self.urdf), "srdf": str(self.srdf)}, timeout=120.0)
         self._variables = {j["name"] for j in self.robot["joints"]}
         self._generation = getattr(self.core, "generation", 0)
-        self._scene = {}
+        # A new core has an empty scene: send it the boxes and attached objects it had before.
         attached, self._attached = self._attached, {}
-        self.core.request("set_scene", {"clear": True, "padding": self.padding})
+        self.core.request("set_scene", {"clear": True, "padding": self.padding,
+                                        "objects": [_box(i, *box) for i, box in self._scene.items()]})
         for a in attached.values():
             self.attach(a.side, a.obj, a.t_hand_obj)
 
@@ -94,7 +95,7 @@ class MotionPlanner:
         changed = [i for i, box in wanted.items() if self._scene.get(i) != box]
         if not remove and not changed:
             return
-        self.core.request("set_scene", {
+        self._request("set_scene", {
             "padding": self.padding,
             "remove": remove,
             "objects": [_box(i, *wanted[i]) for i in changed],
@@ -108,22 +109,22 @@ class MotionPlanner:
         self.ensure_robot()
         previous = self.padding
         self.padding = padding
-        self.core.request("set_scene", {"padding": padding})
+        self._request("set_scene", {"padding": padding})
         try:
             yield
         finally:
             self.padding = previous
-            self.core.request("set_scene", {"padding": previous})
+            self._request("set_scene", {"padding": previous})
 
     def attach(self, side: str, obj: PerceivedObject, t_hand_obj: Pose) -> None:
         """Attaches the held object's box to ``side``'s hand (it moves with it and is checked
         against the world and the rest of the robot)."""
         self.ensure_robot()
         if obj.id in self._scene:
-            self.core.request("set_scene", {"remove": [obj.id]})
+            self._request("set_scene", {"remove": [obj.id]})
             del self._scene[obj.id]
         link = f"{side}_hand"
-        self.core.request("set_scene", {"attach": [{
+        self._request("set_scene", {"attach": [{
             "id": obj.id, "link": link, "size": list(obj.size),
             "pose": {"frame": link, "position": list(t_hand_obj.position), "orientation": list(t_hand_obj.orientation)},
         }]})
@@ -138,7 +139,7 @@ class MotionPlanner:
         for i in ids:
             del self._attached[i]
         self.ensure_robot()
-        self.core.request("set_scene", {"remove": ids})
+        self._request("set_scene", {"remove": ids})
 
     def holding(self) -> tuple[str, PerceivedObject, Pose] | None:
         """(side, object, T_hand_obj) of the object attached to a hand, or None."""
@@ -157,10 +158,22 @@ class MotionPlanner:
     def _state(self, joint_state: dict[str, float]) -> dict[str, float]:
         return {k: float(v) for k, v in joint_state.items() if k in self._variables}
 
+    def _request(self, op: str, args: dict[str, Any], timeout: float = 30.0) -> dict[str, Any]:
+        """One core request. A core that was restarted in between (so it has no robot) gets the
+        robot, scene and attached objects again, and the request is sent once more."""
+        try:
+            return self.core.request(op, args, timeout=timeout)
+        except CoreError as e:
+            if e.code != "no_robot":
+                raise
+        self._generation = None
+        self.ensure_robot()
+        return self.core.request(op, args, timeout=timeout)
+
     def _call(self, op: str, args: dict[str, Any], timeout: float) -> dict[str, Any]:
         self.ensure_robot()
         try:
-            return self.core.request(op, args, timeout=timeout)
+            return self._request(op, args, timeout=timeout)
         except CoreError as e:
             if e.code in PLANNING_CODES:
                 raise PlanningFailed(e.code, e.message) from e
