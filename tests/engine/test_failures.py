@@ -119,3 +119,13 @@ def test_an_object_beyond_both_arms_is_refused_with_the_reason() -> None:
         assert s.state == State.READY
         assert max(abs(joints[k] - v) for k, v in s.joint_state().items() if "finger" not in k) < 0.02
         assert math.dist(true_xy_yaw(s, "far_box")[:2], (1.12, -0.05)) < 0.005
+
+
+def test_push_feasibility_checks_the_reach_of_the_push() -> None:
+    with Session(scene="far_reach", seed=0) as s:
+        far = perceived(s, "far_box")
+        near = perceived(s, "near_box")
+        ok, reason = s.feasibility("push", id=far.id, x=0.90, y=-0.05)
+        assert not ok
+        assert reason == f"{far.name} cannot be pushed to (0.90, -0.05): out of reach of both arms"
+        assert s.feasibility("push", id=near.id, x=0.55, y=0.20)[0]

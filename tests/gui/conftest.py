@@ -6,7 +6,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from gui.gui_support import launch_chromium
+from gui.gui_support import engine_session, gui_server, launch_chromium, open_page, wait_objects
 
 
 @pytest.fixture(scope="module")
@@ -17,3 +17,28 @@ def browser() -> Iterator:
         b = launch_chromium(p)
         yield b
         b.close()
+
+
+@pytest.fixture(scope="module")
+def session(request: pytest.FixtureRequest) -> Iterator:
+    """The real engine Session of a module: scene ``SCENE`` (default "default"), paced at wall-clock
+    speed when the module sets ``REALTIME = True``."""
+    scene = getattr(request.module, "SCENE", "default")
+    with engine_session(scene, realtime=getattr(request.module, "REALTIME", False)) as s:
+        yield s
+
+
+@pytest.fixture(scope="module")
+def server(session) -> Iterator:
+    """The GUI server on the module's Session."""
+    with gui_server(session) as dut:
+        yield dut
+
+
+@pytest.fixture(scope="module")
+def shared_page(browser, server, session) -> Iterator:
+    """One page for the module (loading the robot meshes takes seconds in software WebGL)."""
+    p = open_page(browser, server.url)
+    wait_objects(p, session)
+    yield p
+    p.context.close()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -191,6 +192,38 @@ def assert_unchanged(before: dict, after: dict, tol_m: float) -> None:
     """Every body within ``tol_m`` of where it was."""
     for name, (p, _) in before.items():
         assert math.dist(p, after[name][0]) < tol_m, (name, p, after[name][0])
+
+
+class ActionOutcome:
+    """The engine's ``action_finished`` event of the next ``action`` (see :func:`outcome_of`)."""
+
+    def __init__(self, action: str) -> None:
+        self.action = action
+        self._done = threading.Event()
+        self._data: dict = {}
+
+    def on_event(self, event: Any) -> None:
+        if event.kind == "action_finished" and event.data.get("action") == self.action and not self._done.is_set():
+            self._data = dict(event.data)
+            self._done.set()
+
+    def result(self, timeout_s: float = 60.0) -> dict:
+        """The finished action's ActionResult as a dict; raises TimeoutError when it does not end."""
+        if not self._done.wait(timeout_s):
+            raise TimeoutError(f"{self.action} did not finish within {timeout_s} s")
+        return self._data["result"]
+
+
+@contextmanager
+def outcome_of(session: Any, action: str) -> Iterator[ActionOutcome]:
+    """Listens for the end of the next ``action`` the engine runs (the state badge changes a
+    perception before the engine records the outcome, so tests wait for this instead)."""
+    outcome = ActionOutcome(action)
+    unsubscribe = session.subscribe(outcome.on_event)
+    try:
+        yield outcome
+    finally:
+        unsubscribe()
 
 
 # ------------------------------------------------------------------ what the page went through

@@ -9,7 +9,6 @@ before every test.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 
 import pytest
 
@@ -18,18 +17,16 @@ from gui.gui_support import (
     by_name,
     click_object,
     drag_marker_to,
-    engine_session,
     fresh_scene,
-    gui_server,
-    open_page,
+    outcome_of,
     record_states,
     screenshot,
-    wait_objects,
     wait_went_through,
     yaw_of,
 )
 
 pytestmark = pytest.mark.browser
+SCENE = "default"
 
 #: Engine tolerances of issue 5 for pick-and-place and stacking.
 PLACE_TOL_M = 0.02
@@ -38,27 +35,6 @@ PLACE_TOL_RAD = math.radians(10)
 DRAG_TOL_M = 0.01
 #: Headless actions take 1-5 s of wall time; this is the bound on a stuck one.
 ACTION_TIMEOUT_MS = 60_000
-
-
-@pytest.fixture(scope="module")
-def session() -> Iterator:
-    with engine_session("default") as s:
-        yield s
-
-
-@pytest.fixture(scope="module")
-def server(session) -> Iterator:
-    with gui_server(session) as dut:
-        yield dut
-
-
-@pytest.fixture(scope="module")
-def shared_page(browser, server, session):
-    """One page for the module (loading the robot meshes takes seconds in software WebGL)."""
-    p = open_page(browser, server.url)
-    wait_objects(p, session)
-    yield p
-    p.context.close()
 
 
 @pytest.fixture()
@@ -75,6 +51,15 @@ def _pick_from_the_menu(page, obj) -> None:
     click_object(page, obj.id)
     page.get_by_test_id("menu-pick").click()
     page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
+
+
+def _confirm_and_wait(page, session, action: str) -> dict:
+    """Confirm -> the engine runs ``action`` to its end; returns its result (asserted ok)."""
+    with outcome_of(session, action) as outcome:
+        page.get_by_test_id("confirm-button").click()
+        result = outcome.result(ACTION_TIMEOUT_MS / 1000)
+    assert result["ok"], result["error"]
+    return result
 
 
 def test_scene_shows_robot_objects_cloud_and_hull(page, session) -> None:
@@ -142,9 +127,8 @@ def test_pick_subaction_place_by_dragging(page, session) -> None:
     page.wait_for_selector("[data-testid=target-feasibility][data-ok=yes]")
     screenshot(page, "04-place-target")
     record_states(page)
-    page.get_by_test_id("confirm-button").click()
+    _confirm_and_wait(page, session, "place")
     wait_went_through(page, ["tooled", "executing", "ready"], ACTION_TIMEOUT_MS)
-    assert page.get_by_test_id("error-window").is_hidden(), page.get_by_test_id("error-message").inner_text()
     (x, y, _), q = session.sim.object_pose(body)
     assert math.dist((x, y), (pose["x"], pose["y"])) < PLACE_TOL_M
     # a box looks the same turned by 180 degrees
@@ -192,9 +176,8 @@ def test_stack_offers_two_orientation_ghosts(page, session) -> None:
     page.get_by_test_id("stack-orientation-1").check()
     screenshot(page, "08-stack-orientations")
     record_states(page)
-    page.get_by_test_id("confirm-button").click()
+    _confirm_and_wait(page, session, "stack")
     wait_went_through(page, ["tooled", "executing", "ready"], ACTION_TIMEOUT_MS)
-    assert page.get_by_test_id("error-window").is_hidden(), page.get_by_test_id("error-message").inner_text()
     last = session.history[-1]
     assert last.action == "stack" and last.args == {"on_id": base.id, "orientation": 1}
     (x, y, z), _ = session.sim.object_pose(held_body)
@@ -217,9 +200,8 @@ def test_use_as_tool_targets_the_other_object(page, session) -> None:
     page.wait_for_selector("[data-testid=target-feasibility][data-ok=yes]")
     start = session.sim.object_pose(target_body)[0]
     record_states(page)
-    page.get_by_test_id("confirm-button").click()
+    _confirm_and_wait(page, session, "use_as_tool")
     wait_went_through(page, ["tooled", "executing", "tooled"], ACTION_TIMEOUT_MS)
-    assert page.get_by_test_id("error-window").is_hidden(), page.get_by_test_id("error-message").inner_text()
     last = session.history[-1]
     assert last.action == "use_as_tool" and set(last.args) == {"target_id", "x", "y"}
     assert last.args["target_id"] == target.id and math.dist((last.args["x"], last.args["y"]), goal) < DRAG_TOL_M
@@ -239,7 +221,7 @@ def test_plan_preview_plays_a_ghost_arm_before_pick_and_place(page, session) -> 
         page.wait_for_selector("body[data-preview=playing]", timeout=ACTION_TIMEOUT_MS)
         assert session.state.value == "ready" and session.history == []  # a preview never moves
         screenshot(page, "06-plan-preview")
-        page.get_by_test_id("confirm-button").click()
+        _confirm_and_wait(page, session, "pick")
         assert page.get_attribute("body", "data-preview") == "no"
         page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
         assert session.held is not None and session.held.id == obj.id

@@ -1,9 +1,11 @@
-"""The websocket's gatekeeping and robustness: Origin / Host / token checks, the handshake,
-malformed messages, and several viewers with one in control (two real Chromium tabs)."""
+"""The websocket's gatekeeping and robustness against the real engine (real sati-core, real
+pybullet, the small ``far_reach`` scene): Origin / Host / token checks, the handshake, malformed
+messages, and several viewers with one in control (two real Chromium tabs)."""
 
 from __future__ import annotations
 
 import json
+import math
 import socket
 from collections.abc import Iterator
 
@@ -11,41 +13,47 @@ import pytest
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
-from gui.fake_session import FakeSession
 from gui.gui_support import (
     MALFORMED,
+    by_name,
     click_object,
+    gui_server,
     hello,
     open_page,
     origin_of,
+    record_states,
     screenshot,
-    wait_state,
+    truth,
+    wait_objects,
+    wait_went_through,
     ws_url,
 )
-from sati.gui import GuiParams, GuiServer
+from sati.gui import GuiServer
 
+SCENE = "far_reach"
 TIMEOUT_S = 10.0
-
-
-
-@pytest.fixture(scope="module")
-def fake() -> FakeSession:
-    return FakeSession(motion_s=3.0)
+#: Headless actions take 1-5 s of wall time; this is the bound on a stuck one.
+ACTION_TIMEOUT_MS = 60_000
 
 
 @pytest.fixture(scope="module")
-def server(fake: FakeSession) -> Iterator[GuiServer]:
-    dut = GuiServer(fake, GuiParams(port=0)).start_in_thread()
-    yield dut
-    dut.shutdown()
-
-
-@pytest.fixture(scope="module")
-def token_server(fake: FakeSession) -> Iterator[GuiServer]:
+def token_server(session) -> Iterator[GuiServer]:
     """Loopback, but with a token, as a non-loopback bind would have."""
-    dut = GuiServer(fake, GuiParams(port=0, token="s3cret-token")).start_in_thread()
-    yield dut
-    dut.shutdown()
+    with gui_server(session, token="s3cret-token") as dut:
+        yield dut
+
+
+@pytest.fixture()
+def engine_events(session) -> Iterator[list]:
+    """Every event the engine emits during the test."""
+    events: list = []
+    unsubscribe = session.subscribe(events.append)
+    yield events
+    unsubscribe()
+
+
+def _actions_started(events: list) -> list:
+    return [e for e in events if e.kind == "action_started"]
 
 
 def _open(url: str, origin: str | None):
@@ -69,11 +77,11 @@ def _drain_until(ws, kind: str) -> dict:
             return json.loads(raw)
 
 
-def test_same_origin_is_accepted_and_greeted(server: GuiServer) -> None:
+def test_same_origin_is_accepted_and_greeted(server: GuiServer, session) -> None:
     with _open(server.url, origin_of(server.url)) as ws:
         welcome = _greeting(ws)
         assert welcome["protocol"] == 1 and welcome["state"] == "ready"
-        assert {o["id"] for o in welcome["objects"]} >= {"obj-1", "obj-2"}
+        assert {(o["id"], o["name"]) for o in welcome["objects"]} == {(o.id, o.name) for o in session.objects()}
         _drain_until(ws, "scene_ready")
 
 
@@ -124,8 +132,11 @@ def test_wrong_protocol_version_is_refused_with_a_reason(server: GuiServer) -> N
             ws.recv(timeout=TIMEOUT_S)
 
 
-def test_malformed_messages_are_ignored_and_the_server_still_serves(server: GuiServer, fake: FakeSession) -> None:
+def test_malformed_messages_are_ignored_and_the_server_still_serves(server: GuiServer, session,
+                                                                   engine_events: list) -> None:
     warnings_before = server.warnings
+    before = truth(session)
+    near = by_name(session, "red cube")
     with _open(server.url, origin_of(server.url)) as ws:
         _greeting(ws)
         _drain_until(ws, "scene_ready")
@@ -141,11 +152,13 @@ def test_malformed_messages_are_ignored_and_the_server_still_serves(server: GuiS
             ws.send(raw)
         ws.send(json.dumps({"type": "ping", "t": 1.5}))
         assert _drain_until(ws, "pong")["t"] == 1.5
-        ws.send(json.dumps({"type": "menu", "object_id": "obj-1", "request_id": 3}))
+        ws.send(json.dumps({"type": "menu", "object_id": near.id, "request_id": 3}))
         menu = _drain_until(ws, "menu")
-        assert menu["request_id"] == 3 and [i["action"] for i in menu["items"]] == ["pick", "push"]
+        assert menu["request_id"] == 3 and [(i["action"], i["ok"]) for i in menu["items"]] == [("pick", True), ("push", True)]
     assert server.warnings - warnings_before >= len(MALFORMED) - 3
-    assert fake.calls == []  # none of them reached the engine
+    # none of them reached the engine as an action, and nothing moved
+    assert _actions_started(engine_events) == [] and session.state.value == "ready"
+    assert all(math.dist(p, truth(session)[n][0]) < 1e-3 for n, (p, _) in before.items())
 
 
 def test_no_hello_means_no_scene(server: GuiServer) -> None:
@@ -158,39 +171,43 @@ def test_no_hello_means_no_scene(server: GuiServer) -> None:
 
 
 @pytest.mark.browser
-def test_two_tabs_one_in_control(browser, server: GuiServer, fake: FakeSession) -> None:
+def test_two_tabs_one_in_control(browser, server: GuiServer, session, engine_events: list) -> None:
+    near = by_name(session, "red cube")
     first = open_page(browser, server.url)
     second = open_page(browser, server.url)
     try:
+        wait_objects(first, session)
         first.wait_for_selector("[data-testid=control-badge][data-control=yes]")
         second.wait_for_selector("[data-testid=control-badge][data-control=no]")
         assert second.get_by_test_id("take-control").is_visible()
         # the watcher sees the menu, greyed out
-        click_object(second, "obj-1")
+        click_object(second, near.id)
         second.get_by_test_id("action-menu").wait_for(state="visible")
         assert "disabled" in (second.get_by_test_id("menu-pick").get_attribute("class") or "")
         second.keyboard.press("Escape")
         # a watcher's action is refused by the server even if the page is bypassed
-        second.evaluate("window.sati.send({type: 'action', action: 'pick', args: {id: 'obj-1'}})")
+        second.evaluate("(id) => window.sati.send({type: 'action', action: 'pick', args: {id}})", near.id)
         second.get_by_test_id("error-window").wait_for(state="visible")
         assert "control" in second.get_by_test_id("error-message").inner_text()
         second.get_by_test_id("error-close").click()
-        assert fake.calls == []
+        assert _actions_started(engine_events) == [] and session.state.value == "ready"
         # take control, act, and the other tab sees it all
         second.get_by_test_id("take-control").click()
         second.wait_for_selector("[data-testid=control-badge][data-control=yes]")
         first.wait_for_selector("[data-testid=control-badge][data-control=no]")
-        click_object(second, "obj-1")
+        record_states(first)
+        click_object(second, near.id)
         second.get_by_test_id("menu-pick").click()
-        wait_state(first, "executing")
-        screenshot(first, "07-watcher-sees-execution")
-        wait_state(first, "tooled", timeout_ms=30_000)
-        assert first.get_by_test_id("held-badge").inner_text() == "holding red box"
-        first.wait_for_function("() => !window.sati.objects().some((o) => o.id === 'obj-1')")
+        # the headless pick is over in about a second: the watcher's badge history shows it ran
+        wait_went_through(first, ["ready", "executing", "tooled"], ACTION_TIMEOUT_MS)
+        assert first.get_by_test_id("held-badge").inner_text() == "holding red cube"
+        assert session.held is not None and session.held.id == near.id
+        first.wait_for_function("(id) => !window.sati.objects().some((o) => o.id === id)", arg=near.id)
+        screenshot(first, "07b-watcher-sees-the-pick")
         assert first.get_by_test_id("subaction-popup").is_hidden()  # only the operator gets it
         second.get_by_test_id("subaction-popup").wait_for(state="visible")
         assert first.errors == [] and second.errors == []
     finally:
         first.context.close()
         second.context.close()
-        fake.reset_scene()
+        session.reset_scene()

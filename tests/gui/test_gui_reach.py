@@ -6,8 +6,6 @@ table."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import pytest
 
 from gui.gui_support import (
@@ -16,41 +14,18 @@ from gui.gui_support import (
     by_name,
     click_object,
     drag_marker_to,
-    engine_session,
     fresh_scene,
-    gui_server,
-    open_page,
     screenshot,
     truth,
-    wait_objects,
     wait_state,
 )
 
 pytestmark = pytest.mark.browser
+SCENE = "far_reach"
 
 #: A scene that did not change: every body within this of where it was (m).
 UNCHANGED_TOL_M = 0.005
 ACTION_TIMEOUT_MS = 60_000
-
-
-@pytest.fixture(scope="module")
-def session() -> Iterator:
-    with engine_session("far_reach") as s:
-        yield s
-
-
-@pytest.fixture(scope="module")
-def server(session) -> Iterator:
-    with gui_server(session) as dut:
-        yield dut
-
-
-@pytest.fixture(scope="module")
-def shared_page(browser, server, session):
-    p = open_page(browser, server.url)
-    wait_objects(p, session)
-    yield p
-    p.context.close()
 
 
 @pytest.fixture()

@@ -22,6 +22,8 @@ if TYPE_CHECKING:
 ESCAPE_BELOW = 0.25
 #: How far that straight lift goes (m).
 ESCAPE_LIFT = 0.08
+#: A gripper at least this wide (m) is open, not closed on something.
+OPEN_WIDTH = 0.075
 #: An object that moved less than this during an interrupted push is left where it is (m).
 MOVED = 0.01
 
@@ -154,6 +156,7 @@ def inverse(session: Session, entry: HistoryEntry) -> tuple[str, dict[str, Any]]
 def revert_interrupted(session: Session, ctx: ActionContext, action: str, args: dict[str, Any],
                        before: Snapshot) -> None:
     """Undo issued during an action: the motion has stopped; put things back as before it."""
+    release_unregistered(session)
     return_to_ready(session, ctx)
     hand = session.motion.holding()
     holding = hand is not None and gripper_holds(session, hand[0])
@@ -174,6 +177,18 @@ def revert_interrupted(session: Session, ctx: ActionContext, action: str, args: 
     hand = session.motion.holding()
     session._set_state(State.TOOLED if hand is not None else State.READY)
     session._perceive()
+
+
+def release_unregistered(session: Session) -> None:
+    """Opens a gripper that closed on something the engine does not count as held (a pick
+    stopped while the fingers closed): the object is put down where it is, not carried off."""
+    hand = session.motion.holding()
+    for side in ("left", "right"):
+        if hand is not None and hand[0] == side:
+            continue
+        if gripper_holds(session, side) and session.sim.gripper_width(side) < OPEN_WIDTH:
+            session.sim.open_gripper(side)
+            session.events.log("info", f"the {side} gripper had closed on something; it was opened")
 
 
 def return_to_ready(session: Session, ctx: ActionContext) -> None:
@@ -238,12 +253,36 @@ def feasibility(session: Session, action: str, args: dict[str, Any]) -> tuple[bo
         if action in ("push", "use_as_tool"):
             key = "id" if action == "push" else "target_id"
             obj = _object(session, args.get(key))
-            if "x" in args and "y" in args:
-                push_action._check_target(ctx, obj, _number(args, "x"), _number(args, "y"))
-            return True, ""
+            if "x" not in args or "y" not in args:
+                return True, ""  # the menu entry: the target is not chosen yet
+            x, y = _number(args, "x"), _number(args, "y")
+            if action == "push":
+                _, contact, finish = push_action.push_poses(ctx, obj, x, y)
+                sides: tuple[str, ...] = push_action.push_arms(obj, x, y)
+            else:
+                side, held, t_hand_obj = _holding(session)
+                _, contact, finish = push_action.tool_poses(ctx, held, t_hand_obj, obj, x, y)
+                sides = (side,)
+            return _reachable(session, sides, [contact.translated(dz=ctx.params.motion.approach), finish],
+                              f"{obj.name} cannot be pushed to ({x:.2f}, {y:.2f}): out of reach of "
+                              + ("both arms" if action == "push" else f"the {sides[0]} arm"))
     except ActionFailed as e:
         return False, e.message
     return False, f"unknown action {action!r}"
+
+
+def _reachable(session: Session, sides: tuple[str, ...], poses: list[Any], refusal: str) -> tuple[bool, str]:
+    """(True, arm) when one of ``sides`` reaches every pose (IK, collisions ignored: the push
+    itself touches the object), else (False, refusal)."""
+    for side in sides:
+        seed = session.sim.joint_state()
+        try:
+            for pose in poses:
+                seed = {**seed, **session.motion.ik(side, pose, seed, check_collision=False)}
+        except PlanningFailed:
+            continue
+        return True, f"{side} arm"
+    return False, refusal
 
 
 def preview(session: Session, action: str, args: dict[str, Any]) -> list[Any]:

@@ -235,10 +235,12 @@ class MotionPlanner:
             return []
         return sorted({f"{c['a']} / {c['b']}" for c in check["collisions"]})
 
-    def ik(self, side: str, pose: Pose, start: dict[str, float], timeout: float = 0.2) -> dict[str, float]:
+    def ik(self, side: str, pose: Pose, start: dict[str, float], timeout: float = 0.2, *,
+           check_collision: bool = True) -> dict[str, float]:
         """Joint positions putting ``side``'s hand at ``pose``. Raises PlanningFailed."""
         result = self._call("ik", {"group": f"{side}_arm", "pose": _pose(pose), "link": f"{side}_hand",
-                                   "state": self._state(start), "timeout": timeout}, timeout + 10.0)
+                                   "state": self._state(start), "timeout": timeout,
+                                   "check_collision": check_collision}, timeout + 10.0)
         return dict(zip(result["joint_names"], result["positions"]))
 
 

@@ -441,6 +441,7 @@ class Session:
         fresh perception of the world."""
         self._stop.clear()
         ctx.stop.clear()
+        dispatch.release_unregistered(self)
         for _ in range(2):
             try:
                 dispatch.return_to_ready(self, ctx)

@@ -258,6 +258,7 @@ function openDialog(action, objectId) {
   $("target-title").textContent = titles[action] || action;
   $("target-feasibility").textContent = "";
   $("target-feasibility").className = "";
+  delete $("target-feasibility").dataset.ok;
   const usesMarker = action === "push" || action === "place" || action === "use_as_tool";
   $("target-dialog").querySelector(".fields").hidden = !usesMarker;
   $("target-help").hidden = !usesMarker;
@@ -333,14 +334,16 @@ function currentArgs() {
 function checkFeasibility() {
   const args = currentArgs();
   if (!args || app.mode.action === "pick") return;
-  $("target-feasibility").textContent = "checking…";
-  $("target-feasibility").className = "";
-  request({ type: "feasibility", action: app.mode.action, args });
+  const el = $("target-feasibility");
+  el.textContent = "checking…";
+  el.className = "";
+  el.dataset.ok = "pending";  // until the answer to this very request arrives
+  app.lastFeasibilityId = request({ type: "feasibility", action: app.mode.action, args });
 }
 
 function showFeasibility(m) {
   if (!app.mode || app.mode.kind !== "dialog" || m.action !== app.mode.action) return;
-  if (m.request_id !== app.requestId && m.request_id !== app.lastFeasibilityId) { /* stale answers still inform */ }
+  if (m.request_id !== undefined && m.request_id !== app.lastFeasibilityId) return;  // an older target's answer
   const el = $("target-feasibility");
   el.textContent = m.ok ? "reachable" : m.reason;
   el.className = m.ok ? "good" : "bad";
