@@ -52,6 +52,7 @@ bench: setup $(BENCH_STAMP)
 	$(VENV)/bin/sati bench perception
 	$(VENV)/bin/sati bench planning
 	$(VENV)/bin/sati bench actions
+	$(VENV)/bin/sati bench gui
 
 docs: venv
 	$(VENV)/bin/python scripts/render_protocol_doc.py
