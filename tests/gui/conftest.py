@@ -6,7 +6,15 @@ from collections.abc import Iterator
 
 import pytest
 
-from gui.gui_support import engine_session, gui_server, launch_chromium, open_page, wait_objects
+from gui.gui_support import (
+    engine_session,
+    fresh_scene,
+    gui_server,
+    launch_chromium,
+    open_page,
+    record_states,
+    wait_objects,
+)
 
 
 @pytest.fixture(scope="module")
@@ -42,3 +50,13 @@ def shared_page(browser, server, session) -> Iterator:
     wait_objects(p, session)
     yield p
     p.context.close()
+
+
+@pytest.fixture()
+def page(shared_page, session) -> Iterator:
+    """The shared page on a fresh scene with no menu or dialog open, remembering every state its
+    badge shows; a test fails if the page threw."""
+    fresh_scene(shared_page, session)
+    record_states(shared_page)
+    yield shared_page
+    assert shared_page.errors == [], f"the page threw: {shared_page.errors}"

@@ -17,7 +17,6 @@ from gui.gui_support import (
     body_of,
     by_name,
     click_object,
-    fresh_scene,
     screenshot,
     wait_state,
 )
@@ -30,13 +29,6 @@ REALTIME = True  #: actions long enough to press Stop or Undo in the browser
 UNTOUCHED_TOL_M = 0.01
 #: A real-time pick takes about 7 s; stopping and reverting it, a few more.
 ACTION_TIMEOUT_MS = 60_000
-
-
-@pytest.fixture()
-def page(shared_page, session):
-    fresh_scene(shared_page, session)
-    yield shared_page
-    assert shared_page.errors == [], f"the page threw: {shared_page.errors}"
 
 
 def _start_pick(page, obj) -> None:

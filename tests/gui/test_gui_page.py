@@ -17,7 +17,6 @@ from gui.gui_support import (
     by_name,
     click_object,
     drag_marker_to,
-    fresh_scene,
     outcome_of,
     record_states,
     screenshot,
@@ -35,15 +34,6 @@ PLACE_TOL_RAD = math.radians(10)
 DRAG_TOL_M = 0.01
 #: Headless actions take 1-5 s of wall time; this is the bound on a stuck one.
 ACTION_TIMEOUT_MS = 60_000
-
-
-@pytest.fixture()
-def page(shared_page, session):
-    """The shared page on a fresh scene with no menu or dialog open."""
-    fresh_scene(shared_page, session)
-    record_states(shared_page)
-    yield shared_page
-    assert shared_page.errors == [], f"the page threw: {shared_page.errors}"
 
 
 def _pick_from_the_menu(page, obj) -> None:

@@ -14,7 +14,6 @@ from gui.gui_support import (
     by_name,
     click_object,
     drag_marker_to,
-    fresh_scene,
     screenshot,
     truth,
     wait_state,
@@ -26,13 +25,6 @@ SCENE = "far_reach"
 #: A scene that did not change: every body within this of where it was (m).
 UNCHANGED_TOL_M = 0.005
 ACTION_TIMEOUT_MS = 60_000
-
-
-@pytest.fixture()
-def page(shared_page, session):
-    fresh_scene(shared_page, session)
-    yield shared_page
-    assert shared_page.errors == [], f"the page threw: {shared_page.errors}"
 
 
 def _far(session):

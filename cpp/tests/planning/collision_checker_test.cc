@@ -10,16 +10,9 @@
 namespace sati::planning {
 namespace {
 
+using testing::Box;
 using testing::Dual;
 using testing::Panda;
-
-SceneBox Box(const std::string& id, Eigen::Vector3d centre, Eigen::Vector3d size) {
-  SceneBox b;
-  b.id = id;
-  b.size = size;
-  b.pose.translation() = centre;
-  return b;
-}
 
 TEST(CollisionCheckerTest, ReadyStateIsFree) {
   auto& r = Dual();

@@ -11,16 +11,9 @@ namespace sati::planning {
 namespace {
 
 using testing::Down;
+using testing::Box;
 using testing::Dual;
 using testing::Pose;
-
-SceneBox Box(const std::string& id, Eigen::Vector3d centre, Eigen::Vector3d size) {
-  SceneBox b;
-  b.id = id;
-  b.size = size;
-  b.pose.translation() = centre;
-  return b;
-}
 
 /* The README's table plus a few blocks on it. */
 Scene Tabletop() {

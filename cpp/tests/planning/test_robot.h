@@ -7,6 +7,7 @@
 #include "sati/planning/collision_checker.h"
 #include "sati/planning/collision_matrix.h"
 #include "sati/planning/robot_model.h"
+#include "sati/planning/scene.h"
 
 namespace sati::planning::testing {
 
@@ -56,6 +57,15 @@ inline Eigen::Isometry3d Pose(double x, double y, double z, const Eigen::Quatern
 /* The hand pointing straight down (tool z = -world z). */
 inline Eigen::Quaterniond Down() {
   return Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+}
+
+/* A world box of the given full size, axis-aligned, centred at centre. */
+inline SceneBox Box(const std::string& id, const Eigen::Vector3d& centre, const Eigen::Vector3d& size) {
+  SceneBox b;
+  b.id = id;
+  b.size = size;
+  b.pose.translation() = centre;
+  return b;
 }
 
 }  // namespace sati::planning::testing

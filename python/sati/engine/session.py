@@ -91,7 +91,7 @@ class Session:
             log_path: JSONL session log of every command (``sati replay`` reads it).
         """
         from sati.core import Core, CoreProcess
-        from sati.sim import DUAL_PANDA_URDF, SimParams, Simulation
+        from sati.sim import SimParams, Simulation
 
         self.params = params or EngineParams()
         self.scene_name = str(scene)
@@ -105,7 +105,7 @@ class Session:
             self.sim.close()
             raise
         #: The one robot description, read by pybullet and sent to the core.
-        self.robot_urdf = Path(getattr(self.sim.robot, "urdf", None) or DUAL_PANDA_URDF)
+        self.robot_urdf = Path(self.sim.robot.urdf)
         self.world = WorldModel(self.params.association)
         self.motion = MotionPlanner(self.core, self.robot_urdf, padding=self.params.padding)
         self.events = EventBus()
@@ -331,8 +331,9 @@ class Session:
         if previous != state:
             self.events.emit("state", state=state.value, previous=previous.value)
 
-    def _snapshot(self) -> Snapshot:
-        return Snapshot(self._state, tuple(self.world.objects()), self.world.held)
+    def _snapshot(self, state: State | None = None) -> Snapshot:
+        """The resting state (the current one unless given), the objects and the held object."""
+        return Snapshot(state or self._state, tuple(self.world.objects()), self.world.held)
 
     # -- the worker ----------------------------------------------------------------------------
 
@@ -386,7 +387,7 @@ class Session:
         if error is None and entry is not None:
             entry.result = ActionResult(action=action, ok=True, arm=arm, attempts=ctx.attempts, timings=timings,
                                         args=args)
-            entry.after = self._snapshot_resting(entry.after.state)
+            entry.after = self._snapshot(entry.after.state)
             self.history.append(entry)
             if self._undo_requested and action != "undo":
                 error = self._undo_completed(ctx, action)  # undo came as the action was finishing
@@ -406,9 +407,6 @@ class Session:
             self._undo_requested = False
         self.events.emit("action_finished", action=action, ok=result.ok, result=asdict(result))
         handle._finish(result)
-
-    def _snapshot_resting(self, state: State) -> Snapshot:
-        return Snapshot(state, tuple(self.world.objects()), self.world.held)
 
     def _undo_completed(self, ctx: ActionContext, action: str) -> ActionError:
         """Undo that arrived while the action was completing: the action is undone as a whole."""
