@@ -111,18 +111,30 @@ def test_stop_event_set_from_progress_stops_motion(sim: Simulation):
 def test_interrupt_from_another_thread(sim: Simulation):
     sim.reset()
     started = threading.Event()
+    proceed = threading.Event()
+
+    def hold_first_report(fraction: float) -> None:
+        # Progress is reported outside the simulation lock: holding the first report keeps
+        # the motion running (headless it would otherwise finish in a fraction of a second).
+        if not started.is_set():
+            started.set()
+            proceed.wait(timeout=30)
+
     results = []
     runner = threading.Thread(
         target=lambda: results.append(
-            sim.execute(_reach_out(sim, duration=20.0), on_progress=lambda f: started.set())
+            sim.execute(_reach_out(sim, duration=20.0), on_progress=hold_first_report)
         )
     )
     runner.start()
     assert started.wait(timeout=30), "execution did not start"
-    sim.capture_labels()  # another thread may use the simulation meanwhile...
-    with pytest.raises(RuntimeError, match="another trajectory or gripper motion"):
-        sim.close_gripper("left")  # ...but not start a second motion
-    sim.interrupt()
+    try:
+        sim.capture_labels()  # another thread may use the simulation meanwhile...
+        with pytest.raises(RuntimeError, match="another trajectory or gripper motion"):
+            sim.close_gripper("left")  # ...but not start a second motion
+        sim.interrupt()
+    finally:
+        proceed.set()
     runner.join(timeout=30)
     assert not runner.is_alive()
     assert results[0].status == "interrupted" and results[0].progress < 1.0
