@@ -56,6 +56,8 @@ class MotionPlanner:
         self.urdf = Path(urdf)
         self.srdf = Path(srdf) if srdf is not None else self.urdf.with_suffix(".srdf")
         self.padding = padding
+        #: The operator's speed setting: a factor (0, 1] on every planned motion's velocity limits.
+        self.speed_scaling = 1.0
         self.robot: dict[str, Any] = {}
         self._variables: set[str] = set()
         self._generation: int | None = None
@@ -152,8 +154,9 @@ class MotionPlanner:
     def _speed(self) -> dict[str, float]:
         """Joint-space speed limits: gentler while a hand carries an object, so that it stays put."""
         if self._attached:
-            return {"velocity_scaling": CARRY_VELOCITY_SCALING, "max_acceleration": CARRY_MAX_ACCELERATION}
-        return {"velocity_scaling": 1.0, "max_acceleration": 3.0}
+            return {"velocity_scaling": CARRY_VELOCITY_SCALING * self.speed_scaling,
+                    "max_acceleration": CARRY_MAX_ACCELERATION}
+        return {"velocity_scaling": self.speed_scaling, "max_acceleration": 3.0}
 
     def _state(self, joint_state: dict[str, float]) -> dict[str, float]:
         return {k: float(v) for k, v in joint_state.items() if k in self._variables}
@@ -210,7 +213,7 @@ class MotionPlanner:
         result = self._call("plan_cartesian", {
             "group": f"{side}_arm", "state": self._state(start), "link": f"{side}_hand",
             "waypoints": [_pose(p) for p in waypoints], "avoid_collisions": collisions,
-            "max_step": 0.005, "max_acceleration": 2.0, "velocity_scaling": 0.5,
+            "max_step": 0.005, "max_acceleration": 2.0, "velocity_scaling": 0.5 * self.speed_scaling,
         }, 30.0)
         return _trajectory(result["trajectory"]), float(result["fraction"])
 

@@ -35,7 +35,11 @@ ACTION_ARGS: dict[str, dict[str, tuple[str, bool]]] = {
     "stop": {},
 }
 
+#: Largest timestamp accepted (ms): ``performance.now()`` of a page open for ~300 years.
+MAX_TIMESTAMP_MS = 1e13
+
 #: Message type -> its fields: name -> (kind, required). Kinds: "int", "number", "bool",
+#: "timestamp" (finite, 0 <= t < MAX_TIMESTAMP_MS), "fraction" (MIN_SPEED_SCALING..1),
 #: "id" (short string), "action" (a key of ACTION_ARGS), "args" (checked per action).
 SCHEMAS: dict[str, dict[str, tuple[str, bool]]] = {
     "hello": {"protocol": ("int", True)},
@@ -46,11 +50,15 @@ SCHEMAS: dict[str, dict[str, tuple[str, bool]]] = {
     "action": {"action": ("action", True), "args": ("args", True), "request_id": ("int", False)},
     "perceive": {},
     "reset_scene": {},
-    "ping": {"t": ("number", False)},
+    "ping": {"t": ("timestamp", False)},
+    "speed": {"scaling": ("fraction", True)},
 }
 
 #: Message types that need the control token (the others any viewer may send).
-CONTROL_TYPES = frozenset({"action", "perceive", "reset_scene"})
+CONTROL_TYPES = frozenset({"action", "perceive", "reset_scene", "speed"})
+
+#: The slowest speed setting the operator may choose (fraction of full speed).
+MIN_SPEED_SCALING = 0.05
 
 
 class MessageError(ValueError):
@@ -121,6 +129,12 @@ def _check_value(value: Any, kind: str) -> str | None:
         return None if isinstance(value, int) and not isinstance(value, bool) and abs(value) < 2**53 else "must be an integer"
     if kind == "number":
         return None if is_number and math.isfinite(value) and abs(value) < 1e6 else "must be a finite number"
+    if kind == "timestamp":
+        return None if is_number and math.isfinite(value) and 0 <= value < MAX_TIMESTAMP_MS else \
+            "must be a time in ms since the page opened"
+    if kind == "fraction":
+        return None if is_number and MIN_SPEED_SCALING <= value <= 1 else \
+            f"must be a number from {MIN_SPEED_SCALING} to 1"
     if kind == "bool":
         return None if isinstance(value, bool) else "must be true or false"
     if kind == "id":

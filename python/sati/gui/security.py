@@ -54,12 +54,17 @@ class AccessPolicy:
             token = new_token()
         return cls(host, port, token)
 
+    def token_ok(self, request_path: str) -> bool:
+        """Whether ``request_path`` carries the access token (always true when none is needed)."""
+        if self.token is None:
+            return True
+        given = parse_qs(urlsplit(request_path).query).get("token", [""])[0]
+        return hmac.compare_digest(given.encode(), self.token.encode())
+
     def check(self, request_path: str, origin: str | None, host_header: str | None) -> str | None:
         """Returns None when the handshake may proceed, else the reason it is refused."""
-        if self.token is not None:
-            given = parse_qs(urlsplit(request_path).query).get("token", [""])[0]
-            if not hmac.compare_digest(given.encode(), self.token.encode()):
-                return "missing or wrong access token"
+        if not self.token_ok(request_path):
+            return "missing or wrong access token"
         if not host_header:
             return "missing Host header"
         if self.token is None and _hostname(host_header) not in LOOPBACK_NAMES:

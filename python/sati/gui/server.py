@@ -164,6 +164,11 @@ class GuiServer:
                 log.warning("refused a websocket from %s: %s", connection.remote_address, reason)
                 return connection.respond(403, f"refused: {reason}\n")
             return None
+        if path == "/access":
+            # Lets the page say why its websocket is refused (never reveals the token).
+            body = json.dumps({"token_required": self.policy.token is not None,
+                               "token_ok": self.policy.token_ok(request.path)})
+            return _bytes_response(body.encode(), "application/json")
         if path in ("/", "/index.html"):
             return _file_response(STATIC_DIR / "index.html")
         if path == "/static/meshcat.min.js":
@@ -232,9 +237,11 @@ class GuiServer:
         if msg.type == "ping":
             client.send({"type": "pong", "t": msg.get("t")})
         elif msg.type == "take_control":
-            self.controller = client.id
-            self.bridge.add_log("info", f"viewer {client.id} took control")
-            self._broadcast_control()
+            previous, self.controller = self.controller, client.id
+            if previous != client.id:
+                self.bridge.add_log("info", "Control passed to another tab" if previous is not None
+                                    else "A tab took control")
+                self._broadcast_control(taken_from=previous)
         elif msg.type == "hello":
             self._warn(client, "a second hello")
         elif msg.type in CONTROL_TYPES and client.id != self.controller:
@@ -270,9 +277,18 @@ class GuiServer:
                 log.warning("viewer %d fell too far behind; closing it", client.id)
                 asyncio.ensure_future(client.ws.close(4002, "too slow"))
 
-    def _broadcast_control(self) -> None:
+    def _broadcast_control(self, taken_from: int | None = None) -> None:
+        """Tells every tab who holds control; the tab that lost it and the one that got it are told
+        in plain words (``notice``)."""
         for client in list(self._clients.values()):
-            client.send({"type": "control", "holder": self.controller, "you": client.id == self.controller})
+            you = client.id == self.controller
+            notice = ""
+            if taken_from is not None and client.id == taken_from:
+                notice = "Another tab took control. You are now watching; press Take control to act again."
+            elif taken_from is not None and you:
+                notice = "You took control. The other tab is now watching."
+            client.send({"type": "control", "holder": self.controller, "you": you,
+                         "holder_present": self.controller is not None, "notice": notice})
 
     def _warn(self, client: _Client, reason: str) -> None:
         self.warnings += 1
@@ -285,8 +301,10 @@ class GuiServer:
 
 
 def _file_response(path: Path) -> Response:
-    body = path.read_bytes()
-    ctype = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+    return _bytes_response(path.read_bytes(), mimetypes.guess_type(path.name)[0] or "application/octet-stream")
+
+
+def _bytes_response(body: bytes, ctype: str) -> Response:
     if ctype.startswith("text/") or ctype.endswith("javascript"):
         ctype += "; charset=utf-8"
     headers = Headers([("Content-Type", ctype), ("Content-Length", str(len(body))),

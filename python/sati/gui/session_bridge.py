@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from sati.gui import scene_commands as sc
+from sati.gui.action_story import ActionStory, LogLine, is_operator_outcome
 from sati.gui.messages import Message
 from sati.gui.snapshot import object_dict, to_plain
 from sati.gui.urdf_model import UrdfModel
@@ -103,6 +104,9 @@ class SessionBridge:
         self._last_progress = 0.0
         self._held_body: str | None = None
         self._held_frames: list[bytes] = []
+        self._progress_floor = 0.0
+        self.speed_scaling = 1.0
+        self.story = ActionStory(self._name_of, lambda: (self._held() or {}).get("name"), self._last_done)
 
     # ----------------------------------------------------------------- life cycle
     async def start(self) -> None:
@@ -129,6 +133,8 @@ class SessionBridge:
         return {
             "state": self._state(),
             "held": self._held(),
+            "can_undo": self._can_undo(),
+            "speed": self.speed_scaling,
             "objects": self._objects,
             "log": list(self.log_lines),
             "robot_links": [p for p in sc.robot_transforms(self.model, {})[0]],
@@ -158,12 +164,27 @@ class SessionBridge:
             reply({"type": "preview", "request_id": rid, **await self._preview(msg.get("action"), msg.get("args"))})
         elif msg.type == "action":
             await self._action(msg.get("action"), msg.get("args"), rid)
+        elif msg.type == "speed":
+            self._set_speed(float(msg.get("scaling")))
         elif msg.type == "perceive":
             await self._guarded("perceive", self.session.perceive)
         elif msg.type == "reset_scene":
             await self._guarded("reset_scene", self.session.reset_scene)
+            self.hub.broadcast({"type": "state", "state": self._state(), "held": self._held(),
+                                "can_undo": self._can_undo()})
             await self._refresh_objects(await self._call(self.session.objects))
             await self._refresh_cloud()
+
+    def _set_speed(self, scaling: float) -> None:
+        """The arm's speed for the next motions, as a fraction of full speed."""
+        motion = getattr(self.session, "motion", None)
+        if motion is None or not hasattr(motion, "speed_scaling"):
+            self._error("speed", "unsupported", "this engine cannot change the arm's speed")
+            return
+        motion.speed_scaling = scaling
+        self.speed_scaling = scaling
+        self.hub.broadcast({"type": "speed", "scaling": scaling})
+        self.add_log("info", f"Speed set to {round(scaling * 100)} % for the next motions")
 
     async def _menu(self, object_id: str) -> dict:
         state = self._state()
@@ -216,11 +237,14 @@ class SessionBridge:
 
     async def _action(self, action: str, args: dict, rid: int | None) -> None:
         if action == "stop":
+            if self._state() == "executing":
+                self.add_log("info", "Stop pressed: the arm stops and returns")
             await self._guarded("stop", self.session.stop)
             return
         if action == "undo" and self._state() == "executing":
             # Undo mid-action: the engine stops the running action and reverts it; the running
             # action's own result reports the outcome.
+            self.add_log("info", "Undo pressed during the action: it stops and is reverted")
             await self._guarded("undo", self.session.undo)
             return
         try:
@@ -236,7 +260,8 @@ class SessionBridge:
         if isinstance(result, Exception):
             plain = {"action": action, "ok": False, "error": {"code": "lost", "message": _reason(result)}}
         self.hub.broadcast({"type": "action_result", "request_id": rid, "action": action,
-                            "args": args, "result": plain, "state": self._state(), "held": self._held()})
+                            "args": args, "result": plain, "state": self._state(), "held": self._held(),
+                            "can_undo": self._can_undo(), "by_operator": is_operator_outcome(plain)})
 
     async def _guarded(self, what: str, fn: Callable, *args: Any) -> Any:
         try:
@@ -260,29 +285,48 @@ class SessionBridge:
         if kind == "objects":
             asyncio.ensure_future(self._after_perception(data.get("objects", [])))
         elif kind == "state":
-            self.hub.broadcast({"type": "state", "state": data.get("state"),
-                                "previous": data.get("previous"), "held": self._held()})
+            self._send_lines(self.story.flush(), event.time)
+            self.hub.broadcast({"type": "state", "state": data.get("state"), "previous": data.get("previous"),
+                                "held": self._held(), "can_undo": self._can_undo()})
             self._track_held()
         elif kind == "log":
-            self.add_log(data.get("level", "info"), data.get("message", ""), event.time)
+            self._send_lines(self.story.engine_line(data.get("level", "info"), data.get("message", "")), event.time)
         elif kind == "error":
-            self.hub.broadcast({"type": "error", "time": event.time, **data})
-            self.add_log("error", data.get("message", ""), event.time)
+            # An action's failure is told once, by its outcome line and the result's window.
+            log.debug("engine error event: %s", data)
         elif kind == "progress":
-            now = time.monotonic()
-            if now - self._last_progress >= self.params.progress_period_s or data.get("fraction", 0) >= 1:
-                self._last_progress = now
-                self.hub.broadcast({"type": kind, "time": event.time, **data}, droppable=True)
-        elif kind in ("action_started", "action_finished"):
+            self._progress(data, event.time)
+        elif kind == "action_started":
+            self._progress_floor = 0.0
+            self._send_lines(self.story.started(data.get("action", ""), data.get("args") or {}), event.time)
             self.hub.broadcast({"type": kind, "time": event.time, **data})
+        elif kind == "action_finished":
+            self._send_lines(self.story.finished(data.get("action", ""), data.get("result") or {}), event.time)
+            self.hub.broadcast({"type": kind, "time": event.time, "can_undo": self._can_undo(), **data})
         else:
             self.hub.broadcast({"type": "event", "kind": kind, "data": data, "time": event.time})
 
+    def _progress(self, data: dict, when: float) -> None:
+        """Forwards progress, never going back: phases and retries restart the engine's count."""
+        fraction = max(self._progress_floor, min(1.0, float(data.get("fraction", 0.0))))
+        self._progress_floor = fraction
+        now = time.monotonic()
+        if now - self._last_progress >= self.params.progress_period_s or fraction >= 1:
+            self._last_progress = now
+            self.hub.broadcast({"type": "progress", "time": when, **data, "fraction": fraction}, droppable=True)
+
     def add_log(self, level: str, message: str, when: float | None = None) -> None:
         """Appends a line to the log panel of every browser (and the history)."""
-        line = {"type": "log", "time": when or time.time(), "level": level, "message": message}
-        self.log_lines.append(line)
-        self.hub.broadcast(line)
+        self._send_lines([*self.story.flush(), LogLine(level, message)], when)
+
+    def _send_lines(self, lines: list[LogLine], when: float | None) -> None:
+        for ln in lines:
+            line = {"type": "log", "time": when or time.time(), "level": ln.level, "message": ln.message,
+                    "replaces": ln.replaces}
+            if ln.replaces and self.log_lines:
+                self.log_lines.pop()
+            self.log_lines.append(line)
+            self.hub.broadcast(line)
 
     def _error(self, action: str, code: str, message: str) -> None:
         self.hub.broadcast({"type": "error", "time": time.time(), "action": action, "code": code,
@@ -400,6 +444,19 @@ class SessionBridge:
 
     def _state(self) -> str:
         return str(to_plain(self.session.state))
+
+    def _can_undo(self) -> bool:
+        return bool(getattr(self.session, "history", None)) or self._state() == "executing"
+
+    def _last_done(self) -> str | None:
+        history = getattr(self.session, "history", None)
+        return str(history[-1].action) if history else None
+
+    def _name_of(self, object_id: str) -> str:
+        held = self._held()
+        if held is not None and held.get("id") == object_id:
+            return str(held.get("name"))
+        return next((str(o["name"]) for o in self._objects if o["id"] == object_id), object_id)
 
     def _held(self) -> dict | None:
         held = self.session.held

@@ -2,6 +2,9 @@
 // the window.sati hooks the browser tests use (docs/gui.md).
 import { SceneView, PATHS, yawOf } from "./scene_view.js";
 import { TargetMarker } from "./target_marker.js";
+import { CameraViews } from "./camera_views.js";
+import { ObjectList } from "./object_list.js";
+import { PreviewPlayer } from "./preview_player.js";
 import * as P from "./panels.js";
 
 const PROTOCOL = 1;
@@ -13,11 +16,21 @@ const ACTIONS_BY_STATE = {
   tooled: ["place", "stack", "use_as_tool", "undo"],
   executing: ["stop", "undo"],
 };
-const NEEDS_OBJECT = { pick: true, push: true, stack: true, use_as_tool: true };
+const STACK_COLORS = [0x33aaff, 0xff44aa];   // orientation A (aligned), B (turned 90°)
+const NOTICE_MS = 6000;                        // how long a hand-off notice stays up
+// What the target dialog tells the operator to do, per action.
+const DIALOG_HELP = {
+  push: "Drag the marker on the table to where the object should go; drag its ring to turn it.",
+  place: "Drag the marker on the table to where the object should go; drag its ring to turn it.",
+  use_as_tool: "Drag the marker on the table to where the object should be pushed (no turning: a tool push sets no yaw).",
+  stack: "Choose how the held object should sit (A or B), then Confirm.",
+  pick: "Confirm or Cancel.",
+};
 
 const app = {
   ws: null, clientId: null, control: false, holder: null,
-  state: "unknown", held: null, tableZ: 0.75, sceneReady: false,
+  state: "unknown", held: null, tableZ: 0.75, sceneReady: false, canUndo: false,
+  connected: false, everOpened: false, table: null, feasible: false,
   mode: null,            // null | {kind:"choose", action} | {kind:"dialog", action, objectId}
   menuFor: null, requestId: 0, pongs: new Map(), pending: new Map(), preview: null, lastError: null,
   stats: { transformTimes: [], clickAt: null, menuShownAt: null, menuPaintedAt: null,
@@ -26,12 +39,22 @@ const app = {
 
 const view = new SceneView($("viewer"), $("labels"));
 const marker = new TargetMarker(view, app.tableZ, (pose, final) => onTargetMoved(pose, final));
+const cameras = new CameraViews(view, freeArea);
+const objectList = new ObjectList($("object-list"), (id, x, y) => onObjectChosen(id, x, y, performance.now()));
+const player = new PreviewPlayer(view, { box: $("preview-controls"), play: $("preview-play"),
+                                         scrub: $("preview-scrub"), time: $("preview-time") });
+
+// The part of the window not covered by the toolbar and the side panel (CSS px).
+function freeArea() {
+  const side = $("side").getBoundingClientRect(), bar = $("toolbar").getBoundingClientRect();
+  return { left: 0, top: bar.bottom, right: side.left, bottom: window.innerHeight };
+}
 
 // ------------------------------------------------------------------ websocket
 function connect() {
   const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws${location.search}`);
   ws.binaryType = "arraybuffer";
-  ws.onopen = () => ws.send(JSON.stringify({ type: "hello", protocol: PROTOCOL }));
+  ws.onopen = () => { app.everOpened = true; ws.send(JSON.stringify({ type: "hello", protocol: PROTOCOL })); };
   ws.onmessage = (ev) => {
     if (typeof ev.data !== "string") { app.stats.binary++; view.handleBinary(ev.data); return; }
     app.stats.messages++;
@@ -41,15 +64,35 @@ function connect() {
     if (fn) fn(msg); else console.warn("unknown message", msg.type);
   };
   ws.onclose = (ev) => {
+    app.connected = false;
     document.body.dataset.connected = "no";
+    closeMenu();
+    updateButtons();
     if (ev.code === 4001 || ev.code === 1008) {  // refused for good (protocol mismatch, policy)
-      $("scene-status").textContent = `disconnected: ${ev.reason || ev.code}`;
+      $("scene-status").textContent = `Disconnected: ${ev.reason || ev.code}`;
       return;
     }
-    $("scene-status").textContent = `disconnected (${ev.code}); reconnecting…`;
-    setTimeout(connect, RECONNECT_MS);
+    explainRefusal().then((why) => {
+      $("scene-status").textContent = why || "Connection to the robot lost; reconnecting…";
+      if (!why) setTimeout(connect, RECONNECT_MS);
+    });
   };
   app.ws = ws;
+}
+
+// Why the server refused this page, in plain words, or "" when it did not (a lost connection).
+async function explainRefusal() {
+  try {
+    const r = await fetch(`/access${location.search}`, { cache: "no-store" });
+    const a = await r.json();
+    if (a.token_required && !a.token_ok) {
+      document.body.dataset.refused = "token";
+      return location.search.includes("token=")
+        ? "This address has a wrong access token: open the URL that `sati run` printed (it ends with ?token=…)."
+        : "This GUI needs its access token: open the full URL that `sati run` printed (it ends with ?token=…).";
+    }
+  } catch (e) { /* the server is down: a lost connection */ }
+  return "";
 }
 
 function send(msg) {
@@ -65,21 +108,38 @@ function request(msg) {
 const HANDLERS = {
   welcome(m) {
     app.clientId = m.client_id;
+    app.connected = true;
     document.body.dataset.connected = "yes";
     $("log-panel").innerHTML = "";
     document.body.dataset.clientId = String(m.client_id);
-    if (m.table) { app.tableZ = m.table.top_z; marker.tableZ = m.table.top_z; }
-    setState(m.state, m.held);
+    if (m.table) {
+      app.tableZ = m.table.top_z; marker.tableZ = m.table.top_z; app.table = m.table;
+      view.setTableFrame(m.table);
+      view.setTableFrameVisible($("toggle-grid").checked);
+    }
+    app.canUndo = !!m.can_undo;
+    if (m.speed) HANDLERS.speed({ scaling: m.speed });
     view.setObjects(m.objects);
-    for (const l of m.log) P.addLog(l.time, l.level, l.message);
+    setState(m.state, m.held);
+    for (const l of m.log) P.addLog(l.time, l.level, l.message, l.replaces);
   },
   scene_ready() {
     app.sceneReady = true;
     $("scene-status").textContent = "";
+    if (!cameras.current) { cameras.setContent(framedPoints()); cameras.restore(); }
     requestAnimationFrame(() => requestAnimationFrame(() => { document.body.dataset.sceneReady = "yes"; }));
   },
   refused(m) { P.addLog(Date.now() / 1000, "warning", m.reason); showError(m.reason); },
-  control(m) { app.control = m.you; app.holder = m.holder; P.setControlBadge(m.you, m.holder); updateButtons(); },
+  control(m) {
+    const lost = app.control && !m.you;
+    app.control = m.you; app.holder = m.holder;
+    P.setControlBadge(m.you, m.holder);
+    if (m.notice) showNotice(m.notice);
+    if (lost) { closeMenu(); if (app.mode) closeDialog(); $("subaction-popup").hidden = true; }
+    updateButtons();
+    updateHint();
+    if (m.you) offerNextStep();
+  },
   transforms(m) {
     const now = performance.now();
     const s = app.stats;
@@ -88,24 +148,23 @@ const HANDLERS = {
     if (s.confirmAt !== null && s.motionAt === null && now > s.confirmAt) s.motionAt = now;
     view.applyTransforms(m.paths, m.matrices);
   },
-  objects(m) { view.setObjects(m.objects); },
-  state(m) { setState(m.state, m.held); },
-  log(m) { P.addLog(m.time, m.level, m.message); },
+  objects(m) { view.setObjects(m.objects); renderObjectList(); },
+  state(m) { if (m.can_undo !== undefined) app.canUndo = m.can_undo; setState(m.state, m.held); },
+  log(m) { P.addLog(m.time, m.level, m.message, m.replaces); },
   error(m) { showError(m.message); },
   progress(m) { P.setProgress(m.action, m.fraction, m.phase); },
   action_started(m) { P.setProgress(m.action, 0, "starting"); },
-  action_finished() {},
+  action_finished(m) { if (m.can_undo !== undefined) { app.canUndo = m.can_undo; updateButtons(); } },
   action_accepted(m) { P.setProgress(m.action, 0, "starting"); },
   action_result(m) {
     P.setProgress(null);
     const r = m.result || {};
+    if (m.can_undo !== undefined) app.canUndo = m.can_undo;
     setState(m.state, m.held);
-    if (!r.ok) {
-      showError((r.error && r.error.message) || `${m.action} failed`);
-    } else if (m.state === "tooled" && app.control && app.mode === null) {
-      showSubactions();
-    }
+    // the operator's own Stop or Undo is what they asked for: logged, not an error window
+    if (!r.ok && !m.by_operator && app.control) showError((r.error && r.error.message) || `${m.action} failed`);
   },
+  speed(m) { const v = Math.round(m.scaling * 100); $("speed").value = String(v); $("speed-value").textContent = `${v}%`; },
   menu(m) { fillMenu(m); },
   feasibility(m) { showFeasibility(m); },
   preview(m) { playPreview(m); },
@@ -123,15 +182,63 @@ function setState(state, held) {
   if (state === "executing") closeMenu();
   else P.setProgress(null);
   updateButtons();
+  updateHint();
+  renderObjectList();
+  offerNextStep();
+}
+
+// While something is held and nothing else is open, the after-pick pop-up is offered again
+// (after a failure, an Undo or a Stop that left the object in the hand too).
+function offerNextStep() {
+  if (app.state === "tooled" && app.control && app.mode === null && app.connected) showSubactions();
+}
+
+function updateHint() {
+  if (app.mode) return;
+  if (!app.connected) P.setHint("Not connected to the robot.");
+  else if (!app.control) P.setHint("Watching: another tab has control. Press Take control to act.");
+  else if (app.state === "executing") P.setHint("The robot is moving: Stop or Undo.");
+  else if (app.state === "tooled") P.setHint(`Holding ${app.held ? app.held.name : "an object"}: choose what to do with it.`);
+  else P.setHint("Click an object to act on it.");
 }
 
 function updateButtons() {
-  const c = app.control;
+  const c = app.control && app.connected;
   $("stop-button").disabled = !(c && app.state === "executing");
-  $("undo-button").disabled = !(c && (app.state === "executing" || app.state === "tooled"));
+  $("undo-button").disabled = !(c && (app.state === "executing" || app.canUndo));
   $("perceive-button").disabled = !(c && app.state !== "executing");
   $("reset-button").disabled = !(c && app.state !== "executing");
-  $("confirm-button").disabled = !c;
+  $("speed").disabled = !c;
+  updateConfirm();
+}
+
+// Confirm only when this tab acts and the current target's verdict says it can be done.
+function updateConfirm() {
+  const el = $("target-feasibility");
+  const needsVerdict = app.mode && app.mode.kind === "dialog" && app.mode.action !== "pick";
+  const ok = !needsVerdict || el.dataset.ok === "yes";
+  $("confirm-button").disabled = !(app.control && app.connected && ok);
+}
+
+function showNotice(text) {
+  const n = $("notice");
+  n.textContent = text;
+  n.hidden = false;
+  clearTimeout(app.noticeTimer);
+  app.noticeTimer = setTimeout(() => { n.hidden = true; }, NOTICE_MS);
+}
+
+function renderObjectList() { objectList.render(view.objects, app.held, app.tableZ, view.selected); }
+
+// The world points a camera preset frames: the table top, the objects, the robot's shoulders.
+function framedPoints() {
+  const pts = [[0, 0, app.tableZ + 0.3]];
+  if (app.table) {
+    const [cx, cy] = app.table.center_xy, [sx, sy] = app.table.size;
+    for (const dx of [-0.5, 0.5]) for (const dy of [-0.5, 0.5]) pts.push([cx + dx * sx, cy + dy * sy, app.table.top_z]);
+  }
+  for (const o of view.objects.values()) pts.push([o.position[0], o.position[1], o.position[2] + o.size[2] / 2]);
+  return pts;
 }
 
 function showError(message) {
@@ -152,17 +259,23 @@ $("viewer").addEventListener("contextmenu", (e) => e.preventDefault());
 
 function onViewClick(e) {
   const id = view.pickObject(e);
+  if (!id && !(app.mode && app.mode.kind === "dialog")) { closeMenu(); if (!app.mode) { view.select(null); renderObjectList(); } return; }
+  if (id) onObjectChosen(id, e.clientX, e.clientY, e.timeStamp);
+}
+
+// An object was chosen in the view or in the object list (page coordinates, event time).
+function onObjectChosen(id, x, y, when) {
   if (app.mode && app.mode.kind === "choose") {
-    if (id) { const action = app.mode.action; app.mode = null; view.select(id); openDialog(action, id); }
+    const action = app.mode.action; app.mode = null; view.select(id); openDialog(action, id);
     return;
   }
   if (app.mode && app.mode.kind === "dialog") return;  // the dialog owns the view until closed
-  if (!id) { closeMenu(); view.select(null); return; }
-  app.stats.clickAt = e.timeStamp;  // when the button went up (same clock as performance.now)
+  $("subaction-popup").hidden = true;
+  app.stats.clickAt = when;  // when the button went up (same clock as performance.now)
   // The menu first, the 3D highlight one frame later: in software WebGL a scene render can
   // take a few hundred ms and would hold the menu's paint back.
-  openMenu(id, e.clientX, e.clientY);
-  requestAnimationFrame(() => { if (app.menuFor === id) view.select(id); });
+  openMenu(id, x, y);
+  requestAnimationFrame(() => { if (app.menuFor === id) { view.select(id); renderObjectList(); } });
 }
 
 function openMenu(id, x, y) {
@@ -217,12 +330,17 @@ function fillMenu(m) {
   app.stats.menuCheckedAt = performance.now();
 }
 
-function closeMenu() { $("action-menu").hidden = true; $("action-menu").dataset.checked = "no"; app.menuFor = null; }
+function closeMenu() {
+  const wasOpen = !$("action-menu").hidden;
+  $("action-menu").hidden = true; $("action-menu").dataset.checked = "no"; app.menuFor = null;
+  if (wasOpen && !app.mode) offerNextStep();
+}
 
 function chooseAction(action, objectId) {
   closeMenu();
   $("subaction-popup").hidden = true;
   if (action === "pick" || action === "undo" || action === "stop") {
+    if (!$("toggle-preview").checked || action !== "pick") closeMenu();
     if ($("toggle-preview").checked && action === "pick") { openDialog(action, objectId); return; }
     runAction(action, action === "pick" ? { id: objectId } : {});
     return;
@@ -247,7 +365,7 @@ document.querySelectorAll("#subaction-popup button").forEach((b) =>
 function openDialog(action, objectId) {
   const obj = objectId ? view.objects.get(objectId) : null;
   app.mode = { kind: "dialog", action, objectId };
-  app.preview = stopPreview(app.preview);
+  player.stop();
   const held = app.held;
   const titles = {
     pick: `Pick ${obj ? obj.name : ""}`, push: `Push ${obj ? obj.name : ""} to the marker`,
@@ -261,7 +379,7 @@ function openDialog(action, objectId) {
   delete $("target-feasibility").dataset.ok;
   const usesMarker = action === "push" || action === "place" || action === "use_as_tool";
   $("target-dialog").querySelector(".fields").hidden = !usesMarker;
-  $("target-help").hidden = !usesMarker;
+  $("target-help").textContent = DIALOG_HELP[action] || "";
   $("target-yaw-label").hidden = action === "use_as_tool";
   $("stack-choice").hidden = action !== "stack";
   $("target-dialog").hidden = false;
@@ -278,7 +396,8 @@ function openDialog(action, objectId) {
   } else if ($("toggle-preview").checked) {
     requestPreview();
   }
-  P.setHint(usesMarker ? "Drag the marker (or type x, y, yaw), then Confirm." : "Confirm or Cancel.");
+  P.setHint(usesMarker ? "Drag the marker (or type the numbers), then Confirm." : "Confirm or Cancel.");
+  updateConfirm();
 }
 
 function startPose(action, obj) {
@@ -294,9 +413,10 @@ function closeDialog() {
   $("target-dialog").hidden = true;
   marker.hide();
   clearStackGhosts();
-  app.preview = stopPreview(app.preview);
+  player.stop();
   app.mode = null;
-  P.setHint("Click an object to act on it.");
+  updateHint();
+  updateConfirm();
 }
 
 function onTargetMoved(pose, final) {
@@ -338,6 +458,7 @@ function checkFeasibility() {
   el.textContent = "checking…";
   el.className = "";
   el.dataset.ok = "pending";  // until the answer to this very request arrives
+  updateConfirm();
   app.lastFeasibilityId = request({ type: "feasibility", action: app.mode.action, args });
 }
 
@@ -345,14 +466,15 @@ function showFeasibility(m) {
   if (!app.mode || app.mode.kind !== "dialog" || m.action !== app.mode.action) return;
   if (m.request_id !== undefined && m.request_id !== app.lastFeasibilityId) return;  // an older target's answer
   const el = $("target-feasibility");
-  el.textContent = m.ok ? "reachable" : m.reason;
+  el.textContent = m.ok ? "can be done from here" : `cannot be done: ${m.reason}`;
   el.className = m.ok ? "good" : "bad";
   el.dataset.ok = m.ok ? "yes" : "no";
+  updateConfirm();
 }
 
 $("confirm-button").addEventListener("click", () => {
   const args = currentArgs();
-  if (!args) return;
+  if (!args || $("confirm-button").disabled) return;
   const action = app.mode.action;
   closeDialog();
   view.select(null);
@@ -372,23 +494,34 @@ function runAction(action, args) {
 let stackGhosts = [];
 function stackOrientation() { return Number(document.querySelector('input[name="stack-orientation"]:checked').value); }
 
+// The two ways the held object can sit on `on`, drawn side by side just above it (A left, B
+// right as seen from the camera), coloured as the dialog's legend; the chosen one is solid.
 function showStackGhosts(on) {
   clearStackGhosts();
   if (!on || !app.held) return;
   const size = app.held.size;
   const z = on.position[2] + on.size[2] / 2 + size[2] / 2 + 0.005;
   const yaw = yawOf(on.orientation);
+  const cam = view.getCamera();
+  const f = [cam.target[0] - cam.eye[0], cam.target[1] - cam.eye[1]];
+  const n = Math.hypot(f[0], f[1]) || 1;
+  const right = [f[1] / n, -f[0] / n];               // the camera's right, in the table plane
+  const half = Math.max(size[0], size[1]) / 2 + 0.015;  // apart enough that they never overlap
   for (const k of [0, 1]) {
-    const g = view.makeGhost(size, k === 0 ? 0x33aaff : 0xff44aa, 0.35);
-    view.placeGhost(g, on.position[0], on.position[1], z + k * (size[2] + 0.01), yaw + (k * Math.PI) / 2);
+    const g = view.makeGhost(size, STACK_COLORS[k], 0.35);
+    const side = k === 0 ? -1 : 1;
+    view.placeGhost(g, on.position[0] + side * half * right[0], on.position[1] + side * half * right[1], z,
+                    yaw + (k * Math.PI) / 2);
+    g.name = `stack-ghost-${k}`;
     stackGhosts.push(g);
   }
+  for (const k of [0, 1]) $(`stack-swatch-${k}`).style.background = `#${STACK_COLORS[k].toString(16).padStart(6, "0")}`;
   highlightStackGhost();
 }
 
 function highlightStackGhost() {
   const k = stackOrientation();
-  stackGhosts.forEach((g, i) => { g.material.opacity = i === k ? 0.6 : 0.15; });
+  stackGhosts.forEach((g, i) => { g.material.opacity = i === k ? 0.75 : 0.18; });
   view.viewer.set_dirty();
 }
 
@@ -402,34 +535,13 @@ function requestPreview() {
 }
 
 function playPreview(m) {
-  app.preview = stopPreview(app.preview);
-  if (!m.ok) { $("target-feasibility").textContent = `no plan: ${m.reason}`; $("target-feasibility").className = "bad"; return; }
-  if (!m.frames.length) return;
-  // only the links that move: a ghost of the whole robot would hide the real one
-  const last = m.frames[m.frames.length - 1];
-  const moving = m.links.map((_, k) => k).filter((k) => m.frames.some((f) => f[k].some((v, i) => Math.abs(v - last[k][i]) > 1e-4)));
-  const ghost = view.makeRobotGhost(moving.map((k) => m.links[k]));
-  const started = performance.now();
-  const state = { ghost, timer: null };
-  const step = () => {
-    const i = Math.floor((performance.now() - started) / 1000 / m.dt) % m.frames.length;
-    for (const k of moving) {
-      const link = ghost.links.get(m.links[k]);
-      link.matrix.fromArray(m.frames[i][k]);
-      link.matrixWorldNeedsUpdate = true;
-    }
-    view.viewer.set_dirty();
-    state.timer = requestAnimationFrame(step);
-  };
-  step();
-  document.body.dataset.preview = "playing";
-  app.preview = state;
-}
-
-function stopPreview(p) {
-  if (p) { cancelAnimationFrame(p.timer); view.removeOverlay(p.ghost.root); }
-  document.body.dataset.preview = "no";
-  return null;
+  player.stop();
+  if (!m.ok) {
+    $("target-feasibility").textContent = `no plan: ${m.reason}`;
+    $("target-feasibility").className = "bad";
+    return;
+  }
+  player.start(m);
 }
 
 // ------------------------------------------------------------------ toolbar and toggles
@@ -442,6 +554,15 @@ $("error-close").addEventListener("click", () => P.hideError());
 $("toggle-cloud").addEventListener("change", (e) => view.setVisible(PATHS.cloud, e.target.checked));
 $("toggle-boxes").addEventListener("change", (e) => view.setVisible(PATHS.objects, e.target.checked));
 $("toggle-robot").addEventListener("change", (e) => view.setVisible(PATHS.robot, e.target.checked));
+$("toggle-grid").addEventListener("change", (e) => view.setTableFrameVisible(e.target.checked));
+document.querySelectorAll("#views button").forEach((b) => b.addEventListener("click", () => {
+  cameras.setContent(framedPoints());
+  cameras.show(b.dataset.view);
+}));
+$("speed").addEventListener("change", (e) => {
+  $("speed-value").textContent = `${e.target.value}%`;
+  request({ type: "speed", scaling: Number(e.target.value) / 100 });
+});
 window.addEventListener("keydown", (e) => { if (e.key === "Escape") { closeMenu(); if (app.mode) closeDialog(); } });
 
 function rgbHex(c) { return (Math.round(c[0] * 255) << 16) | (Math.round(c[1] * 255) << 8) | Math.round(c[2] * 255); }
@@ -467,8 +588,11 @@ window.sati = {
   stats: () => ({ ...app.stats, transformTimes: app.stats.transformTimes.slice() }),
   send: (msg) => send(msg),                 // raw access, for the validation tests
   ping() { const t = performance.now(); return new Promise((resolve) => { app.pongs.set(t, resolve); send({ type: "ping", t }); }); },
-  resetUi() { closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError(); view.select(null); },
-  view, marker,
+  resetUi() { closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError(); view.select(null); renderObjectList(); },
+  renders: () => view.renders,
+  camera: () => ({ ...view.getCamera(), view: cameras.current }),
+  canUndo: () => app.canUndo,
+  view, marker, player,
 };
 
 connect();

@@ -21,7 +21,7 @@ export function setHeldBadge(held) {
 
 export function setControlBadge(you, holder) {
   const b = $("control-badge");
-  b.textContent = you ? "you have control" : holder ? `watching (viewer ${holder} has control)` : "watching";
+  b.textContent = you ? "you have control" : holder ? "watching: another tab has control" : "watching";
   b.className = `badge ${you ? "control-you" : "control-other"}`;
   b.dataset.control = you ? "yes" : "no";
   $("take-control").hidden = you;
@@ -36,8 +36,10 @@ export function setProgress(action, fraction, phase) {
   p.dataset.fraction = String(fraction);
 }
 
-export function addLog(time, level, message) {
+// One log line; `replaces` puts it in place of the last line (a repeat, counted by the server).
+export function addLog(time, level, message, replaces = false) {
   const panel = $("log-panel");
+  if (replaces && panel.lastElementChild) panel.lastElementChild.remove();
   const row = document.createElement("div");
   row.className = `log-entry log-${level}`;
   row.dataset.testid = "log-entry";

@@ -1,5 +1,7 @@
 // The 3D view: meshcat's viewer plus what meshcat lacks — picking, labels, selection outline,
 // ghosts and screen-position queries. World frame: z up, metres (the viewer's frame too).
+import { layoutLabels } from "./label_layout.js";
+
 const THREE = MeshCat.THREE;
 
 export const PATHS = {
@@ -24,6 +26,10 @@ export class SceneView {
     this.outline = null;
     this.raycaster = new THREE.Raycaster();
     this.robotLinks = new Map();    // link path -> THREE object (for the preview ghost)
+    this.renders = 0;               // frames drawn (tests wait for a redraw)
+    const render = this.viewer.render.bind(this.viewer);
+    this.viewer.render = () => { this.renders++; render(); };
+    this.tableGrid = null;
     this.setCamera([1.55, -0.95, 1.45], [0.55, 0.12, 0.82]);
     // meshcat re-renders on every press ('start') although only a camera 'change' needs it;
     // in software WebGL that render would delay the menu a click opens.
@@ -32,6 +38,49 @@ export class SceneView {
     this.viewer.set_property(["Axes"], "visible", false);
     requestAnimationFrame(() => this.frame());
   }
+
+  // The camera's eye and target (world).
+  getCamera() {
+    const toWorld = (v) => [v.x, -v.z, v.y];
+    return { eye: toWorld(this.viewer.camera.position), target: toWorld(this.viewer.controls.target) };
+  }
+
+  // `target` moved in the view plane so that a point there would move by (px, py) on screen.
+  panTarget(target, px, py) {
+    const d = this.getCamera();
+    const dir = [0, 1, 2].map((k) => d.eye[k] - d.target[k]);
+    const n = Math.hypot(...dir);
+    const f = dir.map((v) => v / n);
+    const up = Math.abs(f[2]) > 0.99 ? [1, 0, 0] : [0, 0, 1];
+    const e1 = norm(cross(up, f)), e2 = cross(f, e1);
+    const eps = 0.01;
+    const s0 = this.worldToScreen(target);
+    const s1 = this.worldToScreen(target.map((v, k) => v + eps * e1[k]));
+    const s2 = this.worldToScreen(target.map((v, k) => v + eps * e2[k]));
+    const a = (s1.x - s0.x) / eps, b = (s2.x - s0.x) / eps, c = (s1.y - s0.y) / eps, e = (s2.y - s0.y) / eps;
+    const det = a * e - b * c;
+    if (Math.abs(det) < 1e-9) return target;
+    const u = (e * px - b * py) / det, w = (-c * px + a * py) / det;
+    return target.map((v, k) => v + u * e1[k] + w * e2[k]);
+  }
+
+  // A grid (0.1 m cells) and x/y/z axes in the table frame: on the table top, at its centre.
+  setTableFrame(table) {
+    if (this.tableGrid) this.overlay.remove(this.tableGrid);
+    const g = new THREE.Group();
+    g.name = "sati-table-frame";
+    const span = Math.ceil(Math.max(table.size[0], table.size[1]) * 10) / 10;
+    const grid = new THREE.GridHelper(span, Math.round(span / 0.1), 0x3060c0, 0x8090b0);
+    grid.rotation.x = Math.PI / 2;       // three.js grids lie in x-z; the table is x-y
+    g.add(grid, new THREE.AxesHelper(0.15));
+    g.position.set(table.center_xy[0], table.center_xy[1], table.top_z + 0.002);
+    g.visible = false;
+    this.overlay.add(g);
+    this.tableGrid = g;
+    this.viewer.set_dirty();
+  }
+
+  setTableFrameVisible(on) { if (this.tableGrid) { this.tableGrid.visible = on; this.viewer.set_dirty(); } }
 
   // Camera at `eye`, looking at `target` (world). meshcat's camera sits in a y-up frame.
   setCamera(eye, target) {
@@ -44,7 +93,8 @@ export class SceneView {
   }
 
   node(path) { return this.viewer.scene_tree.find(path); }
-  setVisible(path, on) { this.viewer.set_property(path, "visible", on); }
+  // Shows or hides a scene-tree path and draws the change at once.
+  setVisible(path, on) { this.viewer.set_property(path, "visible", on); this.viewer.set_dirty(); }
   handleBinary(buffer) { this.viewer.handle_command_bytearray(new Uint8Array(buffer)); }
 
   applyTransforms(paths, matrices) {
@@ -56,7 +106,7 @@ export class SceneView {
   setObjects(list) {
     this.objects = new Map(list.map((o) => [o.id, o]));
     for (const [id, div] of this.labels) {
-      if (!this.objects.has(id)) { div.remove(); this.labels.delete(id); }
+      if (!this.objects.has(id)) { div.remove(); div.stem.remove(); this.labels.delete(id); }
     }
     for (const o of list) {
       let div = this.labels.get(o.id);
@@ -64,10 +114,12 @@ export class SceneView {
         div = document.createElement("div");
         div.className = "obj-label";
         div.dataset.testid = `label-${o.id}`;
-        this.labelLayer.appendChild(div);
+        div.stem = document.createElement("div");
+        div.stem.className = "obj-stem";
+        this.labelLayer.append(div.stem, div);
         this.labels.set(o.id, div);
       }
-      div.textContent = o.name;
+      if (div.textContent !== o.name) { div.textContent = o.name; div.size = null; }
     }
     if (this.selected && !this.objects.has(this.selected)) this.select(null);
     this.select(this.selected);
@@ -146,11 +198,27 @@ export class SceneView {
   frame() {
     requestAnimationFrame(() => this.frame());
     const boxesOn = this.node(PATHS.objects).object.visible;
+    const items = [], avoid = [];
     for (const [id, div] of this.labels) {
       const s = this.screenPositionOf(id);
       const show = boxesOn && s && s.visible;
-      div.style.display = show ? "" : "none";
-      if (show) { div.style.left = `${s.x}px`; div.style.top = `${s.y}px`; }
+      div.style.display = div.stem.style.display = show ? "" : "none";
+      if (!show) continue;
+      if (!div.size) div.size = { w: div.offsetWidth, h: div.offsetHeight };
+      items.push({ id, ax: s.x, ay: s.y, w: div.size.w, h: div.size.h });
+      avoid.push({ x: s.x, y: s.y });
+    }
+    const at = layoutLabels(items, avoid);
+    for (const it of items) {
+      const div = this.labels.get(it.id), p = at.get(it.id);
+      div.style.left = `${p.x}px`;
+      div.style.top = `${p.y}px`;
+      const stem = div.stem.style;  // a thin line from the label down to its object
+      stem.left = `${it.ax}px`;
+      stem.top = `${p.y + it.h}px`;
+      stem.height = `${Math.max(0, it.ay - p.y - it.h)}px`;
+      const lx = Math.min(Math.max(it.ax, p.x), p.x + it.w);
+      stem.transform = `translateX(${lx - it.ax}px)`;
     }
   }
 
@@ -194,6 +262,9 @@ export class SceneView {
     return { root, links };
   }
 }
+
+function cross(a, b) { return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]; }
+function norm(a) { const n = Math.hypot(...a); return a.map((v) => v / n); }
 
 export function poseMatrix(position, q) {
   const m = new THREE.Matrix4();
