@@ -31,6 +31,11 @@ UNTOUCHED_TOL_M = 0.01
 ACTION_TIMEOUT_MS = 60_000
 
 
+def _wait_log(page, text: str) -> None:
+    page.wait_for_function("(t) => [...document.querySelectorAll('[data-testid=log-entry]')]"
+                           ".some((e) => e.textContent.includes(t))", arg=text, timeout=ACTION_TIMEOUT_MS)
+
+
 def _start_pick(page, obj) -> None:
     """Click -> Pick, and wait until the arm moves towards the object (progress "approach",
     joints streaming). The approach lasts about 1.8 s at real time: the test presses its
@@ -49,13 +54,14 @@ def test_stop_interrupts_the_motion(page, session) -> None:
     _start_pick(page, obj)
     page.get_by_test_id("stop-button").click()
     screenshot(page, "07-executing")  # stopping: the arm goes back to ready
-    page.get_by_test_id("error-window").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
-    assert "stopped" in page.get_by_test_id("error-message").inner_text()
+    # the operator's own Stop is what they asked for: logged as such, no error window
+    _wait_log(page, "Pick red cube: stopped as you asked")
     wait_state(page, "ready", ACTION_TIMEOUT_MS)
     assert page.get_by_test_id("progress").is_hidden()
     assert session.held is None and session.history == []
     assert math.dist(session.sim.object_pose(body)[0], start) < UNTOUCHED_TOL_M
-    page.get_by_test_id("error-close").click()
+    assert page.get_by_test_id("error-window").is_hidden()
+    assert page.locator("[data-testid=log-entry].log-error").count() == 0
 
 
 def test_undo_mid_action_from_the_toolbar(page, session) -> None:
@@ -64,15 +70,14 @@ def test_undo_mid_action_from_the_toolbar(page, session) -> None:
     start = session.sim.object_pose(body)[0]
     _start_pick(page, obj)
     page.get_by_test_id("undo-button").click()
-    # the interrupted pick reports that undo stopped and reverted it
-    page.get_by_test_id("error-window").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
-    message = page.get_by_test_id("error-message").inner_text()
-    assert "reverted by undo" in message, message
+    # the interrupted pick is logged as undone at the operator's request, with no error window
+    _wait_log(page, "Pick blue box: undone as you asked")
     wait_state(page, "ready", ACTION_TIMEOUT_MS)
     assert session.held is None and session.history == []
     assert page.get_by_test_id("held-badge").is_hidden()
     assert math.dist(session.sim.object_pose(body)[0][:2], start[:2]) < UNTOUCHED_TOL_M
-    page.get_by_test_id("error-close").click()
+    assert page.get_by_test_id("error-window").is_hidden()
+    assert page.locator("[data-testid=log-entry].log-error").count() == 0
 
 
 def test_undo_during_a_place_keeps_the_object_in_the_hand(page, session) -> None:
@@ -89,11 +94,12 @@ def test_undo_during_a_place_keeps_the_object_in_the_hand(page, session) -> None
     page.wait_for_selector("[data-testid=progress-label]:has-text('Place')")
     page.wait_for_function("() => window.sati.jointRate(300) > 0")
     page.get_by_test_id("undo-button").click()
-    page.get_by_test_id("error-window").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
-    assert "place was stopped and reverted by undo" in page.get_by_test_id("error-message").inner_text()
+    _wait_log(page, f"Place {obj.name}: undone as you asked")
     wait_state(page, "tooled", ACTION_TIMEOUT_MS)
     assert page.get_by_test_id("held-badge").inner_text() == f"holding {obj.name}"
     assert session.held is not None and session.held.id == obj.id
     assert session.sim.is_held(body)
     assert [e.action for e in session.history] == ["pick"]
-    page.get_by_test_id("error-close").click()
+    assert page.get_by_test_id("error-window").is_hidden()
+    # still holding: the after-pick pop-up is offered again
+    page.get_by_test_id("subaction-popup").wait_for(state="visible")

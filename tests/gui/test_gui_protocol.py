@@ -161,6 +161,32 @@ def test_malformed_messages_are_ignored_and_the_server_still_serves(server: GuiS
     assert all(math.dist(p, truth(session)[n][0]) < 1e-3 for n, (p, _) in before.items())
 
 
+@pytest.mark.browser
+def test_a_page_without_its_token_says_so_and_offers_nothing(browser, token_server: GuiServer) -> None:
+    context = browser.new_context()
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        page.goto(token_server.url.split("?")[0])
+        page.wait_for_selector("body[data-refused=token]", timeout=30_000)
+        status = page.get_by_test_id("scene-status").inner_text()
+        assert "access token" in status and "?token=" in status, status
+        for button in ("perceive-button", "reset-button", "undo-button", "stop-button"):
+            assert page.get_by_test_id(button).is_disabled(), button
+        assert errors == []
+    finally:
+        context.close()
+
+
+def test_ping_takes_any_page_age(server: GuiServer) -> None:
+    with _open(server.url, origin_of(server.url)) as ws:
+        _greeting(ws)
+        for t in (0.0, 999_999.0, 1_000_001.5, 3.6e9):  # up to 1000 hours open
+            ws.send(json.dumps({"type": "ping", "t": t}))
+            assert _drain_until(ws, "pong")["t"] == t
+
+
 def test_no_hello_means_no_scene(server: GuiServer) -> None:
     with _open(server.url, origin_of(server.url)) as ws:
         ws.send(json.dumps({"type": "perceive"}))
@@ -191,10 +217,19 @@ def test_two_tabs_one_in_control(browser, server: GuiServer, session, engine_eve
         assert "control" in second.get_by_test_id("error-message").inner_text()
         second.get_by_test_id("error-close").click()
         assert _actions_started(engine_events) == [] and session.state.value == "ready"
-        # take control, act, and the other tab sees it all
+        assert "another tab has control" in second.get_by_test_id("hint").inner_text()
+        # take control: both tabs are told, in plain words; act, and the other tab sees it all
         second.get_by_test_id("take-control").click()
         second.wait_for_selector("[data-testid=control-badge][data-control=yes]")
         first.wait_for_selector("[data-testid=control-badge][data-control=no]")
+        first.get_by_test_id("notice").wait_for(state="visible")
+        assert "Another tab took control" in first.get_by_test_id("notice").inner_text()
+        assert "You took control" in second.get_by_test_id("notice").inner_text()
+        assert "another tab has control" in first.get_by_test_id("control-badge").inner_text()
+        assert "Watching" in first.get_by_test_id("hint").inner_text()
+        for tab in (first, second):
+            assert "viewer" not in tab.get_by_test_id("control-badge").inner_text()
+        assert first.get_by_test_id("undo-button").is_disabled() and first.get_by_test_id("reset-button").is_disabled()
         record_states(first)
         click_object(second, near.id)
         second.get_by_test_id("menu-pick").click()
@@ -206,6 +241,11 @@ def test_two_tabs_one_in_control(browser, server: GuiServer, session, engine_eve
         screenshot(first, "07b-watcher-sees-the-pick")
         assert first.get_by_test_id("subaction-popup").is_hidden()  # only the operator gets it
         second.get_by_test_id("subaction-popup").wait_for(state="visible")
+        # and back: the first tab takes control while holding, and gets the pop-up
+        first.get_by_test_id("take-control").click()
+        first.get_by_test_id("subaction-popup").wait_for(state="visible")
+        second.wait_for_selector("[data-testid=subaction-popup]", state="hidden")
+        assert "Another tab took control" in second.get_by_test_id("notice").inner_text()
         assert first.errors == [] and second.errors == []
     finally:
         first.context.close()

@@ -51,20 +51,26 @@ def test_menu_greys_out_an_unreachable_pick_with_the_reason(page, session) -> No
     page.keyboard.press("Escape")
 
 
-def test_out_of_reach_push_shows_the_error_window_and_nothing_moves(page, session) -> None:
+def test_out_of_reach_push_cannot_be_confirmed_and_nothing_moves(page, session) -> None:
     far = _far(session)
     before = truth(session)
     click_object(page, far.id)
     page.get_by_test_id("menu-push").click()
     page.get_by_test_id("target-dialog").wait_for(state="visible")
     drag_marker_to(page, 0.90, far.position[1])
-    page.get_by_test_id("confirm-button").click()
+    page.wait_for_selector("[data-testid=target-feasibility][data-ok=no]", timeout=ACTION_TIMEOUT_MS)
+    assert far.name in page.get_by_test_id("target-feasibility").inner_text()
+    assert page.get_by_test_id("confirm-button").is_disabled()
+    page.get_by_test_id("cancel-button").click()
+    # sent anyway (the page bypassed), the engine refuses it and the window says why
+    page.evaluate("([id, y]) => window.sati.send({type: 'action', action: 'push', args: {id, x: 0.9, y, yaw: 0}})",
+                  [far.id, far.position[1]])
     page.get_by_test_id("error-window").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
     message = page.get_by_test_id("error-message").inner_text()
     assert far.name in message and "out of reach of both arms" in message, message
     screenshot(page, "05-error-window")
     wait_state(page, "ready")
-    assert page.locator("[data-testid=log-entry].log-error").count() >= 1
+    assert page.locator("[data-testid=log-entry].log-error").count() == 1  # the failure, once
     assert_unchanged(before, truth(session), UNCHANGED_TOL_M)
     page.get_by_test_id("error-close").click()
     assert page.get_by_test_id("error-window").is_hidden()
@@ -80,7 +86,10 @@ def test_off_table_target_is_flagged_then_refused_and_nothing_moves(page, sessio
     page.get_by_test_id("target-x").dispatch_event("change")
     page.wait_for_selector("[data-testid=target-feasibility][data-ok=no]")
     assert "off the table" in page.get_by_test_id("target-feasibility").inner_text()
-    page.get_by_test_id("confirm-button").click()
+    assert page.get_by_test_id("confirm-button").is_disabled()
+    page.get_by_test_id("cancel-button").click()
+    page.evaluate("(id) => window.sati.send({type: 'action', action: 'push', args: {id, x: 1.3, y: 0, yaw: 0}})",
+                  near.id)
     page.get_by_test_id("error-window").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
     message = page.get_by_test_id("error-message").inner_text()
     assert near.name in message and "off the table" in message, message

@@ -480,7 +480,7 @@ $("confirm-button").addEventListener("click", () => {
   view.select(null);
   runAction(action, args);
 });
-$("cancel-button").addEventListener("click", () => { closeDialog(); view.select(null); });
+$("cancel-button").addEventListener("click", () => { closeDialog(); view.select(null); offerNextStep(); });
 $("preview-button").addEventListener("click", () => requestPreview());
 document.querySelectorAll('input[name="stack-orientation"]').forEach((r) => r.addEventListener("change", () => { highlightStackGhost(); checkFeasibility(); }));
 
@@ -561,9 +561,11 @@ document.querySelectorAll("#views button").forEach((b) => b.addEventListener("cl
 }));
 $("speed").addEventListener("change", (e) => {
   $("speed-value").textContent = `${e.target.value}%`;
-  request({ type: "speed", scaling: Number(e.target.value) / 100 });
+  send({ type: "speed", scaling: Number(e.target.value) / 100 });
 });
-window.addEventListener("keydown", (e) => { if (e.key === "Escape") { closeMenu(); if (app.mode) closeDialog(); } });
+window.addEventListener("keydown", (e) => {
+  if (e.key === "Escape") { closeMenu(); if (app.mode) { closeDialog(); offerNextStep(); } }
+});
 
 function rgbHex(c) { return (Math.round(c[0] * 255) << 16) | (Math.round(c[1] * 255) << 8) | Math.round(c[2] * 255); }
 
@@ -587,11 +589,13 @@ window.sati = {
   },
   stats: () => ({ ...app.stats, transformTimes: app.stats.transformTimes.slice() }),
   send: (msg) => send(msg),                 // raw access, for the validation tests
-  ping() { const t = performance.now(); return new Promise((resolve) => { app.pongs.set(t, resolve); send({ type: "ping", t }); }); },
+  // A websocket round trip (ms); `t` stands in for performance.now() (tests of a page open long).
+  ping(t = performance.now()) { return new Promise((resolve) => { app.pongs.set(t, resolve); send({ type: "ping", t }); }); },
   resetUi() { closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError(); view.select(null); renderObjectList(); },
   renders: () => view.renders,
   camera: () => ({ ...view.getCamera(), view: cameras.current }),
   canUndo: () => app.canUndo,
+  tableCorners: () => framedPoints().slice(1, 5),
   view, marker, player,
 };
 
