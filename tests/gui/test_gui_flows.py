@@ -29,8 +29,10 @@ ACTION_TIMEOUT_MS = 60_000
 #: Issue 5's tolerances: a push ends within 3 cm, a placed or stacked object within 2 cm.
 PUSH_TOL_M = 0.03
 PLACE_TOL_M = 0.02
-#: An undo puts an object back within this of where it was (a push back is coarser).
+#: An undo puts an object back within this of where it was (it pushes it back: a push's tolerance).
 UNDO_TOL_M = 0.03
+#: A tool push is coarser (test_gui_page.py: within 5 cm), and so is pushing back with the tool.
+TOOL_UNDO_TOL_M = 0.05
 
 
 def _run(page, session, action: str, click) -> dict:
@@ -87,9 +89,9 @@ def test_push_moves_the_object_to_the_marker_and_undo_brings_it_back(page, sessi
 
 
 def test_stack_aligned_and_undo_puts_it_back_in_the_hand(page, session) -> None:
-    held = _pick(page, session, "red cube")
-    base = by_name(session, "blue box")
-    held_body, base_body = body_of(session, held), body_of(session, base)
+    held, base = by_name(session, "red cube"), by_name(session, "blue box")
+    held_body, base_body = body_of(session, held), body_of(session, base)  # before it is lifted
+    _pick(page, session, "red cube")
     page.get_by_test_id("subaction-stack").click()
     click_object(page, base.id)
     page.get_by_test_id("stack-choice").wait_for(state="visible")
@@ -135,8 +137,8 @@ def test_undo_after_a_tool_push_brings_the_target_back_and_keeps_the_tool(page, 
     _confirm(page, session, "use_as_tool")
     wait_state(page, "tooled")
     moved = session.sim.object_pose(body)[0]
-    assert math.dist(moved[:2], start[:2]) > UNDO_TOL_M  # it did move
+    assert math.dist(moved[:2], start[:2]) > TOOL_UNDO_TOL_M  # it did move
     _undo(page, session)
     wait_state(page, "tooled")
     assert session.held is not None and session.held.id == tool.id
-    assert math.dist(session.sim.object_pose(body)[0][:2], start[:2]) < UNDO_TOL_M
+    assert math.dist(session.sim.object_pose(body)[0][:2], start[:2]) < TOOL_UNDO_TOL_M

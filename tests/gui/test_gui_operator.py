@@ -320,3 +320,20 @@ def test_ping_resolves_after_a_long_time_open(page) -> None:
     # performance.now() passes 1e6 ms after ~16.7 minutes open; a pong still comes back
     rtt = page.evaluate("window.sati.ping(5e6 + performance.now())")
     assert rtt is not None
+
+
+def test_colliding_parts_are_drawn_red_and_restored(page, session) -> None:
+    """The drawing half of the red highlight (the engine does not yet report colliding parts
+    for a real failure that a test can cause at will; see collision_parts.py)."""
+    obj = by_name(session, "blue box")
+    colours = """(paths) => paths.map((p) => { const c = []; window.sati.view.node(p).object.traverse((m) => {
+        if (m.isMesh) c.push(m.material.color.getHex()); }); return c; })"""
+    paths = [["meshcat", "sati", "robot", "right_panda_hand"], ["meshcat", "sati", "objects", obj.id]]
+    before = page.evaluate(colours, paths)
+    page.evaluate("(id) => window.sati.view.highlightCollision({robot_links: ['right_panda_hand'], obstacles: [id]})",
+                  obj.id)
+    assert page.get_attribute("body", "data-collision") == "shown"
+    assert all(c == 0xE02020 for part in page.evaluate(colours, paths) for c in part)
+    screenshot(page, "11-collision-highlight")
+    page.evaluate("window.sati.view.clearCollision()")
+    assert page.evaluate(colours, paths) == before

@@ -148,3 +148,32 @@ def test_object_updates_delete_what_vanished() -> None:
     cmds = sc.object_updates({"obj-1", "obj-9"}, [Obj("obj-1")])
     assert {"type": "delete", "path": f"{sc.OBJECTS}/obj-9"} in cmds
     assert [c["type"] for c in cmds if c["path"] == f"{sc.OBJECTS}/obj-1"] == ["set_object", "set_transform"]
+
+
+# ----------------------------------------------------------------------------- colliding parts
+def test_colliding_parts_are_read_from_the_reply() -> None:
+    """Structured pairs first, else the engine's "would hit: a / b" wording; only drawable names."""
+    from sati.gui.collision_parts import collision_parts
+
+    links = UrdfModel.load(DUAL_PANDA_URDF).links
+    assert "right_panda_hand" in links
+    ids = ["obj-1", "obj-6"]
+    message = ("the right hand cannot move in a straight line to the target: only 81% of the path is free "
+               "(at the end it would hit: right_panda_hand / object 'obj-6', right_panda_link7 / table)")
+    dut = collision_parts(None, message, links, ids)
+    assert dut.robot_links == ("right_panda_hand", "right_panda_link7")
+    assert dut.obstacles == ("obj-6", "table")
+    structured = {"code": "blocked", "collisions": [{"a": "left_panda_hand", "b": "obj-1"}]}
+    assert collision_parts(structured, message, links, ids).as_dict() == {
+        "robot_links": ["left_panda_hand"], "obstacles": ["obj-1"]}
+    assert collision_parts(None, "red cube is out of reach of both arms", links, ids).as_dict() == {
+        "robot_links": [], "obstacles": []}
+    assert collision_parts(None, "would hit: evil / <script>", links, ids).robot_links == ()
+
+
+def test_ping_timestamps_of_a_long_open_page_are_accepted() -> None:
+    for t in (0, 999_999.0, 1_000_001.5, 3.6e9):
+        assert parse(json.dumps({"type": "ping", "t": t})).get("t") == t
+    for bad in (-1, 1e13, "5"):
+        with pytest.raises(MessageError, match="time in ms"):
+            parse(json.dumps({"type": "ping", "t": bad}))

@@ -1,4 +1,5 @@
-"""GUI latency in headless Chromium: click -> menu, confirm -> robot moves, joint-state rate.
+"""GUI latency in headless Chromium: click -> menu, confirm -> robot moves, joint-state rate, and
+the end-to-end time of each paper flow (click -> done; :mod:`sati.bench.gui_flows`).
 
 Runs the real engine (real core, pybullet in real time), the GUI server and Debian's Chromium
 (software WebGL). Peers measured in the same run: the websocket round trip (ping -> pong, the
@@ -11,6 +12,7 @@ import argparse
 import statistics
 from typing import Any
 
+from sati.bench.gui_flows import format_flows, measure_flows
 from sati.bench.stats import summarize
 
 #: The issue's targets.
@@ -30,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene", default="default", help="scene (default: default)")
     parser.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
     parser.add_argument("--core", default=None, metavar="ENDPOINT", help="a running core (default: private)")
+    parser.add_argument("--no-flows", action="store_true", help="skip the end-to-end time of the paper's flows")
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
@@ -50,7 +53,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                     page = browser.new_page(viewport={"width": 1280, "height": 800})
                     page.goto(server.url)
                     page.wait_for_selector("body[data-scene-ready=yes]", timeout=120_000)
-                    return _measure(page, session, trials)
+                    result = _measure(page, session, trials)
+                    if not getattr(args, "no_flows", False):
+                        result["flows"] = measure_flows(page, session)
+                    return result
                 finally:
                     browser.close()
         finally:
@@ -159,4 +165,6 @@ def format(result: dict[str, Any]) -> str:
     jr = result["joint_rate_hz"]
     lines.append(f"{'joint-state updates during motion':38} {jr['median']:6.1f} Hz (min {jr['min']:.1f}, "
                  f"idle {jr['idle']:.1f})  >= {JOINT_RATE_TARGET_HZ:.0f} Hz")
+    if "flows" in result:
+        lines += ["", *format_flows(result["flows"])]
     return "\n".join(lines)

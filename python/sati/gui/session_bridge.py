@@ -22,6 +22,7 @@ import numpy as np
 
 from sati.gui import scene_commands as sc
 from sati.gui.action_story import ActionStory, LogLine, is_operator_outcome
+from sati.gui.collision_parts import collision_parts
 from sati.gui.messages import Message
 from sati.gui.snapshot import object_dict, to_plain
 from sati.gui.urdf_model import UrdfModel
@@ -159,7 +160,8 @@ class SessionBridge:
         elif msg.type == "feasibility":
             ok, reason = await self._feasibility(msg.get("action"), msg.get("args"))
             reply({"type": "feasibility", "request_id": rid, "action": msg.get("action"),
-                   "args": msg.get("args"), "ok": ok, "reason": reason})
+                   "args": msg.get("args"), "ok": ok, "reason": reason,
+                   "collision": self._collision(None, reason) if not ok else None})
         elif msg.type == "preview":
             reply({"type": "preview", "request_id": rid, **await self._preview(msg.get("action"), msg.get("args"))})
         elif msg.type == "action":
@@ -261,7 +263,9 @@ class SessionBridge:
             plain = {"action": action, "ok": False, "error": {"code": "lost", "message": _reason(result)}}
         self.hub.broadcast({"type": "action_result", "request_id": rid, "action": action,
                             "args": args, "result": plain, "state": self._state(), "held": self._held(),
-                            "can_undo": self._can_undo(), "by_operator": is_operator_outcome(plain)})
+                            "can_undo": self._can_undo(), "by_operator": is_operator_outcome(plain),
+                            "collision": self._collision(plain.get("error"), (plain.get("error") or {}).get("message", ""))
+                            if not plain.get("ok") else None})
 
     async def _guarded(self, what: str, fn: Callable, *args: Any) -> Any:
         try:
@@ -444,6 +448,11 @@ class SessionBridge:
 
     def _state(self) -> str:
         return str(to_plain(self.session.state))
+
+    def _collision(self, error: dict | None, reason: str) -> dict:
+        held = self._held()
+        ids = [o["id"] for o in self._objects] + ([held["id"]] if held else [])
+        return collision_parts(error, reason, self.model.links, ids).as_dict()
 
     def _can_undo(self) -> bool:
         return bool(getattr(self.session, "history", None)) or self._state() == "executing"

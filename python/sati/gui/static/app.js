@@ -153,7 +153,7 @@ const HANDLERS = {
   log(m) { P.addLog(m.time, m.level, m.message, m.replaces); },
   error(m) { showError(m.message); },
   progress(m) { P.setProgress(m.action, m.fraction, m.phase); },
-  action_started(m) { P.setProgress(m.action, 0, "starting"); },
+  action_started(m) { P.setProgress(m.action, 0, "starting"); view.clearCollision(); },
   action_finished(m) { if (m.can_undo !== undefined) { app.canUndo = m.can_undo; updateButtons(); } },
   action_accepted(m) { P.setProgress(m.action, 0, "starting"); },
   action_result(m) {
@@ -162,6 +162,7 @@ const HANDLERS = {
     if (m.can_undo !== undefined) app.canUndo = m.can_undo;
     setState(m.state, m.held);
     // the operator's own Stop or Undo is what they asked for: logged, not an error window
+    if (!r.ok && !m.by_operator) view.highlightCollision(m.collision);
     if (!r.ok && !m.by_operator && app.control) showError((r.error && r.error.message) || `${m.action} failed`);
   },
   speed(m) { const v = Math.round(m.scaling * 100); $("speed").value = String(v); $("speed-value").textContent = `${v}%`; },
@@ -414,6 +415,7 @@ function closeDialog() {
   marker.hide();
   clearStackGhosts();
   player.stop();
+  view.clearCollision();
   app.mode = null;
   updateHint();
   updateConfirm();
@@ -469,6 +471,7 @@ function showFeasibility(m) {
   el.textContent = m.ok ? "can be done from here" : `cannot be done: ${m.reason}`;
   el.className = m.ok ? "good" : "bad";
   el.dataset.ok = m.ok ? "yes" : "no";
+  if (m.ok) view.clearCollision(); else view.highlightCollision(m.collision);
   updateConfirm();
 }
 
@@ -594,6 +597,7 @@ window.sati = {
   resetUi() { closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError(); view.select(null); renderObjectList(); },
   renders: () => view.renders,
   camera: () => ({ ...view.getCamera(), view: cameras.current }),
+  highlighted: () => (view.tinted || []).map(([mesh]) => mesh.uuid).length,
   canUndo: () => app.canUndo,
   tableCorners: () => framedPoints().slice(1, 5),
   view, marker, player,

@@ -222,6 +222,31 @@ export class SceneView {
     }
   }
 
+  // Draws the named robot links and obstacles (object ids, "table") in red; clears the last.
+  highlightCollision(parts) {
+    this.clearCollision();
+    if (!parts) return;
+    const red = new THREE.MeshPhongMaterial({ color: 0xe02020, emissive: 0x600000 });
+    const paths = [...(parts.robot_links || []).map((l) => [...PATHS.robot, l]),
+                   ...(parts.obstacles || []).map((o) => (o === "table" ? PATHS.table : [...PATHS.objects, o]))];
+    for (const p of paths) {
+      const node = this.node(p);
+      if (!node || !node.object) continue;
+      node.object.traverse((c) => {
+        if (c.isMesh) { this.tinted.push([c, c.material]); c.material = red; }
+      });
+    }
+    document.body.dataset.collision = this.tinted.length ? "shown" : "no";
+    this.viewer.set_dirty();
+  }
+
+  clearCollision() {
+    for (const [mesh, material] of this.tinted || []) mesh.material = material;
+    this.tinted = [];
+    document.body.dataset.collision = "no";
+    this.viewer.set_dirty();
+  }
+
   // A translucent box standing for `size` at (x, y, yaw) on a plane at height z of its base.
   makeGhost(size, color = 0x33aaff, opacity = 0.4) {
     const mesh = new THREE.Mesh(new THREE.BoxGeometry(...size),
