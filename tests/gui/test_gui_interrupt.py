@@ -103,3 +103,33 @@ def test_undo_during_a_place_keeps_the_object_in_the_hand(page, session) -> None
     assert page.get_by_test_id("error-window").is_hidden()
     # still holding: the after-pick pop-up is offered again
     page.get_by_test_id("subaction-popup").wait_for(state="visible")
+
+
+#: After a Stop the arms are back at their ready joint positions within this (rad).
+READY_TOL_RAD = 0.05
+
+
+def _at_ready(session) -> bool:
+    now = session.sim.joint_state()
+    return all(abs(now[k] - v) < READY_TOL_RAD for side in ("left", "right")
+               for k, v in session.sim.ready_positions(side).items())
+
+
+def test_stop_during_a_place_returns_the_arm_to_ready_still_holding(page, session) -> None:
+    obj = by_name(session, "red cube")
+    body = body_of(session, obj)
+    click_object(page, obj.id)
+    page.get_by_test_id("menu-pick").click()
+    page.get_by_test_id("subaction-popup").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
+    page.get_by_test_id("subaction-place").click()
+    page.wait_for_selector("[data-testid=target-feasibility][data-ok=yes]", timeout=ACTION_TIMEOUT_MS)
+    page.get_by_test_id("confirm-button").click()
+    wait_state(page, "executing")
+    page.wait_for_function("() => window.sati.jointRate(300) > 0")
+    page.get_by_test_id("stop-button").click()
+    _wait_log(page, f"Place {obj.name}: stopped as you asked")
+    wait_state(page, "tooled", ACTION_TIMEOUT_MS)
+    assert session.held is not None and session.held.id == obj.id and session.sim.is_held(body)
+    assert _at_ready(session), "the arm was left where it stopped"
+    assert page.get_by_test_id("error-window").is_hidden()
+    page.get_by_test_id("subaction-popup").wait_for(state="visible")

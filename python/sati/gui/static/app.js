@@ -233,7 +233,7 @@ function renderObjectList() { objectList.render(view.objects, app.held, app.tabl
 
 // The world points a camera preset frames: the table top, the objects, the robot's shoulders.
 function framedPoints() {
-  const pts = [[0, 0, app.tableZ + 0.3]];
+  const pts = [[0, -0.35, app.tableZ + 0.55], [0, 0.35, app.tableZ + 0.55]];  // the robot's shoulders
   if (app.table) {
     const [cx, cy] = app.table.center_xy, [sx, sy] = app.table.size;
     for (const dx of [-0.5, 0.5]) for (const dy of [-0.5, 0.5]) pts.push([cx + dx * sx, cy + dy * sy, app.table.top_z]);
@@ -599,7 +599,7 @@ window.sati = {
   camera: () => ({ ...view.getCamera(), view: cameras.current }),
   highlighted: () => (view.tinted || []).map(([mesh]) => mesh.uuid).length,
   canUndo: () => app.canUndo,
-  tableCorners: () => framedPoints().slice(1, 5),
+  tableCorners: () => framedPoints().slice(2, 6),
   view, marker, player,
 };
 

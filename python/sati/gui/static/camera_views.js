@@ -8,7 +8,7 @@ const MARGIN = 0.06;           // fraction of the free area left around the fram
 
 // Direction from the framed centre to the eye, per preset (normalised when used).
 export const PRESETS = {
-  operator: { dir: [0.95, -0.72, 0.85] },   // in front of the robot, to its right, looking down
+  operator: { dir: [0.9, -0.62, 1.05] },   // in front of the robot, to its right, looking down
   top: { dir: [-0.02, 0, 1] },             // straight down (a hair off vertical: orbit controls)
   robot: { dir: [-1, 0, 0.45] },           // over the robot's head, towards the table
 };
