@@ -8,7 +8,7 @@ import signal
 import threading
 
 from sati.engine import Session, State
-from testsupport import perceived, true_xy_yaw
+from testsupport import core_processes, perceived, true_xy_yaw, wait_until
 
 
 def poses(session: Session) -> dict[str, tuple[float, float, float]]:
@@ -129,3 +129,15 @@ def test_push_feasibility_checks_the_reach_of_the_push() -> None:
         assert not ok
         assert reason == f"{far.name} cannot be pushed to (0.90, -0.05): out of reach of both arms"
         assert s.feasibility("push", id=near.id, x=0.55, y=0.20)[0]
+
+
+def test_a_core_killed_while_idle_is_restarted_before_the_next_action(ready: Session) -> None:
+    box = perceived(ready, "purple_box")
+    pid = ready.core.pid
+    os.kill(pid, signal.SIGKILL)
+    assert wait_until(lambda: pid not in core_processes(), timeout=10), "the core did not die"
+    result = ready.pick(box.id)
+    assert result.ok, result.error
+    assert ready.core.pid != pid
+    assert ready.state == State.TOOLED
+    assert any(e.kind == "log" and "restarted" in e.data["message"] for e in ready.events.backlog()[-40:])

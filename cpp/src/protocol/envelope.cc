@@ -27,7 +27,8 @@ Value ReadId(const msgpack::object* id) {
     return Value(static_cast<std::int64_t>(id->via.u64));
   }
   if (id->type == msgpack::type::NEGATIVE_INTEGER) return Value(id->via.i64);
-  if (id->type == msgpack::type::STR && id->via.str.size <= 256) {
+  if (id->type == msgpack::type::STR && id->via.str.size <= 256 &&
+      IsValidUtf8(std::string_view(id->via.str.ptr, id->via.str.size))) {
     return Value(std::string(id->via.str.ptr, id->via.str.size));
   }
   return Value();
@@ -94,7 +95,7 @@ void DecodeRequest(const char* data, std::size_t size, const Schema& schema, Req
   const msgpack::object* id = FindKey(root, "id");
   request.id = ReadId(id);
   if (id == nullptr) throw OpError("bad_request", "field 'id' is required");
-  if (request.id.is_nil()) throw OpError("bad_request", "field 'id' must be an int or a str of at most 256 bytes");
+  if (request.id.is_nil()) throw OpError("bad_request", "field 'id' must be an int or a UTF-8 str of at most 256 bytes");
 
   const msgpack::object* protocol = FindKey(root, "protocol");
   if (protocol == nullptr) throw OpError("bad_request", "field 'protocol' is required");
@@ -109,13 +110,13 @@ void DecodeRequest(const char* data, std::size_t size, const Schema& schema, Req
   if (op->via.str.size > 64) throw OpError("unknown_op", "op name is longer than 64 bytes");
   request.op.assign(op->via.str.ptr, op->via.str.size);
   request.spec = schema.FindOp(request.op);
-  if (request.spec == nullptr) throw OpError("unknown_op", "unknown op '" + request.op + "'");
+  if (request.spec == nullptr) throw OpError("unknown_op", "unknown op '" + PrintableUtf8(request.op) + "'");
 
   for (std::uint32_t i = 0; i < root.via.map.size; ++i) {
     const auto& k = root.via.map.ptr[i].key;
     const std::string_view key(k.via.str.ptr, k.via.str.size);
     if (key != "id" && key != "protocol" && key != "op" && key != "args") {
-      throw OpError("bad_request", "unknown request field '" + std::string(key) + "'");
+      throw OpError("bad_request", "unknown request field '" + PrintableUtf8(key) + "'");
     }
   }
   const msgpack::object* args = FindKey(root, "args");
@@ -135,7 +136,7 @@ std::string EncodeResult(const Schema& schema, const Value& id, const Value& res
 
 std::string EncodeError(const Schema& schema, const Value& id, const std::string& code, const std::string& message) {
   Value error = Value::MakeMap();
-  error.set("code", code).set("message", message);
+  error.set("code", PrintableUtf8(code)).set("message", PrintableUtf8(message));
   return EncodeReply(schema, id, false, error);
 }
 

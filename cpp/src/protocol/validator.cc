@@ -8,8 +8,43 @@
 namespace sati::protocol {
 namespace {
 
+/* Length of the well-formed UTF-8 sequence at s[i], or 0 when it is not one. */
+std::size_t SequenceLength(std::string_view s, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  if (c < 0x80) return 1;
+  std::size_t n = 0;
+  unsigned char lo = 0x80, hi = 0xBF;
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;  // no UTF-16 surrogates
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;  // at most U+10FFFF
+  } else {
+    return 0;
+  }
+  if (i + n > s.size()) return 0;
+  if (b(i + 1) < lo || b(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k) {
+    if (b(i + k) < 0x80 || b(i + k) > 0xBF) return 0;
+  }
+  return n;
+}
+
 [[noreturn]] void Fail(const std::string& path, const std::string& what) {
-  throw InvalidArgument("field '" + path + "' " + what);
+  throw InvalidArgument("field '" + PrintableUtf8(path) + "' " + what);
+}
+
+/* A key as it may appear in a path: refused (by its printable form) when not UTF-8. */
+std::string KeyOf(const msgpack::object& key, const std::string& path) {
+  const std::string_view k(key.via.str.ptr, key.via.str.size);
+  if (!IsValidUtf8(k)) Fail(path + "." + std::string(k), "has a name that is not valid UTF-8");
+  return std::string(k);
 }
 
 [[noreturn]] void FailType(const std::string& path, const std::string& expected, const msgpack::object& obj) {
@@ -72,13 +107,42 @@ void ValidateMap(const nlohmann::json& spec, const msgpack::object& obj, const s
   for (std::uint32_t i = 0; i < m.size; ++i) {
     if (m.ptr[i].key.type != msgpack::type::STR) Fail(path, "has a key that is not a string");
     if (spec.contains("values")) {
-      const std::string key(m.ptr[i].key.via.str.ptr, m.ptr[i].key.via.str.size);
+      const std::string key = KeyOf(m.ptr[i].key, path);
       ValidateValue(spec["values"], m.ptr[i].val, path + "." + key, limits, depth + 1);
     }
   }
 }
 
 }  // namespace
+
+bool IsValidUtf8(std::string_view bytes) {
+  for (std::size_t i = 0; i < bytes.size();) {
+    const std::size_t n = SequenceLength(bytes, i);
+    if (n == 0) return false;
+    i += n;
+  }
+  return true;
+}
+
+std::string PrintableUtf8(std::string_view bytes) {
+  static const char* kHex = "0123456789abcdef";
+  std::string out;
+  out.reserve(bytes.size());
+  for (std::size_t i = 0; i < bytes.size();) {
+    const std::size_t n = SequenceLength(bytes, i);
+    if (n == 0) {
+      const auto c = static_cast<unsigned char>(bytes[i]);
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 0xF];
+      ++i;
+    } else {
+      out.append(bytes.substr(i, n));
+      i += n;
+    }
+  }
+  return out;
+}
 
 void ValidateValue(const nlohmann::json& spec, const msgpack::object& obj, const std::string& path,
                    const Limits& limits, std::size_t depth) {
@@ -109,6 +173,7 @@ void ValidateValue(const nlohmann::json& spec, const msgpack::object& obj, const
     if (n > spec.value("max_len", limits.default_max_str_len)) {
       Fail(path, "is too long: " + std::to_string(n) + " bytes");
     }
+    if (!IsValidUtf8(std::string_view(obj.via.str.ptr, n))) Fail(path, "is not valid UTF-8");
     if (spec.contains("enum")) {
       const std::string s(obj.via.str.ptr, n);
       bool found = false;
@@ -136,7 +201,7 @@ void ValidateFields(const nlohmann::json& fields, const msgpack::object& obj, co
   for (std::uint32_t i = 0; i < m.size; ++i) {
     const auto& k = m.ptr[i].key;
     if (k.type != msgpack::type::STR) Fail(path, "has a key that is not a string (" + std::string(TypeName(k)) + ")");
-    const std::string key(k.via.str.ptr, k.via.str.size);
+    const std::string key = KeyOf(k, path);
     const auto it = fields.find(key);
     if (it == fields.end()) Fail(path + "." + key, "is not a known field");
     if (m.ptr[i].val.type == msgpack::type::NIL && !it->value("required", true)) continue;

@@ -105,5 +105,35 @@ TEST(ValidatorTest, NilForAnOptionalFieldMeansAbsent) {
   EXPECT_EQ(MessageFor(v), "");
 }
 
+
+TEST(Utf8Test, TellsWellFormedFromMalformed) {
+  EXPECT_TRUE(IsValidUtf8("plain ascii"));
+  EXPECT_TRUE(IsValidUtf8("gr\xc3\xbcn \xe2\x82\xac \xf0\x9f\x98\x80"));
+  EXPECT_FALSE(IsValidUtf8("\xff"));
+  EXPECT_FALSE(IsValidUtf8("\xc3"));              // truncated
+  EXPECT_FALSE(IsValidUtf8("\xc0\xaf"));          // overlong
+  EXPECT_FALSE(IsValidUtf8("\xed\xa0\x80"));      // a UTF-16 surrogate
+  EXPECT_FALSE(IsValidUtf8("\xf4\x90\x80\x80"));  // beyond U+10FFFF
+}
+
+TEST(Utf8Test, PrintableFormEscapesOnlyTheBadBytes) {
+  EXPECT_EQ(PrintableUtf8("a\xff" "b\xc3\xbc"), "a\\xffb\xc3\xbc");
+  EXPECT_TRUE(IsValidUtf8(PrintableUtf8("\xc3\x28\xa0\xa1\xe2\x28\xa1")));
+}
+
+TEST(ValidatorTest, AFieldNameThatIsNotUtf8IsRefusedInValidUtf8) {
+  Value v = Args();
+  v.set("wid\xffth", 3);
+  const std::string message = MessageFor(v);
+  EXPECT_EQ(message, "field 'args.wid\\xffth' has a name that is not valid UTF-8");
+  EXPECT_TRUE(IsValidUtf8(message));
+}
+
+TEST(ValidatorTest, AStringThatIsNotUtf8IsRefused) {
+  Value v = Args();
+  v.set("mode", "fa\xfest");
+  EXPECT_EQ(MessageFor(v), "field 'args.mode' is not valid UTF-8");
+}
+
 }  // namespace
 }  // namespace sati::protocol

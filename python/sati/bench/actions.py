@@ -1,62 +1,260 @@
-"""Per action type: time to perceive, to plan and to execute (simulated), and the success rate,
-over N seeded scenes running the scripted demo sequence (sati.engine.demo)."""
+"""Actions judged by ground truth: per action, attempted / claimed ok / true ok / false
+successes / refused by code / median time, over seeded scenes (the simulator's true poses
+judge every result with the engine's own tolerances)."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
-from collections import defaultdict
+from collections import Counter, defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from sati.bench.action_judge import Judge, true_name, true_pose
+
+#: Refusals and failures for a correct reason: not counted against the success rate.
+CORRECT_REFUSALS = frozenset({"unreachable", "target_off_table", "target_occupied", "too_wide", "invalid_target",
+                              "nothing_to_undo", "no_free_spot"})
+#: Smallest gap from a chosen place or push target to any other perceived object (m).
+TARGET_GAP = 0.09
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenes", type=int, default=5, help="number of seeded scenes (default 5)")
-    parser.add_argument("--scene", default="default", help="scene name (default: default)")
+    parser.add_argument("--scenes", default="default,far_reach",
+                        help="comma-separated scene names (default: default,far_reach; 'random' when the "
+                             "simulation has the generator)")
+    parser.add_argument("--seeds", type=int, default=10, help="seeds per scene (default 10)")
+    parser.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
+
+
+@dataclass
+class Record:
+    """One judged action."""
+
+    scene: str
+    seed: int
+    action: str
+    claimed_ok: bool
+    true_ok: bool
+    code: str | None
+    seconds: float
+    why: str = ""
+
+
+class Episode:
+    """One scene and seed: a fixed repertoire on whatever objects the scene has."""
+
+    def __init__(self, session: Any, scene: str, seed: int) -> None:
+        self.s = session
+        self.scene, self.seed = scene, seed
+        self.rng = np.random.default_rng(seed)
+        table = session.world.table
+        self.judge = Judge(session.sim, session.params.verify, table_z=table.height if table else 0.75)
+        self.records: list[Record] = []
+
+    def act(self, action: str, args: dict[str, Any], verdict: Callable[[], str | None]) -> bool:
+        """Runs one action and judges it; returns whether the engine claimed success."""
+        start = time.monotonic()
+        result = self.s.start(action, **args).result()
+        seconds = time.monotonic() - start
+        problem = verdict() if result.ok else None
+        self.records.append(Record(self.scene, self.seed, action, result.ok, result.ok and problem is None,
+                                   None if result.ok else result.error.code, seconds,
+                                   problem or ("" if result.ok else result.error.message)))
+        return result.ok
+
+    def skip(self, action: str, code: str, why: str) -> None:
+        self.records.append(Record(self.scene, self.seed, action, False, False, code, 0.0, why))
+
+    # -- choosing targets ------------------------------------------------------------------------
+
+    def free_spot(self, side: str, yaw: float) -> tuple[float, float] | None:
+        """A random place target on the held arm's side, free by the engine's own checks and
+        TARGET_GAP from every perceived object."""
+        sign = 1.0 if side == "left" else -1.0
+        spots = [(x, sign * y) for x in np.arange(0.42, 0.72, 0.04) for y in np.arange(0.04, 0.40, 0.04)]
+        self.rng.shuffle(spots)
+        for x, y in spots:
+            if min((math.dist((x, y), o.position[:2]) for o in self.s.objects()), default=1.0) < TARGET_GAP:
+                continue
+            if self.s.feasibility("place", x=float(x), y=float(y), yaw=yaw)[0]:
+                return float(x), float(y)
+        return None
+
+    def push_target(self, obj: Any, distance: float) -> tuple[float, float] | None:
+        """A target ``distance`` from the object, on the table and clear of the others."""
+        angles = self.rng.permutation(8) * math.pi / 4
+        table = self.s.world.table
+        for a in angles:
+            x, y = obj.position[0] + distance * math.cos(a), obj.position[1] + distance * math.sin(a)
+            if table is None or not table.contains(x, y, 0.06):
+                continue
+            others = [o for o in self.s.objects() if o.id != obj.id]
+            if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) >= TARGET_GAP:
+                return float(x), float(y)
+        return None
+
+    # -- the repertoire ---------------------------------------------------------------------------
+
+    def pick(self, obj: Any) -> str | None:
+        """Picks ``obj``; returns its true name when the engine says it holds it."""
+        name = true_name(self.s.sim, obj)
+        return name if self.act("pick", {"id": obj.id}, lambda: self.judge.held(name)) else None
+
+    def place(self, name: str) -> bool:
+        held = self.s.held
+        hand = self.s.motion.holding()
+        if held is None or hand is None:
+            return False
+        yaw = float(self.rng.uniform(-1.2, 1.2))
+        spot = self.free_spot(hand[0], yaw)
+        if spot is None:
+            self.skip("place", "no_free_spot", "no free place target was found")
+            return False
+        return self.act("place", {"x": spot[0], "y": spot[1], "yaw": yaw},
+                        lambda: self.judge.placed(name, spot[0], spot[1], yaw))
+
+    def undo_pick_or_place(self, name: str, was_held: bool) -> None:
+        before = true_pose(self.s.sim, name)
+        verdict = (lambda: self.judge.back(name, before) or self.judge.upright_on(name, self.judge.table_z)) \
+            if was_held else (lambda: self.judge.held(name))
+        self.act("undo", {}, verdict)
+
+    def run(self) -> list[Record]:
+        objects = [o for o in self.s.objects() if min(o.size[:2]) < self.s.params.motion.max_grasp_width]
+        order = list(self.rng.permutation(len(objects)))
+        sticks = [o for o in objects if "stick" in o.name]
+        others = [objects[i] for i in order if "stick" not in objects[i].name]
+        if others:
+            self.pick_place_undo(others[0])
+        if len(others) >= 3:
+            self.stack(others[1], others[2])
+        if len(others) >= 4:
+            self.push(others[3])
+        if sticks and len(others) >= 2:
+            self.tool(sticks[0], others[-1])
+        return self.records
+
+    def pick_place_undo(self, obj: Any) -> None:
+        name = self.pick(obj)
+        if name is None:
+            return
+        self.undo_pick_or_place(name, was_held=True)  # put back where it was
+        again = self.s.object(obj.id) if obj.id in {o.id for o in self.s.objects()} else None
+        if again is None or self.pick(again) is None:
+            return
+        if self.place(name):
+            self.undo_pick_or_place(name, was_held=False)  # picked up again
+            self.place(name)
+
+    def stack(self, top: Any, base: Any) -> None:
+        top = self.current(top)
+        name = self.pick(top) if top is not None else None
+        if name is None:
+            return
+        base = self.current(base)
+        if base is None:
+            return
+        base_name = true_name(self.s.sim, base)
+        if self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
+                    lambda: self.judge.stacked(name, base_name)):
+            self.undo_pick_or_place(name, was_held=False)
+        if self.s.held is not None:
+            self.place(name)
+
+    def push(self, obj: Any) -> None:
+        obj = self.current(obj)
+        if obj is None:
+            return
+        target = self.push_target(obj, 0.08)
+        if target is None:
+            self.skip("push", "no_free_spot", "no free push target")
+            return
+        name = true_name(self.s.sim, obj)
+        before = true_pose(self.s.sim, name)
+        if self.act("push", {"id": obj.id, "x": target[0], "y": target[1]},
+                    lambda: self.judge.pushed(name, (before.x, before.y), *target)):
+            self.act("undo", {}, lambda: self.judge.back(name, before))
+
+    def tool(self, stick: Any, target_obj: Any) -> None:
+        stick = self.current(stick)
+        stick_name = self.pick(stick) if stick is not None else None
+        if stick_name is None:
+            return
+        target_obj = self.current(target_obj)
+        goal = self.push_target(target_obj, 0.10) if target_obj is not None else None
+        if target_obj is not None and goal is not None:
+            name = true_name(self.s.sim, target_obj)
+            before = true_pose(self.s.sim, name)
+            if self.act("use_as_tool", {"target_id": target_obj.id, "x": goal[0], "y": goal[1]},
+                        lambda: self.judge.pushed(name, (before.x, before.y), *goal)):
+                self.act("undo", {}, lambda: self.judge.back(name, before))
+        elif target_obj is not None:
+            self.skip("use_as_tool", "no_free_spot", "no free push target")
+        if self.s.held is not None:
+            self.place(stick_name)
+
+    def current(self, obj: Any) -> Any:
+        """The object as perceived now (ids are stable), or None."""
+        return next((o for o in self.s.objects() if o.id == obj.id), None)
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    """Runs the demo on seeds 0..N-1; returns per-action medians and success rates."""
+    """Runs the repertoire on every scene x seed; returns the per-action summary."""
     from sati.engine import Session
-    from sati.engine.demo import steps
 
-    per_action: dict[str, list[dict[str, float]]] = defaultdict(list)
-    outcomes: dict[str, list[bool]] = defaultdict(list)
-    perceive_s: list[float] = []
-    for seed in range(args.scenes):
-        with Session(scene=args.scene, seed=seed) as s:
-            for step in steps():
-                t0 = time.monotonic()
-                try:
-                    result = step.run(s)
-                except LookupError:
-                    outcomes["lookup"].append(False)
-                    continue
-                if result is None:
-                    perceive_s.append(time.monotonic() - t0)
-                    continue
-                outcomes[result.action].append(result.ok)
-                if result.ok:
-                    per_action[result.action].append(result.timings)
-    summary: dict[str, Any] = {"scenes": args.scenes, "perceive_median_s": float(np.median(perceive_s)) if perceive_s else None,
-                               "actions": {}}
-    for action, oks in outcomes.items():
-        timings = per_action.get(action, [])
-        entry: dict[str, Any] = {"runs": len(oks), "success_rate": sum(oks) / len(oks)}
-        for key in ("perceive_s", "plan_s", "execute_s", "total_s"):
-            values = [t[key] for t in timings if key in t]
-            entry[f"{key[:-2]}_median_s"] = float(np.median(values)) if values else None
-        summary["actions"][action] = entry
-    return summary
+    records: list[Record] = []
+    scenes = [s.strip() for s in args.scenes.split(",") if s.strip()]
+    episodes = 0
+    for scene in scenes:
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
+            with Session(scene=scene, seed=seed) as session:
+                records.extend(Episode(session, scene, seed).run())
+                episodes += 1
+    return summarize(records, scenes, episodes)
+
+
+def summarize(records: list[Record], scenes: list[str], episodes: int) -> dict[str, Any]:
+    by_action: dict[str, list[Record]] = defaultdict(list)
+    for r in records:
+        by_action[r.action].append(r)
+    actions = {}
+    for action, rs in by_action.items():
+        refused = Counter(r.code for r in rs if not r.claimed_ok)
+        counted = [r for r in rs if r.claimed_ok or r.code not in CORRECT_REFUSALS]
+        true_ok = sum(r.true_ok for r in rs)
+        actions[action] = {
+            "attempted": len(rs),
+            "claimed_ok": sum(r.claimed_ok for r in rs),
+            "true_ok": true_ok,
+            "false_successes": sum(r.claimed_ok and not r.true_ok for r in rs),
+            "refused": dict(refused),
+            "true_success_rate": true_ok / len(counted) if counted else None,
+            "median_s": float(np.median([r.seconds for r in rs if r.seconds > 0])) if any(r.seconds for r in rs)
+            else None,
+        }
+    false = [{"scene": r.scene, "seed": r.seed, "action": r.action, "why": r.why}
+             for r in records if r.claimed_ok and not r.true_ok]
+    failures = [{"scene": r.scene, "seed": r.seed, "action": r.action, "code": r.code, "why": r.why}
+                for r in records if not r.claimed_ok]
+    return {"scenes": scenes, "episodes": episodes, "actions": actions, "false_successes": false,
+            "failures": failures}
 
 
 def format(result: dict[str, Any]) -> str:
-    lines = [f"{result['scenes']} scenes; perceive (capture + segment) median {result['perceive_median_s']:.2f} s",
-             f"{'action':12} {'runs':>4} {'success':>8} {'plan med':>9} {'exec med':>9} {'total med':>10}  (s)"]
+    lines = [(f"{result['episodes']} episodes over scenes {', '.join(result['scenes'])}; judged by the "
+             "simulator's true poses"),
+             f"{'action':12} {'tried':>5} {'claimed':>7} {'true':>5} {'false':>5} {'rate':>6} {'median s':>8}  refused"]
     for action, e in result["actions"].items():
-        def f(v: float | None) -> str:
-            return f"{v:9.2f}" if v is not None else "        -"
-        lines.append(f"{action:12} {e['runs']:4} {e['success_rate']:8.0%} {f(e['plan_median_s'])} "
-                     f"{f(e['execute_median_s'])} {f(e['total_median_s']):>10}")
+        rate = "-" if e["true_success_rate"] is None else f"{e['true_success_rate']:.0%}"
+        median = "-" if e["median_s"] is None else f"{e['median_s']:.1f}"
+        refused = ", ".join(f"{k}: {v}" for k, v in e["refused"].items()) or "-"
+        lines.append(f"{action:12} {e['attempted']:5} {e['claimed_ok']:7} {e['true_ok']:5} "
+                     f"{e['false_successes']:5} {rate:>6} {median:>8}  {refused}")
+    for f in result["false_successes"]:
+        lines.append(f"FALSE SUCCESS {f['scene']} seed {f['seed']} {f['action']}: {f['why']}")
     return "\n".join(lines)

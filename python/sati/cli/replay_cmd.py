@@ -8,6 +8,8 @@ import argparse
 def register(subparsers: argparse._SubParsersAction) -> None:
     replay = subparsers.add_parser("replay", help="replay a JSONL session log")
     replay.add_argument("log", help="a session log written by Session(log_path=...) or sati demo --log")
+    replay.add_argument("--session", type=int, default=-1,
+                        help="which session of the file to replay: 0 the first, -1 the last (default)")
     replay.set_defaults(func=_replay)
 
 
@@ -16,7 +18,7 @@ def _replay(args: argparse.Namespace) -> int:
     from sati.engine.session_log import LogError, read_log
 
     try:
-        header, commands = read_log(args.log)
+        header, commands = read_log(args.log, args.session)
     except LogError as e:
         print(f"sati replay: {e}")
         return 2
@@ -26,6 +28,10 @@ def _replay(args: argparse.Namespace) -> int:
             action, cargs = command["action"], dict(command["args"])
             if action == "stop" or "during" in cargs:
                 print(f"{number:2}. {action} (interruption; not replayed)")
+                continue
+            if action == "reset_scene":
+                s.reset_scene()
+                print(f"{number:2}. reset the scene")
                 continue
             try:
                 result = s.start(action, **cargs).result()

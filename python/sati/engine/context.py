@@ -12,10 +12,14 @@ from typing import Any
 import numpy as np
 
 from sati.engine.errors import ActionFailed, Interrupted
+from sati.engine.interfaces import Robot
 from sati.engine.motion import MotionPlanner, PlanningFailed
 from sati.engine.params import EngineParams
 from sati.engine.poses import Pose
 from sati.engine.world_model import WorldModel
+
+#: Tries of opening a gripper before a release counts as failed (each up to the gripper's timeout).
+OPEN_ATTEMPTS = 4
 
 
 @dataclass
@@ -36,7 +40,7 @@ class ActionContext:
     def __init__(
         self,
         *,
-        sim: Any,
+        robot: Robot,
         motion: MotionPlanner,
         world: WorldModel,
         params: EngineParams,
@@ -46,7 +50,7 @@ class ActionContext:
         log: Callable[[str, str], None],
         rng: np.random.Generator,
     ) -> None:
-        self.sim = sim
+        self.robot = robot
         self.motion = motion
         self.world = world
         self.params = params
@@ -88,7 +92,7 @@ class ActionContext:
     # -- motion --------------------------------------------------------------------------------
 
     def joint_state(self) -> dict[str, float]:
-        return self.sim.joint_state()
+        return self.robot.joint_state()
 
     def execute(self, trajectory: Any, *, contact: bool = False) -> None:
         """Runs a planned trajectory on the robot; raises Interrupted when stopped.
@@ -101,7 +105,7 @@ class ActionContext:
 
         self.check_stop()
         start = time.monotonic()
-        result = self.sim.execute(
+        result = self.robot.execute(
             trajectory, stop_event=self.stop, should_continue=self.core_alive, on_progress=self._within_phase
         )
         self.timings.execute_s += time.monotonic() - start
@@ -235,7 +239,7 @@ class ActionContext:
         self.check_stop()
         try:
             trajectory = self._timed_plan(
-                lambda: self.motion.plan_to_joints(side, self.sim.ready_positions(side), self.joint_state(),
+                lambda: self.motion.plan_to_joints(side, self.robot.ready_positions(side), self.joint_state(),
                                                    timeout=self.params.plan_timeout))
         except PlanningFailed as e:
             raise ActionFailed(e.code, f"cannot return the {side} arm to ready: {e.message}") from e
@@ -243,7 +247,7 @@ class ActionContext:
 
     def hand_pose(self, side: str) -> Pose:
         """The measured pose of ``side``'s tool frame."""
-        position, orientation = self.sim.link_pose(f"{side}_hand")
+        position, orientation = self.robot.hand_pose(side)
         return Pose(tuple(position), tuple(orientation))
 
     def planned_hand_pose(self, side: str, state: dict[str, float]) -> Pose:
@@ -256,15 +260,30 @@ class ActionContext:
     def close_gripper(self, side: str) -> bool:
         """Closes the fingers; True when both touch an object (the robot then holds it)."""
         self.check_stop()
-        result = self.sim.close_gripper(side, stop_event=self.stop)
+        result = self.robot.close_gripper(side, stop_event=self.stop)
         if result.status == "interrupted":
             raise Interrupted()
         return result.status == "holding"
 
     def open_gripper(self, side: str) -> None:
-        self.check_stop()
-        if self.sim.open_gripper(side, stop_event=self.stop).status == "interrupted":
-            raise Interrupted()
+        """Opens the fingers fully, and waits until they are: a release must be finished before
+        the hand moves away, or the object is carried off between half-open fingers.
+
+        Raises:
+            ActionFailed("gripper_not_open"): the fingers did not open fully after
+                ``OPEN_ATTEMPTS`` tries (the hand does not move).
+        """
+        wanted = self.robot.open_width() - self.params.verify.gripper_open
+        for _ in range(OPEN_ATTEMPTS):
+            self.check_stop()
+            if self.robot.open_gripper(side, stop_event=self.stop).status == "interrupted":
+                raise Interrupted()
+            if self.robot.gripper_width(side) >= wanted:
+                return
+            self.log("debug", f"the {side} gripper is {self.robot.gripper_width(side) * 100:.1f} cm open; opening on")
+        raise ActionFailed("gripper_not_open", f"the {side} gripper did not open fully "
+                                               f"({self.robot.gripper_width(side) * 100:.1f} cm of "
+                                               f"{self.robot.open_width() * 100:.1f} cm)")
 
 
 def end_state(start: dict[str, float], trajectory: Any) -> dict[str, float]:

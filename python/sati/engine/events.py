@@ -48,9 +48,11 @@ class EventBus:
         return event
 
     def log(self, level: str, message: str) -> None:
-        """Emits a "log" event and writes it to the Python log."""
+        """Emits a "log" event and writes it to the Python log. "debug" goes to the Python log
+        only: details (link names, ids, path fractions) are not for the operator."""
         getattr(_log, "warning" if level == "warning" else level)("%s", message)
-        self.emit("log", level=level, message=message)
+        if level != "debug":
+            self.emit("log", level=level, message=message)
 
     def backlog(self) -> list[Event]:
         """The most recent events, oldest first."""

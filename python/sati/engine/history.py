@@ -45,4 +45,6 @@ class HistoryEntry:
 
     @property
     def reversible(self) -> bool:
-        return self.result.ok and not self.undone and self.action in ("pick", "place", "stack", "push", "use_as_tool")
+        from sati.engine.actions.registry import reversible
+
+        return self.result.ok and not self.undone and reversible(self.action)

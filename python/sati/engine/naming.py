@@ -46,3 +46,8 @@ def unique_names(names: Sequence[str]) -> list[str]:
         seen[name] = seen.get(name, 0) + 1
         out.append(name if seen[name] == 1 else f"{name} {seen[name]}")
     return out
+
+
+def is_round(name: str) -> bool:
+    """Whether an object's name says it has a round footprint (a cylinder)."""
+    return "cylinder" in name.split()

@@ -64,6 +64,7 @@ class MotionParams:
     max_grasp_width: float = 0.075  #: the Panda opens 8 cm; keep a margin
     min_grasp_depth: float = 0.012  #: fingertips at least this far below the top
     grasp_depth: float = 0.02     #: default fingertip depth below the top
+    max_grasp_depth: float = 0.04  #: deepest fingertips below the top (the palm stays clear)
     min_fingertip_height: float = 0.022  #: fingertips at least this far above the table
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from sati.engine.offsets import MotionParams
+from sati.engine.verification import VerifyParams
 from sati.engine.world_model import AssociationParams
 
 
@@ -31,6 +32,7 @@ class EngineParams:
         motion: approach, lift and push distances, grasp limits.
         retry: disturbance retries when planning fails.
         association: matching of detections to known objects.
+        verify: tolerances of the outcome checks after every action.
         plan_timeout: time limit of one joint-space plan (s).
         min_cartesian_fraction: a straight-line motion that achieves less than this fraction
             of its path counts as failed.
@@ -42,6 +44,7 @@ class EngineParams:
     motion: MotionParams = field(default_factory=MotionParams)
     retry: RetryParams = field(default_factory=RetryParams)
     association: AssociationParams = field(default_factory=AssociationParams)
+    verify: VerifyParams = field(default_factory=VerifyParams)
     plan_timeout: float = 2.0
     min_cartesian_fraction: float = 0.97
     place_margin: float = 0.01

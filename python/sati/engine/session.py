@@ -17,29 +17,27 @@ from typing import Any, Self
 
 import numpy as np
 
-from sati.engine import dispatch
+from sati.engine.actions.base import Action, Outcome, show
+from sati.engine.actions.registry import ACTIONS, REGISTRY, actions_by_state
+from sati.engine.actions.undo import Undo, UndoOutcome
 from sati.engine.context import ActionContext
+from sati.engine.core_watch import CoreWatch
 from sati.engine.errors import ActionFailed, Interrupted
 from sati.engine.events import EventBus
 from sati.engine.history import HistoryEntry, Snapshot
 from sati.engine.motion import MotionPlanner
 from sati.engine.params import EngineParams
 from sati.engine.perception import segment_cloud
+from sati.engine.recovery import release_unregistered, return_to_ready
 from sati.engine.session_log import SessionLog
-from sati.engine.types import (
-    ACTIONS_BY_STATE,
-    ActionError,
-    ActionResult,
-    Event,
-    PerceivedObject,
-    State,
-)
+from sati.engine.types import ActionError, ActionResult, Event, PerceivedObject, State
+from sati.engine.workspace import Workspace
 from sati.engine.world_model import WorldModel
 from sati.errors import CoreDied, CoreError
 
 _log = logging.getLogger("sati.engine")
 
-ACTIONS = ("pick", "push", "place", "stack", "use_as_tool", "undo")
+__all__ = ["ACTIONS", "ActionHandle", "Session"]
 
 
 class ActionHandle:
@@ -92,6 +90,7 @@ class Session:
         """
         from sati.core import Core, CoreProcess
         from sati.sim import SimParams, Simulation
+        from sati.sim.hardware import SimCamera, SimRobot
 
         self.params = params or EngineParams()
         self.scene_name = str(scene)
@@ -106,10 +105,17 @@ class Session:
             raise
         #: The one robot description, read by pybullet and sent to the core.
         self.robot_urdf = Path(self.sim.robot.urdf)
-        self.world = WorldModel(self.params.association)
+        #: The hardware the engine acts through; ``sim`` itself is the ground truth handle
+        #: (tests, the benchmark's judge and the renderer read true poses from it).
+        self.robot = SimRobot(self.sim)
+        self.camera = SimCamera(self.sim)
+        self.ground_truth = self.sim
         self.motion = MotionPlanner(self.core, self.robot_urdf, padding=self.params.padding)
         self.events = EventBus()
-        self.history: list[HistoryEntry] = []
+        self.ws = Workspace(self.robot, self.motion, WorldModel(self.params.association), self.params,
+                            self.events, self._perceive)
+        self.history: list[HistoryEntry] = self.ws.history
+        self._core_watch = CoreWatch(self.core)
         self.log = SessionLog(log_path, {"scene": self.scene_name, "seed": seed})
         self._state = State.READY
         self._stop = threading.Event()
@@ -151,6 +157,11 @@ class Session:
         return self._state
 
     @property
+    def world(self) -> WorldModel:
+        """The perceived table and objects."""
+        return self.ws.world
+
+    @property
     def held(self) -> PerceivedObject | None:
         return self.world.held
 
@@ -176,7 +187,7 @@ class Session:
 
     def joint_state(self) -> dict[str, float]:
         """Measured robot joint positions by name (thread-safe)."""
-        return self.sim.joint_state()
+        return self.robot.joint_state()
 
     def subscribe(self, callback: Callable[[Event], None]) -> Callable[[], None]:
         """Calls ``callback(event)`` for every engine event; returns an unsubscribe function."""
@@ -190,7 +201,7 @@ class Session:
             return self._perceive()
 
     def _perceive(self) -> list[PerceivedObject]:
-        cloud = self.sim.capture()
+        cloud = self.camera.capture()
         try:
             result, rounds, world_points = segment_cloud(self.core, cloud)
         except CoreDied:
@@ -234,7 +245,7 @@ class Session:
             return None
         self.log.write("command", action="stop", args={})
         self._stop.set()
-        self.sim.interrupt()
+        self.robot.interrupt()
         return handle.result()
 
     def reset_scene(self) -> None:
@@ -245,8 +256,9 @@ class Session:
             self.sim.reset()
             for side in ("left", "right"):
                 self.motion.detach(side)
-            self.world = WorldModel(self.params.association)
+            self.ws.world = WorldModel(self.params.association)
             self.history.clear()
+            self.log.write("reset", scene=self.scene_name)
             self._set_state(State.READY)
             self.events.log("info", "scene reset")
             self._perceive()
@@ -256,10 +268,15 @@ class Session:
     def start(self, action: str, **args: Any) -> ActionHandle:
         """Starts an action on the worker thread and returns at once.
 
+        The arguments are parsed and checked first, without motion or perception: an unknown
+        id, a wrong state, the held object as its own target, a number that is not finite, a
+        string or a bool where a number or an orientation is expected, or a target off the
+        table finishes the handle at once with the refusal's code.
+
         Raises:
             ValueError: unknown action name.
         """
-        if action not in ACTIONS:
+        if action not in REGISTRY:
             raise ValueError(f"unknown action {action!r}; one of {', '.join(ACTIONS)}")
         if action == "undo":
             running = self._interrupt_for_undo()
@@ -267,9 +284,10 @@ class Session:
                 return running
         handle = ActionHandle(action)
         with self._lock:
-            refusal = self._refusal(action)
-            if refusal is not None:
-                handle._finish(self._refused(action, args, refusal))
+            try:
+                typed = self._admit(REGISTRY[action], args)
+            except ActionFailed as e:
+                handle._finish(self._refused(action, args, ActionError(e.code, e.message)))
                 return handle
             self._current, self._current_action = handle, action
             self._stop.clear()
@@ -277,9 +295,31 @@ class Session:
             before = self._snapshot()
             self._set_state(State.EXECUTING)
         self.log.write("command", action=action, args=args)
-        threading.Thread(target=self._run, args=(handle, action, args, before), daemon=True,
+        threading.Thread(target=self._run, args=(handle, REGISTRY[action], typed, args, before), daemon=True,
                          name=f"sati-{action}").start()
         return handle
+
+    def _admit(self, action: Action, args: dict[str, Any]) -> Any:
+        """The boundary: the typed arguments, or ActionFailed with the refusal's exact code."""
+        self._admit_state(action)
+        typed = action.parse(args)
+        if isinstance(action, Undo):
+            action.check(self.ws, typed, self._state)
+        else:
+            action.check(self.ws, typed)
+        return typed
+
+    def _admit_state(self, action: Action) -> None:
+        """Refuses (busy, closed, invalid_state) when the action may not start now."""
+        if self._closed:
+            raise ActionFailed("closed", "the session is closed")
+        if self._state == State.EXECUTING or (self._current is not None and not self._current.done()):
+            raise ActionFailed("busy", f"{(self._current_action or 'an action').replace('_', ' ')} is still "
+                                       "running; stop it or wait")
+        if self._state not in action.states:
+            allowed = ", ".join(n.replace("_", " ") for n in actions_by_state()[self._state])
+            raise ActionFailed("invalid_state", f"cannot {action.name.replace('_', ' ')} while "
+                                                f"{self._state.value}; possible now: {allowed}")
 
     def _interrupt_for_undo(self) -> ActionHandle | None:
         """Undo during an action (the paper's mid-execution undo): stops the motion; the running
@@ -288,40 +328,23 @@ class Session:
         if handle is None or handle.done() or self._state != State.EXECUTING:
             return None
         self.log.write("command", action="undo", args={"during": self._current_action})
-        self.events.log("info", f"undo requested during {self._current_action}")
+        self.events.log("info", f"undo requested during the {(self._current_action or '').replace('_', ' ')}")
         self._undo_requested = True
         self._stop.set()
-        self.sim.interrupt()
+        self.robot.interrupt()
         return handle
-
-    def _refusal(self, action: str) -> ActionError | None:
-        if self._closed:
-            return ActionError("closed", "the session is closed")
-        if self._state == State.EXECUTING or (self._current is not None and not self._current.done()):
-            return ActionError("busy", f"{self._current_action or 'an action'} is still running; stop it or wait")
-        if action != "undo" and action not in ACTIONS_BY_STATE[self._state]:
-            allowed = ", ".join(ACTIONS_BY_STATE[self._state])
-            return ActionError("invalid_state", f"cannot {action.replace('_', ' ')} while {self._state.value}; "
-                                                f"possible now: {allowed}")
-        return None
 
     def _refused(self, action: str, args: dict[str, Any], error: ActionError) -> ActionResult:
         result = ActionResult(action=action, ok=False, error=error, args=args)
+        self.log.write("refused", action=action, args=args, error=asdict(error))
         self.events.emit("error", action=action, code=error.code, message=error.message)
-        self.events.log("warning", f"{action} refused: {error.message}")
+        self.events.log("warning", f"{action.replace('_', ' ')} refused: {error.message}")
         return result
 
     def _context(self) -> ActionContext:
-        return ActionContext(sim=self.sim, motion=self.motion, world=self.world, params=self.params,
-                             stop=self._stop, core_alive=self._core_alive, report=self._progress,
+        return ActionContext(robot=self.robot, motion=self.motion, world=self.world, params=self.params,
+                             stop=self._stop, core_alive=self._core_watch.alive, report=self._progress,
                              log=self.events.log, rng=self._rng)
-
-    def _core_alive(self) -> bool:
-        """False once a core this session owns has exited (checked at every simulation step)."""
-        if not hasattr(self.core, "_process"):
-            return True  # a remote core: its death shows at the next request
-        process = self.core._process
-        return process is not None and process.poll() is None
 
     def _progress(self, phase: str, fraction: float) -> None:
         self.events.emit("progress", action=self._current_action, phase=phase, fraction=float(fraction))
@@ -337,112 +360,158 @@ class Session:
 
     # -- the worker ----------------------------------------------------------------------------
 
-    def _run(self, handle: ActionHandle, action: str, args: dict[str, Any], before: Snapshot) -> None:
+    def _run(self, handle: ActionHandle, action: Action, typed: Any, args: dict[str, Any], before: Snapshot) -> None:
         try:
-            self._run_action(handle, action, args, before)
+            self._run_action(handle, action, typed, args, before)
         finally:
             if not handle.done():  # a bug in the recovery itself: never leave the engine wedged
-                _log.error("%s ended without a result; the engine returns to a resting state", action)
+                _log.error("%s ended without a result; the engine returns to a resting state", action.name)
                 with self._lock:
                     self._current = None
                     self._current_action = None
                     self._stop.clear()
                     self._undo_requested = False
                     self._set_state(State.TOOLED if self.motion.holding() is not None else State.READY)
-                error = ActionError("internal", f"{action.replace('_', ' ')} ended unexpectedly")
-                self.events.emit("error", action=action, code=error.code, message=error.message)
-                handle._finish(ActionResult(action=action, ok=False, error=error, args=args))
+                error = ActionError("internal", f"{action.label.lower()} ended unexpectedly")
+                self.events.emit("error", action=action.name, code=error.code, message=error.message)
+                handle._finish(ActionResult(action=action.name, ok=False, error=error, args=args))
 
-    def _run_action(self, handle: ActionHandle, action: str, args: dict[str, Any], before: Snapshot) -> None:
-        started = time.monotonic()
-        ctx = self._context()
-        self.events.emit("action_started", action=action, args=args)
-        entry: HistoryEntry | None = None
-        error: ActionError | None = None
-        arm = None
+    def _perform(self, ctx: ActionContext, action: Action, typed: Any, before: Snapshot) -> tuple[Outcome, str | None]:
+        """Performs, re-perceives and verifies. Returns (outcome, the mismatch message or None)."""
+        outcome = action.perform(self.ws, ctx, typed, before)
+        with self._lock:
+            self._set_state(outcome.state)
+        self.ws.perceive(ctx)
         try:
-            entry = dispatch.perform(self, ctx, action, args, before)
-            arm = entry.result.arm if entry else None
+            action.verify(self.ws, outcome)
+        except ActionFailed as e:
+            return outcome, e.message
+        return outcome, None
+
+    def _entry(self, action: Action, args: dict[str, Any], before: Snapshot, outcome: Outcome,
+               result: ActionResult) -> HistoryEntry:
+        subject = outcome.subject
+        if isinstance(outcome, UndoOutcome) and outcome.undoes is not None and outcome.by is not None:
+            args = {"of": outcome.undoes.action, "by": outcome.by[0], **outcome.by[1]}
+        return HistoryEntry(action=action.name, args=args, result=result, before=before,
+                            after=self._snapshot(outcome.state), subject=subject.id if subject else None,
+                            subject_before=subject, t_hand_obj=outcome.t_hand_obj)
+
+    def _run_action(self, handle: ActionHandle, action: Action, typed: Any, args: dict[str, Any],
+                    before: Snapshot) -> None:
+        started = time.monotonic()
+        name, words = action.name, action.label.lower()
+        ctx = self._context()
+        self.events.emit("action_started", action=name, args=args)
+        outcome: Outcome | None = None
+        error: ActionError | None = None
+        try:
+            if self._core_watch.ensure(self.motion):
+                self.events.log("warning", "the core had stopped while the robot was idle; it was restarted")
+            outcome, mismatch = self._perform(ctx, action, typed, before)
+            if mismatch is not None:
+                error = ActionError("outcome_mismatch", mismatch)
+                self._recover(ctx, before)
         except Interrupted:
             if self._undo_requested:
-                error = self._revert_interrupted(ctx, action, args, before)
+                error = self._revert_interrupted(ctx, action, typed, before)
             else:
-                error = ActionError("interrupted", f"{action.replace('_', ' ')} was stopped by the operator")
+                error = ActionError("interrupted", f"the {words} was stopped by the operator")
                 self._recover(ctx, before)
         except ActionFailed as e:
             error = ActionError(e.code, e.message)
             self._recover(ctx, before)
         except CoreDied as e:
-            error = ActionError("core_died", f"the core stopped during {action.replace('_', ' ')} ({e.message})")
+            _log.debug("core died: %s", e.message)
+            error = ActionError("core_died", f"the planning service stopped during the {words}; it was "
+                                             "restarted and the robot returned to ready")
             self._recover(ctx, before)
         except CoreError as e:
-            error = ActionError(e.code, f"{action.replace('_', ' ')} failed in the core: {e.message}")
+            _log.debug("core error %s: %s", e.code, e.message)
+            error = ActionError(e.code, f"the {words} failed in the planning service: {e.message}")
             self._recover(ctx, before)
         except Exception as e:  # noqa: BLE001 -- a bug must not leave the engine wedged in "executing"
-            _log.exception("%s failed unexpectedly", action)
-            error = ActionError("internal", f"{action.replace('_', ' ')} failed unexpectedly: {e}")
+            _log.exception("%s failed unexpectedly", name)
+            error = ActionError("internal", f"the {words} failed unexpectedly: {e}")
             self._recover(ctx, before)
-        total = time.monotonic() - started
-        timings = {**ctx.timings.as_dict(), "total_s": total}
-        if error is None and entry is not None:
-            entry.result = ActionResult(action=action, ok=True, arm=arm, attempts=ctx.attempts, timings=timings,
-                                        args=args)
-            entry.after = self._snapshot(entry.after.state)
-            self.history.append(entry)
-            if self._undo_requested and action != "undo":
-                error = self._undo_completed(ctx, action)  # undo came as the action was finishing
-        result = entry.result if error is None and entry is not None else ActionResult(
-            action=action, ok=False, error=error, arm=arm, attempts=ctx.attempts, timings=timings, args=args)
+        timings = {**ctx.timings.as_dict(), "total_s": time.monotonic() - started}
+        arm = outcome.arm if outcome is not None else None
+        result = ActionResult(action=name, ok=error is None, error=error, arm=arm, attempts=ctx.attempts,
+                              timings=timings, args=args)
+        if outcome is not None and (error is None or error.code == "outcome_mismatch"):
+            self.history.append(self._entry(action, args, before, outcome, result))
+            if error is None and isinstance(outcome, UndoOutcome) and outcome.undoes is not None:
+                outcome.undoes.undone = True
+            if error is None and self._undo_requested and name != "undo":
+                error = self._undo_completed(ctx, name)  # undo came as the action was finishing
+                result = ActionResult(action=name, ok=False, error=error, arm=arm, attempts=ctx.attempts,
+                                      timings=timings, args=args)
         if error is not None and error.code == "undone":
             self.events.log("info", error.message)  # what the operator asked for: not an error window
         elif error is not None:
-            self.events.emit("error", action=action, code=error.code, message=error.message)
-            self.events.log("error", f"{action.replace('_', ' ')} failed: {error.message}")
-        self.log.write("outcome", action=action, ok=result.ok, error=asdict(error) if error else None,
+            self.events.emit("error", action=name, code=error.code, message=error.message)
+            self.events.log("error", f"the {words} failed: {error.message}")
+        self.log.write("outcome", action=name, ok=result.ok, error=asdict(error) if error else None,
                        arm=result.arm, timings=timings)
         with self._lock:
             self._current = None
             self._current_action = None
             self._stop.clear()
             self._undo_requested = False
-        self.events.emit("action_finished", action=action, ok=result.ok, result=asdict(result))
+        self.events.emit("action_finished", action=name, ok=result.ok, result=asdict(result))
         handle._finish(result)
 
-    def _undo_completed(self, ctx: ActionContext, action: str) -> ActionError:
+    def _undo_completed(self, ctx: ActionContext, name: str) -> ActionError:
         """Undo that arrived while the action was completing: the action is undone as a whole."""
         self._stop.clear()
+        undo = REGISTRY["undo"]
+        words = name.replace("_", " ")
         try:
-            entry = dispatch.perform(self, ctx, "undo", {}, self._snapshot())
-            self.history.append(entry)
+            before = self._snapshot()
+            outcome, mismatch = self._perform(ctx, undo, undo.parse({}), before)
+            result = ActionResult(action="undo", ok=mismatch is None,
+                                  error=None if mismatch is None else ActionError("outcome_mismatch", mismatch))
+            self.history.append(self._entry(undo, {}, before, outcome, result))
+            if mismatch is not None:
+                self._recover(ctx, self._snapshot())
+                return ActionError("undo_failed", f"could not undo the {words}: {mismatch}")
+            if isinstance(outcome, UndoOutcome) and outcome.undoes is not None:
+                outcome.undoes.undone = True
         except (ActionFailed, CoreError, Interrupted) as e:
             self._recover(ctx, self._snapshot())
-            return ActionError("undo_failed", f"could not undo the {action.replace('_', ' ')}: "
-                                              f"{getattr(e, 'message', str(e))}")
-        return ActionError("undone", f"{action.replace('_', ' ')} was completed and then undone")
+            return ActionError("undo_failed", f"could not undo the {words}: {getattr(e, 'message', str(e))}")
+        return ActionError("undone", f"the {words} was completed and then undone")
 
-    def _revert_interrupted(self, ctx: ActionContext, action: str, args: dict[str, Any],
+    def _revert_interrupted(self, ctx: ActionContext, action: Action, typed: Any,
                             before: Snapshot) -> ActionError | None:
         """Undo during an action: stop it, then put things back as they were before it."""
         self._stop.clear()
         ctx.stop.clear()
+        words = action.label.lower()
         try:
-            dispatch.revert_interrupted(self, ctx, action, args, before)
+            release_unregistered(self.ws)
+            return_to_ready(self.ws, ctx)
+            self.ws.perceive(ctx)
+            action.revert(self.ws, ctx, typed, before)
+            with self._lock:
+                self._set_state(State.TOOLED if self.motion.holding() is not None else State.READY)
+            self.ws.perceive(ctx)
         except (ActionFailed, CoreError, Interrupted) as e:
             message = getattr(e, "message", str(e)) or "interrupted"
             self._recover(ctx, before)
-            return ActionError("undo_failed", f"could not revert the interrupted {action.replace('_', ' ')}: {message}")
-        self.events.log("info", f"{action.replace('_', ' ')} was interrupted and reverted")
-        return ActionError("undone", f"{action.replace('_', ' ')} was stopped and reverted by undo")
+            return ActionError("undo_failed", f"could not revert the interrupted {words}: {message}")
+        self.events.log("info", f"the {words} was interrupted and reverted")
+        return ActionError("undone", f"the {words} was stopped and reverted by undo")
 
     def _recover(self, ctx: ActionContext, before: Snapshot) -> None:
         """After a failure: back to ready, the previous state (as far as the hands allow), and a
         fresh perception of the world."""
         self._stop.clear()
         ctx.stop.clear()
-        dispatch.release_unregistered(self)
+        release_unregistered(self.ws)
         for _ in range(2):
             try:
-                dispatch.return_to_ready(self, ctx)
+                return_to_ready(self.ws, ctx)
                 break
             except CoreDied:
                 continue  # the core was restarted: try once more on the new one
@@ -450,7 +519,7 @@ class Session:
                 self.events.log("error", f"the robot could not return to ready: {getattr(e, 'message', e)}")
                 break
         hand = self.motion.holding()
-        if hand is not None and not dispatch.gripper_holds(self, hand[0]):
+        if hand is not None and not self.ws.gripper_holds(hand[0]):
             self.events.log("warning", f"{hand[1].name} is no longer in the hand")
             self.motion.detach(hand[0])
             self.world.set_held(None)
@@ -466,9 +535,31 @@ class Session:
 
     def feasibility(self, action: str, **args: Any) -> tuple[bool, str]:
         """Whether an action can be done now, and why not. Plans without moving the robot.
-        Holds the session lock, so no action starts while the planning scene is borrowed."""
+        Holds the session lock, so no action starts while the planning scene is borrowed.
+        A push or use as a tool without x and y (a menu entry) checks only the object."""
+        if action not in REGISTRY:
+            return False, f"unknown action {show(action)}"
+        act = REGISTRY[action]
         with self._lock:
-            return dispatch.feasibility(self, action, args)
+            try:
+                if self._is_menu_question(act, args):
+                    self._admit_state(act)
+                    act.check_subject(self.ws, args[act.needs_object])  # type: ignore[index]
+                    return True, ""
+                typed = self._admit(act, args)
+                return act.feasibility(self.ws, self._context(), typed)
+            except ActionFailed as e:
+                return False, e.message
+            except CoreError as e:
+                _log.debug("feasibility of %s: core error %s: %s", action, e.code, e.message)
+                return False, "the planning service could not answer; try again"
+
+    @staticmethod
+    def _is_menu_question(action: Action, args: dict[str, Any]) -> bool:
+        """A menu entry names only the object; the target (x, y) is chosen afterwards."""
+        missing = [f for f in action.fields if f.required and f.name not in args]
+        return (bool(missing) and action.needs_object is not None and action.needs_object in args
+                and all(f.kind == "number" for f in missing))
 
     def preview(self, action: str, **args: Any) -> list[Any]:
         """The first planned motion of an action (for the GUI's ghost arm), without executing it.
@@ -476,5 +567,11 @@ class Session:
         Raises:
             ActionFailed: the action is not feasible now (the message says why).
         """
+        if action not in REGISTRY:
+            raise ActionFailed("invalid_argument", f"unknown action {show(action)}")
         with self._lock:
-            return dispatch.preview(self, action, args)
+            typed = self._admit(REGISTRY[action], args)
+            ok, reason = REGISTRY[action].feasibility(self.ws, self._context(), typed)
+            if not ok:
+                raise ActionFailed("infeasible", reason)
+            return REGISTRY[action].preview(self.ws, self._context(), typed)

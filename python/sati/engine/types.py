@@ -23,14 +23,6 @@ class State(str, enum.Enum):
     TOOLED = "tooled"        #: an object is held: place, stack, use_as_tool, undo
 
 
-#: The actions valid in each resting state (the GUI's menus are built from this).
-ACTIONS_BY_STATE: dict[State, tuple[str, ...]] = {
-    State.READY: ("push", "pick"),
-    State.TOOLED: ("place", "stack", "use_as_tool", "undo"),
-    State.EXECUTING: ("stop", "undo"),
-}
-
-
 @dataclass(frozen=True)
 class PerceivedObject:
     """An object as perception reports it, with an id that is stable across re-perception."""

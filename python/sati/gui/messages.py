@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from sati.engine.actions.registry import REGISTRY
+
 #: Version of the UI channel; a browser that says another is refused with a clear message.
 PROTOCOL_VERSION = 1
 
@@ -24,14 +26,10 @@ MAX_MESSAGE_BYTES = 16 * 1024
 #: Longest string field accepted (characters).
 MAX_STRING = 200
 
-#: Action names and their argument fields: name -> (kind, required).
+#: Action names and their argument fields: name -> (kind, required), from the engine's action
+#: registry (the one list of actions), plus "stop".
 ACTION_ARGS: dict[str, dict[str, tuple[str, bool]]] = {
-    "pick": {"id": ("id", True)},
-    "push": {"id": ("id", True), "x": ("number", True), "y": ("number", True), "yaw": ("number", True)},
-    "place": {"x": ("number", True), "y": ("number", True), "yaw": ("number", True)},
-    "stack": {"on_id": ("id", True), "orientation": ("orientation", True)},
-    "use_as_tool": {"target_id": ("id", True), "x": ("number", True), "y": ("number", True)},
-    "undo": {},
+    **{a.name: {f.name: (f.kind, f.required) for f in a.fields} for a in REGISTRY.values()},
     "stop": {},
 }
 

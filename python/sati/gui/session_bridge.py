@@ -20,6 +20,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from sati.engine.actions.registry import REGISTRY, actions_by_state, describe
+from sati.engine.types import State
 from sati.gui import scene_commands as sc
 from sati.gui.messages import Message
 from sati.gui.snapshot import object_dict, to_plain
@@ -32,18 +34,27 @@ HELD_PATH = f"{sc.OBJECTS}/__held__"
 #: Tool frames of the hands (the point between the fingertips), for finding the held body.
 HAND_FRAMES = ("left_hand", "right_hand")
 
+def _menu_checks() -> dict[str, tuple[tuple[str, Callable[[str], dict] | None], ...]]:
+    """Menu items per state, and the feasibility question for each (None: always offered),
+    from the engine's action registry. The question's arguments are built from the clicked
+    object's id."""
+    table: dict[str, tuple[tuple[str, Callable[[str], dict] | None], ...]] = {}
+    for state, names in actions_by_state().items():
+        items: list[tuple[str, Callable[[str], dict] | None]] = []
+        for name in names:
+            action = REGISTRY.get(name)
+            if action is None or state == State.EXECUTING:
+                items.append((name, None))
+            elif action.needs_object is None:
+                items.append((name, None if action.fields else (lambda oid: {})))
+            else:
+                items.append((name, lambda oid, a=action: {a.needs_object: oid, **a.menu_args}))
+        table[state.value] = tuple(items)
+    return table
+
+
 #: Menu items per state, and the feasibility question for each (None: always offered).
-#: The question's arguments are built from the clicked object's id.
-MENU_CHECKS: dict[str, tuple[tuple[str, Callable[[str], dict] | None], ...]] = {
-    "ready": (("pick", lambda oid: {"id": oid}), ("push", lambda oid: {"id": oid})),
-    "tooled": (
-        ("place", None),
-        ("stack", lambda oid: {"on_id": oid, "orientation": 0}),
-        ("use_as_tool", lambda oid: {"target_id": oid}),
-        ("undo", None),
-    ),
-    "executing": (("stop", None), ("undo", None)),
-}
+MENU_CHECKS = _menu_checks()
 
 
 class Hub(Protocol):
@@ -133,6 +144,7 @@ class SessionBridge:
             "log": list(self.log_lines),
             "robot_links": [p for p in sc.robot_transforms(self.model, {})[0]],
             "table": self._table_top(),
+            "actions": describe(),
         }
 
     def scene_frames(self) -> list[bytes]:
@@ -179,7 +191,7 @@ class SessionBridge:
         return {"object_id": object_id, "state": state, "items": items}
 
     async def _feasibility(self, action: str, args: dict) -> tuple[bool, str]:
-        if action in ("undo", "stop"):
+        if action == "stop":
             return True, ""
         try:
             ok, reason = await self._call(self.session.feasibility, action, **args)

@@ -10,6 +10,7 @@
 /// Floats must be finite unless "allow_nonfinite" is true; ints are accepted where floats are.
 
 #include <string>
+#include <string_view>
 
 #include <msgpack.hpp>
 #include <nlohmann/json.hpp>
@@ -31,5 +32,13 @@ void ValidateValue(const nlohmann::json& spec, const msgpack::object& obj, const
 /// \throws OpError("invalid_argument") naming the first offending field.
 void ValidateFields(const nlohmann::json& fields, const msgpack::object& obj, const std::string& path,
                     const Limits& limits, std::size_t depth = 0);
+
+/// Whether bytes are well-formed UTF-8 (no overlong forms, no surrogates, at most U+10FFFF).
+bool IsValidUtf8(std::string_view bytes);
+
+/// The bytes as valid UTF-8 for a reply: each byte that is not part of a well-formed
+/// sequence becomes the four characters "\\xNN". Messages that quote what a client sent
+/// (field names, op names, strings) pass through this, so no reply carries invalid UTF-8.
+std::string PrintableUtf8(std::string_view bytes);
 
 }  // namespace sati::protocol

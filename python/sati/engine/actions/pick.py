@@ -3,27 +3,42 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
+from sati.engine.actions.base import Action, ArgField, Outcome
 from sati.engine.arms import arms_for
 from sati.engine.context import ActionContext, aligned, end_state
 from sati.engine.errors import ActionFailed
+from sati.engine.motion import PlanningFailed
+from sati.engine.naming import is_round
 from sati.engine.offsets import OFFSETS, grasp_depth
 from sati.engine.poses import Pose
-from sati.engine.types import PerceivedObject
+from sati.engine.types import PerceivedObject, State
+from sati.engine.verification import Held
+from sati.engine.workspace import HOLDING_MIN_WIDTH
+
+if TYPE_CHECKING:
+    from sati.engine.history import HistoryEntry, Snapshot
+    from sati.engine.workspace import Workspace
 
 PHASES = ["approach", "descend", "grasp", "lift", "return"]
 
-
-#: The fingers of a hand that holds something stay at least this far apart (m).
-HOLDING_MIN_WIDTH = 0.004
 #: Objects whose in-plane sides differ by less than this ratio may also be grasped across x.
 SQUARE_RATIO = 1.4
 
 
 def grasp_pose(obj: PerceivedObject, ctx: ActionContext, turn: float = 0.0) -> Pose:
     """T_ee = T_obj * T_offset("grasp"), with the fingertip depth suited to the object's height;
-    ``turn`` rotates the grasp about the vertical (pi/2: fingers across the object's x axis)."""
+    ``turn`` rotates the grasp about the vertical (pi/2: fingers across the object's x axis).
+
+    A round object is held at its centre of mass (the fingers across its axis, at half its
+    height, as low as the fingertips may go): held above it, a cylinder swivels about the
+    line between the two contacts and ends on its side when it is put down."""
     depth = grasp_depth(obj.size[2], ctx.params.motion)
+    if is_round(obj.name):
+        m = ctx.params.motion
+        depth = max(depth, min(obj.size[2] / 2, obj.size[2] - m.min_fingertip_height, m.max_grasp_depth))
     offset = OFFSETS["grasp"]
     t_offset = Pose.from_xyz_rpy(offset.x, offset.y, obj.size[2] / 2 - depth, offset.roll, offset.pitch,
                                  offset.yaw - turn)
@@ -107,13 +122,12 @@ def _grasp_and_lift(ctx: ActionContext, side: str, obj: PerceivedObject, grasp: 
     ctx.move_line(side, [grasp.translated(dz=ctx.params.motion.lift)], what=f"up with {obj.name}", collisions=False)
     ctx.begin("return")
     ctx.go_ready(side)
-    ensure_holding(ctx, side, obj)
-    return t_hand_obj
+    return t_hand_obj  # that the object is in the fingers is verified after the action (Held)
 
 
 def ensure_holding(ctx: ActionContext, side: str, obj: PerceivedObject) -> None:
     """Raises ActionFailed when the gripper's fingers have closed on nothing: the object slipped."""
-    if ctx.sim.gripper_width(side) <= HOLDING_MIN_WIDTH:
+    if ctx.robot.gripper_width(side) <= HOLDING_MIN_WIDTH:
         raise ActionFailed("dropped", f"{obj.name} slipped out of the {side} gripper")
 
 
@@ -123,3 +137,80 @@ def _out_of_reach(name: str, failures: list[tuple[str, ActionFailed]]) -> Action
     first = failures[0][1]
     details = "; ".join(sorted({f"{s} arm: {e.message}" for s, e in failures}))
     return ActionFailed(first.code, f"cannot pick {name}: {details}")
+
+
+@dataclass(frozen=True)
+class PickArgs:
+    id: str  #: the object to pick
+
+
+class Pick(Action):
+    """Pick an object up (ready -> tooled)."""
+
+    name = "pick"
+    label = "Pick"
+    states = (State.READY,)
+    fields = (ArgField("id", "id", doc="the object to pick"),)
+    Args = PickArgs
+    needs_object = "id"
+
+    def check(self, ws: Workspace, args: PickArgs) -> None:
+        ws.object(args.id)
+
+    def feasibility(self, ws: Workspace, ctx: ActionContext, args: PickArgs) -> tuple[bool, str]:
+        obj = ws.object(args.id)
+        check_graspable(obj, ctx)
+        grasp = grasp_pose(obj, ctx)
+        above = grasp.translated(dz=ctx.params.motion.approach)
+        reasons = []
+        for side in arms_for(obj.position[1]):
+            try:
+                ws.motion.sync_scene(ws.world)
+                seed = ws.motion.ik(side, above, ws.robot.joint_state())
+                ws.motion.sync_scene(ws.world, ignore=(obj.id,))
+                ws.motion.ik(side, grasp, {**ws.robot.joint_state(), **seed})
+                return True, f"{side} arm"
+            except PlanningFailed as e:
+                reasons.append(e.code)
+            finally:
+                ws.motion.sync_scene(ws.world)
+        if all(r == "unreachable" for r in reasons):
+            return False, f"{obj.name} is out of reach of both arms"
+        ctx.log("debug", f"no grasp of {obj.id}: {', '.join(reasons)}")
+        return False, f"{obj.name} cannot be grasped without the hand hitting something"
+
+    def preview(self, ws: Workspace, ctx: ActionContext, args: PickArgs) -> list[Any]:
+        obj = ws.object(args.id)
+        goal = grasp_pose(obj, ctx).translated(dz=ctx.params.motion.approach)
+        return first_motion(ws, arms_for(obj.position[1]), goal, f"above {obj.name}")
+
+    def perform(self, ws: Workspace, ctx: ActionContext, args: PickArgs, before: Snapshot) -> Outcome:
+        obj = ws.object(args.id)
+        side, t_hand_obj = pick(ctx, obj)
+        others = frozenset(o.id for o in before.objects if o.id != obj.id)
+        return Outcome(State.TOOLED, side, obj, Held(obj, side, others), t_hand_obj)
+
+    def inverse(self, entry: HistoryEntry) -> tuple[str, dict[str, Any]] | None:
+        was = entry.subject_before
+        return None if was is None else ("place", {"x": was.position[0], "y": was.position[1], "yaw": was.yaw})
+
+    def revert(self, ws: Workspace, ctx: ActionContext, args: PickArgs, before: Snapshot) -> None:
+        hand = ws.motion.holding()
+        if hand is None or not ws.gripper_holds(hand[0]):
+            return
+        obj = next((o for o in before.objects if o.id == hand[1].id), hand[1])
+        from sati.engine.actions.place import place
+
+        place(ctx, hand[0], hand[1], hand[2], obj.position[0], obj.position[1], obj.yaw)
+
+
+def first_motion(ws: Workspace, sides: tuple[str, ...], goal: Pose, what: str) -> list[Any]:
+    """The first joint-space plan of one of ``sides`` to ``goal`` (for a preview)."""
+    now = ws.robot.joint_state()
+    ws.motion.sync_scene(ws.world)
+    for side in sides:
+        try:
+            return [ws.motion.plan_to_pose(side, goal, now)]
+        except PlanningFailed:
+            continue
+    raise ActionFailed("unreachable", f"no motion found {what}")

@@ -4,15 +4,25 @@ with the closed fingers or with the held object."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sati.engine.actions.base import Action, ArgField, Outcome, show_xy
+from sati.engine.actions.pick import first_motion
 from sati.engine.arms import arms_for
 from sati.engine.context import ActionContext, end_state, top_down
 from sati.engine.errors import ActionFailed
 from sati.engine.footprint import half_extent_along
+from sati.engine.motion import PlanningFailed
 from sati.engine.poses import Pose
-from sati.engine.types import PerceivedObject
+from sati.engine.types import PerceivedObject, State
+from sati.engine.verification import Pushed, seen_as
+
+if TYPE_CHECKING:
+    from sati.engine.history import HistoryEntry, Snapshot
+    from sati.engine.workspace import Workspace
 
 PHASES = ["approach", "descend", "push", "retreat"]
 #: Half the thickness of the closed fingertips along the push (m).
@@ -29,12 +39,12 @@ def _direction(obj: PerceivedObject, x: float, y: float) -> tuple[np.ndarray, fl
     return d / distance, distance
 
 
-def _check_target(ctx: ActionContext, obj: PerceivedObject, x: float, y: float) -> None:
+def _check_target(ctx: ActionContext | Workspace, obj: PerceivedObject, x: float, y: float) -> None:
     table = ctx.world.table
     if table is None:
         raise ActionFailed("no_table", "no table has been perceived")
     if not table.contains(x, y, ctx.params.table_margin):
-        raise ActionFailed("target_off_table", f"the push target ({x:.2f}, {y:.2f}) for {obj.name} is off the table")
+        raise ActionFailed("target_off_table", f"the push target {show_xy(x, y)} for {obj.name} is off the table")
 
 
 def push_poses(ctx: ActionContext, obj: PerceivedObject, x: float, y: float) -> tuple[np.ndarray, Pose, Pose]:
@@ -92,7 +102,7 @@ def push(ctx: ActionContext, obj: PerceivedObject, x: float, y: float, yaw: floa
         ctx.world.expect(obj.id, expected.position)
         return side, expected
     if all(e.code == "unreachable" for _, e in failures):
-        raise ActionFailed("unreachable", f"{obj.name} cannot be pushed to ({x:.2f}, {y:.2f}): out of reach of both arms")
+        raise ActionFailed("unreachable", f"{obj.name} cannot be pushed to {show_xy(x, y)}: out of reach of both arms")
     raise ActionFailed(failures[0][1].code, "; ".join(f"{s} arm: {e.message}" for s, e in failures))
 
 
@@ -171,3 +181,168 @@ def _moved(obj: PerceivedObject, x: float, y: float, yaw: float | None) -> Perce
     orientation = obj.orientation if yaw is None else Pose.from_xyz_rpy(0, 0, 0, 0, 0, yaw).orientation
     return PerceivedObject(id=obj.id, name=obj.name, position=(x, y, obj.position[2]), orientation=orientation,
                            size=obj.size, color=obj.color, point_count=obj.point_count)
+
+
+#: An object that moved less than this during an interrupted push is left where it is (m).
+MOVED = 0.01
+#: Corrective pushes an undo makes when the first one left the object short of where it was.
+UNDO_CORRECTIONS = 2
+
+
+def reachable(ws: Workspace, sides: tuple[str, ...], poses: list[Pose], refusal: str) -> tuple[bool, str]:
+    """(True, arm) when one of ``sides`` reaches every pose (IK, collisions ignored: the push
+    itself touches the object), else (False, refusal)."""
+    for side in sides:
+        seed = ws.robot.joint_state()
+        try:
+            for pose in poses:
+                seed = {**seed, **ws.motion.ik(side, pose, seed, check_collision=False)}
+        except PlanningFailed:
+            continue
+        return True, f"{side} arm"
+    return False, refusal
+
+
+def push_back(ws: Workspace, ctx: ActionContext, action: str, was: PerceivedObject, tolerance: float,
+              known: set[str]) -> None:
+    """Closed loop for undo: while the object is seen farther than ``tolerance`` from where it
+    was, push it again from where it is seen (at most UNDO_CORRECTIONS times)."""
+    for _ in range(UNDO_CORRECTIONS):
+        ws.perceive(ctx)
+        seen = seen_as(ws, was, known)
+        if seen is None or math.dist(seen.position[:2], was.position[:2]) <= tolerance * 0.6:
+            return
+        ctx.log("info", f"{seen.name} is {math.dist(seen.position[:2], was.position[:2]) * 100:.0f} cm from "
+                        "where it was; pushing it the rest of the way")
+        push_again(ws, ctx, action, seen, was.position[0], was.position[1])
+
+
+def push_again(ws: Workspace, ctx: ActionContext, action: str, obj: PerceivedObject, x: float, y: float) -> None:
+    """One more push of ``obj`` to (x, y): with the fingers ("push") or the held tool."""
+    if action == "push":
+        push(ctx, obj, x, y)
+    else:
+        side, tool, t_hand_obj = ws.holding()
+        use_as_tool(ctx, side, tool, t_hand_obj, obj, x, y)
+
+
+@dataclass(frozen=True)
+class PushArgs:
+    id: str                   #: the object to push
+    x: float                  #: where its centre should end, world frame (m)
+    y: float
+    yaw: float | None = None  #: recorded only: a straight push keeps the yaw roughly as it is
+
+
+class Push(Action):
+    """Push an object so that its centre ends at (x, y), with the closed fingers (state ready)."""
+
+    name = "push"
+    label = "Push"
+    states = (State.READY,)
+    fields = (ArgField("id", "id", doc="the object to push"), ArgField("x", "number", doc="target x (m, world)"),
+              ArgField("y", "number", doc="target y (m, world)"),
+              ArgField("yaw", "number", required=False, doc="recorded only (rad)"))
+    Args = PushArgs
+    needs_object = "id"
+
+    def check(self, ws: Workspace, args: PushArgs) -> None:
+        obj = ws.object(args.id)
+        _check_target(ws, obj, args.x, args.y)
+        _direction(obj, args.x, args.y)
+
+    def feasibility(self, ws: Workspace, ctx: ActionContext, args: PushArgs) -> tuple[bool, str]:
+        obj = ws.object(args.id)
+        _, contact, finish = push_poses(ctx, obj, args.x, args.y)
+        return reachable(ws, push_arms(obj, args.x, args.y), [contact.translated(dz=ctx.params.motion.approach), finish],
+                         f"{obj.name} cannot be pushed to {show_xy(args.x, args.y)}: out of reach of both arms")
+
+    def preview(self, ws: Workspace, ctx: ActionContext, args: PushArgs) -> list[Any]:
+        obj = ws.object(args.id)
+        _, contact, _ = push_poses(ctx, obj, args.x, args.y)
+        return first_motion(ws, push_arms(obj, args.x, args.y), contact.translated(dz=ctx.params.motion.approach),
+                            f"behind {obj.name}")
+
+    def perform(self, ws: Workspace, ctx: ActionContext, args: PushArgs, before: Snapshot) -> Outcome:
+        obj = ws.object(args.id)
+        side, _ = push(ctx, obj, args.x, args.y, args.yaw)
+        others = frozenset(o.id for o in before.objects if o.id != obj.id)
+        return Outcome(State.READY, side, obj, Pushed(obj, args.x, args.y, others))
+
+    def inverse(self, entry: HistoryEntry) -> tuple[str, dict[str, Any]] | None:
+        was = entry.subject_before
+        return None if was is None else ("push", {"id": was.id, "x": was.position[0], "y": was.position[1],
+                                                  "yaw": was.yaw})
+
+    def revert(self, ws: Workspace, ctx: ActionContext, args: PushArgs, before: Snapshot) -> None:
+        _revert_push(ws, ctx, "push", args.id, before)
+
+
+def _revert_push(ws: Workspace, ctx: ActionContext, action: str, subject_id: str, before: Snapshot) -> None:
+    was = next((o for o in before.objects if o.id == subject_id), None)
+    if was is None:
+        return
+    ws.perceive(ctx)
+    now = seen_as(ws, was, {o.id for o in before.objects if o.id != subject_id})
+    if now is not None and math.dist(was.position[:2], now.position[:2]) > MOVED:
+        push_again(ws, ctx, action, now, was.position[0], was.position[1])
+
+
+@dataclass(frozen=True)
+class UseAsToolArgs:
+    target_id: str  #: the object to push with the held one
+    x: float        #: where the target's centre should end, world frame (m)
+    y: float
+
+
+class UseAsTool(Action):
+    """Push another object with the held one (state tooled)."""
+
+    name = "use_as_tool"
+    label = "Use as a tool"
+    states = (State.TOOLED,)
+    fields = (ArgField("target_id", "id", doc="the object to push with the held one"),
+              ArgField("x", "number", doc="target x (m, world)"), ArgField("y", "number", doc="target y (m, world)"))
+    Args = UseAsToolArgs
+    needs_object = "target_id"
+
+    def check_subject(self, ws: Workspace, object_id: str) -> None:
+        _, held, _ = ws.holding()
+        if object_id == held.id:
+            raise ActionFailed("invalid_target", f"{held.name} cannot push itself: choose another object")
+        super().check_subject(ws, object_id)
+
+    def check(self, ws: Workspace, args: UseAsToolArgs) -> None:
+        self.check_subject(ws, args.target_id)
+        target = ws.object(args.target_id)
+        _check_target(ws, target, args.x, args.y)
+        _direction(target, args.x, args.y)
+
+    def feasibility(self, ws: Workspace, ctx: ActionContext, args: UseAsToolArgs) -> tuple[bool, str]:
+        target = ws.object(args.target_id)
+        side, held, t_hand_obj = ws.holding()
+        _, contact, finish = tool_poses(ctx, held, t_hand_obj, target, args.x, args.y)
+        return reachable(ws, (side,), [contact.translated(dz=ctx.params.motion.approach), finish],
+                         f"{target.name} cannot be pushed to {show_xy(args.x, args.y)}: out of reach of "
+                         f"the {side} arm")
+
+    def preview(self, ws: Workspace, ctx: ActionContext, args: UseAsToolArgs) -> list[Any]:
+        target = ws.object(args.target_id)
+        side, held, t_hand_obj = ws.holding()
+        _, contact, _ = tool_poses(ctx, held, t_hand_obj, target, args.x, args.y)
+        return first_motion(ws, (side,), contact.translated(dz=ctx.params.motion.approach), f"behind {target.name}")
+
+    def perform(self, ws: Workspace, ctx: ActionContext, args: UseAsToolArgs, before: Snapshot) -> Outcome:
+        side, held, t_hand_obj = ws.holding()
+        target = ws.object(args.target_id)
+        use_as_tool(ctx, side, held, t_hand_obj, target, args.x, args.y)
+        others = frozenset(o.id for o in before.objects if o.id != target.id)
+        return Outcome(State.TOOLED, side, target, Pushed(target, args.x, args.y, others), t_hand_obj)
+
+    def inverse(self, entry: HistoryEntry) -> tuple[str, dict[str, Any]] | None:
+        was = entry.subject_before
+        return None if was is None else ("use_as_tool", {"target_id": was.id, "x": was.position[0],
+                                                         "y": was.position[1]})
+
+    def revert(self, ws: Workspace, ctx: ActionContext, args: UseAsToolArgs, before: Snapshot) -> None:
+        _revert_push(ws, ctx, "use_as_tool", args.target_id, before)

@@ -8,12 +8,8 @@ const PROTOCOL = 1;
 const RECONNECT_MS = 2000;       // after a lost connection, try again this often
 const CLICK_SLOP_PX = 5;          // a press that moves further is a camera drag, not a click
 const $ = (id) => document.getElementById(id);
-const ACTIONS_BY_STATE = {
-  ready: ["pick", "push"],
-  tooled: ["place", "stack", "use_as_tool", "undo"],
-  executing: ["stop", "undo"],
-};
-const NEEDS_OBJECT = { pick: true, push: true, stack: true, use_as_tool: true };
+// The actions valid in each state come from the engine's registry, in the welcome message.
+let ACTIONS_BY_STATE = {};
 
 const app = {
   ws: null, clientId: null, control: false, holder: null,
@@ -69,6 +65,8 @@ const HANDLERS = {
     $("log-panel").innerHTML = "";
     document.body.dataset.clientId = String(m.client_id);
     if (m.table) { app.tableZ = m.table.top_z; marker.tableZ = m.table.top_z; }
+    ACTIONS_BY_STATE = m.actions.by_state;
+    P.setActionLabels(m.actions.actions);
     setState(m.state, m.held);
     view.setObjects(m.objects);
     for (const l of m.log) P.addLog(l.time, l.level, l.message);
@@ -128,7 +126,7 @@ function setState(state, held) {
 function updateButtons() {
   const c = app.control;
   $("stop-button").disabled = !(c && app.state === "executing");
-  $("undo-button").disabled = !(c && (app.state === "executing" || app.state === "tooled"));
+  $("undo-button").disabled = !(c && (ACTIONS_BY_STATE[app.state] || []).includes("undo"));
   $("perceive-button").disabled = !(c && app.state !== "executing");
   $("reset-button").disabled = !(c && app.state !== "executing");
   $("confirm-button").disabled = !c;

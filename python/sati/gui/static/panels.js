@@ -1,10 +1,12 @@
 // Plain-DOM panels: state badge, control badge, progress bar, log panel, error window.
 const $ = (id) => document.getElementById(id);
 
-export const ACTION_LABELS = {
-  pick: "Pick", push: "Push", place: "Place", stack: "Stack", use_as_tool: "Use as a tool",
-  undo: "Undo", stop: "Stop",
-};
+// Filled from the engine's action registry in the welcome message (setActionLabels).
+export const ACTION_LABELS = { stop: "Stop" };
+
+export function setActionLabels(actions) {
+  for (const a of actions) ACTION_LABELS[a.name] = a.label;
+}
 
 export function setStateBadge(state) {
   const b = $("state-badge");

@@ -1,0 +1,225 @@
+"""Verified outcomes: after every action the engine re-perceives and compares what the camera
+sees with what the action should have achieved. A mismatch is ActionFailed("outcome_mismatch")
+with a message in the operator's words ("red cube is 31 cm from the place target").
+
+The tolerances are :class:`VerifyParams` (documented in docs/engine.md); the benchmark's
+ground-truth judge (``sati bench actions``) uses the same ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from sati.engine.errors import ActionFailed
+from sati.engine.naming import is_round
+from sati.engine.types import PerceivedObject
+
+if TYPE_CHECKING:
+    from sati.engine.workspace import Workspace
+
+
+@dataclass(frozen=True)
+class VerifyParams:
+    """Tolerances of the outcome checks (m, rad).
+
+    Attributes:
+        place_position: a placed object's centre within this of the target (in the plane).
+        place_yaw: its yaw within this of the target's, where the action controls yaw
+            (boxes: modulo a half turn, squarish ones a quarter turn; round ones not checked).
+        upright_height: a placed or stacked object's measured height within this of its known
+            height (a cylinder lying on its side fails).
+        stack_centre: a stacked object's centre within this of the base's (in the plane).
+        stack_height: its top within this of the base's top plus its own height.
+        push_fraction: a pushed object moved at least this share of the requested distance ...
+        push_target: ... and ends within this of the target.
+        undo_position: after an undo, every object it touched within this of where it was.
+        gripper_open: after a release the fingers are at least the open width less this.
+        unheld_radius: after a pick, no object like the picked one may be seen within this of
+            where it was (it would still be on the table).
+    """
+
+    place_position: float = 0.02
+    place_yaw: float = math.radians(10)
+    upright_height: float = 0.01
+    stack_centre: float = 0.02
+    stack_height: float = 0.015
+    push_fraction: float = 0.8
+    push_target: float = 0.03
+    undo_position: float = 0.02
+    gripper_open: float = 0.004
+    unheld_radius: float = 0.02
+
+
+def _cm(metres: float) -> str:
+    return f"{metres * 100:.0f} cm" if metres >= 0.02 else f"{metres * 100:.1f} cm"
+
+
+def seen_as(ws: Workspace, obj: PerceivedObject, known: set[str] | None = None) -> PerceivedObject | None:
+    """The object as the camera sees it now: by its id, else the most similar detection (size
+    and colour) that is not another known object — an object that ended far from where it was
+    expected is re-detected under a new id. None when nothing like it is on the table."""
+    objects = ws.world.objects()
+    same = next((o for o in objects if o.id == obj.id), None)
+    if same is not None:
+        return same
+    known = known or set()
+    candidates = [o for o in objects if o.id not in known]
+
+    def unlike(o: PerceivedObject) -> float:
+        sizes = sum(abs(a - b) for a, b in zip(sorted(o.size[:2]) + [o.size[2]], sorted(obj.size[:2]) + [obj.size[2]]))
+        return sizes / 0.05 + math.dist(o.color, obj.color) / 0.25
+
+    best = min(candidates, key=unlike, default=None)
+    return best if best is not None and unlike(best) < 3.0 else None
+
+
+def _yaw_gap(a: float, b: float, period: float) -> float:
+    d = (a - b) % period
+    return min(d, period - d)
+
+
+def yaw_period(obj: PerceivedObject) -> float | None:
+    """The yaw symmetry of a box footprint: pi, pi/2 for squarish, None for round objects."""
+    if is_round(obj.name):
+        return None
+    sx, sy = obj.size[0], obj.size[1]
+    return math.pi / 2 if max(sx, sy) / max(min(sx, sy), 1e-6) < 1.15 else math.pi
+
+
+class Expectation:
+    """What the camera should see after an action; :meth:`check` raises when it does not."""
+
+    def check(self, ws: Workspace) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+def mismatch(message: str) -> ActionFailed:
+    """The failure of a verification, with the operator's words."""
+    return ActionFailed("outcome_mismatch", message)
+
+
+@dataclass(frozen=True)
+class Rests(Expectation):
+    """The object stands upright on the table at (x, y), with ``yaw`` when given."""
+
+    obj: PerceivedObject
+    x: float
+    y: float
+    yaw: float | None
+    what: str = "the place target"
+    others: frozenset[str] = frozenset()
+
+    def check(self, ws: Workspace) -> None:
+        p = ws.params.verify
+        seen = seen_as(ws, self.obj, set(self.others))
+        if seen is None:
+            raise mismatch(f"{self.obj.name} is not seen on the table after the release: it fell off or "
+                           "is hidden")
+        off = math.dist(seen.position[:2], (self.x, self.y))
+        if off > p.place_position:
+            raise mismatch(f"{self.obj.name} is {_cm(off)} from {self.what}: it moved after the release")
+        check_upright(ws, self.obj, seen)
+        period = yaw_period(self.obj)
+        if self.yaw is not None and period is not None and _yaw_gap(seen.yaw, self.yaw, period) > p.place_yaw:
+            gap = _yaw_gap(seen.yaw, self.yaw, period)
+            raise mismatch(f"{self.obj.name} is turned {math.degrees(gap):.0f}° from the requested direction")
+
+
+def check_upright(ws: Workspace, obj: PerceivedObject, seen: PerceivedObject) -> None:
+    """Raises when the seen height differs from the known one (the object tipped over)."""
+    gap = abs(seen.size[2] - obj.size[2])
+    if gap > ws.params.verify.upright_height:
+        raise mismatch(f"{obj.name} is not upright: it is {_cm(seen.size[2])} tall instead of "
+                       f"{_cm(obj.size[2])}")
+
+
+@dataclass(frozen=True)
+class StacksOn(Expectation):
+    """The object rests centred on ``base``."""
+
+    obj: PerceivedObject
+    base: PerceivedObject
+    others: frozenset[str] = frozenset()
+
+    def check(self, ws: Workspace) -> None:
+        p = ws.params.verify
+        base = seen_as(ws, self.base, set(self.others) - {self.base.id})
+        top = next((o for o in ws.world.objects() if o.id == self.obj.id), None)
+        if base is None:
+            raise mismatch(f"{self.base.name} is not seen on the table any more after the stack")
+        if top is None:
+            loose = seen_as(ws, self.obj, set(self.others) | {base.id})
+            where = "" if loose is None else f": it is on the table {_cm(math.dist(loose.position[:2], base.position[:2]))} " \
+                                             f"from {self.base.name}"
+            raise mismatch(f"{self.obj.name} is not on {self.base.name}{where}")
+        off = math.dist(top.position[:2], base.position[:2])
+        if off > p.stack_centre:
+            raise mismatch(f"{self.obj.name} is {_cm(off)} off the centre of {self.base.name}")
+        expected_top = base.position[2] + base.size[2] / 2 + self.obj.size[2]
+        top_z = top.position[2] + top.size[2] / 2
+        if abs(top_z - expected_top) > p.stack_height:
+            raise mismatch(f"{self.obj.name} does not rest on {self.base.name}: its top is "
+                           f"{_cm(abs(top_z - expected_top))} from where it should be")
+
+
+@dataclass(frozen=True)
+class Pushed(Expectation):
+    """The object moved from ``start`` towards (x, y) and ended near it."""
+
+    obj: PerceivedObject
+    x: float
+    y: float
+    others: frozenset[str] = frozenset()
+    tolerance: float | None = None  #: within this of the target (default: push_target)
+
+    def check(self, ws: Workspace) -> None:
+        p = ws.params.verify
+        seen = seen_as(ws, self.obj, set(self.others))
+        if seen is None:
+            raise mismatch(f"{self.obj.name} is not seen on the table after the push: it fell off or is hidden")
+        start = self.obj.position[:2]
+        wanted = math.dist(start, (self.x, self.y))
+        ux, uy = (self.x - start[0]) / wanted, (self.y - start[1]) / wanted
+        moved = (seen.position[0] - start[0]) * ux + (seen.position[1] - start[1]) * uy
+        off = math.dist(seen.position[:2], (self.x, self.y))
+        limit = p.push_target if self.tolerance is None else self.tolerance
+        if moved < p.push_fraction * wanted:
+            raise mismatch(f"{self.obj.name} moved {_cm(max(moved, 0.0))} of the {_cm(wanted)} asked for; "
+                           f"it is {_cm(off)} from the target")
+        if off > limit:
+            raise mismatch(f"{self.obj.name} is {_cm(off)} from the push target")
+
+
+@dataclass(frozen=True)
+class Held(Expectation):
+    """The object is in the hand: the fingers stopped on it and it left the table."""
+
+    obj: PerceivedObject
+    side: str
+    others: frozenset[str] = frozenset()
+
+    def check(self, ws: Workspace) -> None:
+        width = ws.robot.gripper_width(self.side)
+        if not ws.gripper_holds(self.side):
+            raise mismatch(f"{self.obj.name} is not in the {self.side} hand: the fingers closed on nothing")
+        if width > ws.robot.open_width() - ws.params.verify.gripper_open:
+            raise mismatch(f"{self.obj.name} is not in the {self.side} hand: the fingers are open")
+        for o in ws.world.objects():
+            if o.id in self.others:
+                continue
+            left_behind = math.dist(o.position[:2], self.obj.position[:2]) < ws.params.verify.unheld_radius
+            if left_behind and seen_as(ws, self.obj, set(self.others)) is o:
+                raise mismatch(f"{self.obj.name} is still on the table where it was: the hand did not lift it")
+
+
+@dataclass(frozen=True)
+class AllOf(Expectation):
+    """Several expectations; the first that fails is reported."""
+
+    parts: tuple[Expectation, ...] = field(default_factory=tuple)
+
+    def check(self, ws: Workspace) -> None:
+        for part in self.parts:
+            part.check(ws)

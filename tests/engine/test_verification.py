@@ -1,0 +1,136 @@
+"""Verified outcomes: each rule with a staged failure (the test moves or drops the object while
+the action runs, or makes the release late). The engine must report ``outcome_mismatch`` with
+a message that names the object, keep its state consistent with what the grippers hold, and
+record the truth in the history."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+from sati.engine import Session, State
+from testsupport import perceived, true_xy_yaw
+
+
+def free_spot(session: Session, avoid: tuple[float, float] = (0.46, 0.36)) -> tuple[float, float]:
+    """The point of a grid on the table farthest from every perceived object and from ``avoid``."""
+    points = [(0.45 + 0.05 * i, -0.35 + 0.05 * j) for i in range(9) for j in range(15)]
+    taken = [o.position[:2] for o in session.objects()] + [avoid]
+    return max(points, key=lambda p: min(math.dist(p, q) for q in taken))
+
+
+@contextmanager
+def during(session: Session, phase: str, do: Callable[[], None]) -> Iterator[None]:
+    """Calls ``do`` once, from the engine's thread, when the running action reports ``phase``."""
+    done = []
+
+    def on_event(event) -> None:
+        if event.kind == "progress" and event.data["phase"] == phase and not done:
+            done.append(True)
+            do()
+
+    unsubscribe = session.subscribe(on_event)
+    try:
+        yield
+    finally:
+        unsubscribe()
+    assert done, f"the action never reached its {phase} phase"
+
+
+def teleport(session: Session, sim_name: str, xy: tuple[float, float]) -> Callable[[], None]:
+    """Puts an object (ground truth) upright at xy on the table: the staged failure."""
+    def do() -> None:
+        height = session.sim.object_info(sim_name).size[2]
+        session.sim.set_object_pose(sim_name, (xy[0], xy[1], 0.75 + height / 2 + 0.002), (0, 0, 0, 1))
+    return do
+
+
+def assert_mismatch(result, name: str) -> None:
+    assert not result.ok, "the staged failure was reported as a success"
+    assert result.error.code == "outcome_mismatch", result.error
+    assert name in result.error.message, result.error.message
+
+
+def test_an_object_moved_after_the_release_fails_the_place(ready: Session) -> None:
+    box = perceived(ready, "red_box")
+    assert ready.pick(box.id).ok
+    spot = free_spot(ready)
+    with during(ready, "retreat", teleport(ready, "red_box", spot)):
+        result = ready.place(0.46, 0.36, 0.5)
+    assert_mismatch(result, box.name)
+    seen = [(o.name, [round(v, 2) for v in o.position]) for o in ready.objects()]
+    assert "cm from the place target" in result.error.message, (result.error.message, spot, seen)
+    assert ready.state == State.READY and ready.held is None
+    nearest = min(ready.objects(), key=lambda o: math.dist(o.position[:2], spot))
+    assert math.dist(nearest.position[:2], spot) < 0.02, "the world model must take what was seen"
+    assert ready.history[-1].action == "place" and not ready.history[-1].result.ok
+
+
+def test_an_object_dropped_during_the_lift_fails_the_pick(ready: Session) -> None:
+    box = perceived(ready, "yellow_box")
+    with during(ready, "return", teleport(ready, "yellow_box", free_spot(ready))):
+        result = ready.pick(box.id)
+    assert_mismatch(result, box.name)
+    assert ready.state == State.READY and ready.held is None
+    assert not ready.sim.is_held("yellow_box")
+
+
+def test_a_push_that_did_not_move_the_object_fails(ready: Session) -> None:
+    box = perceived(ready, "blue_box")
+    start = true_xy_yaw(ready, "blue_box")[:2]
+    with during(ready, "retreat", teleport(ready, "blue_box", start)):
+        result = ready.push(box.id, box.position[0] + 0.10, box.position[1] - 0.04)
+    assert_mismatch(result, box.name)
+    assert "asked for" in result.error.message or "from the push target" in result.error.message
+
+
+def test_an_object_knocked_off_its_base_fails_the_stack(ready: Session) -> None:
+    base = perceived(ready, "blue_box")
+    cube = perceived(ready, "cyan_cube")
+    assert ready.pick(cube.id).ok
+    with during(ready, "retreat", teleport(ready, "cyan_cube", free_spot(ready))):
+        result = ready.stack(base.id)
+    assert_mismatch(result, cube.name)
+    assert base.name in result.error.message
+
+
+def test_a_tool_push_whose_target_slid_back_fails(ready: Session) -> None:
+    stick = perceived(ready, "orange_stick")
+    target = perceived(ready, "purple_box")
+    assert ready.pick(stick.id).ok
+    start = true_xy_yaw(ready, "purple_box")[:2]
+    with during(ready, "retreat", teleport(ready, "purple_box", start)):
+        result = ready.use_as_tool(target.id, start[0] + 0.12, start[1])
+    assert_mismatch(result, target.name)
+    assert ready.state == State.TOOLED and ready.sim.is_held("orange_stick")
+
+
+def test_an_undo_whose_object_was_moved_fails(ready: Session) -> None:
+    box = perceived(ready, "red_box")
+    assert ready.pick(box.id).ok
+    with during(ready, "retreat", teleport(ready, "red_box", free_spot(ready))):
+        result = ready.undo()
+    assert_mismatch(result, box.name)
+    assert ready.state == State.READY
+
+
+def test_a_late_release_never_carries_the_object_off(ready: Session) -> None:
+    box = perceived(ready, "red_box")
+    assert ready.pick(box.id).ok
+    params = ready.sim.params
+    # The fingers get only 50 ms per opening command: the release finishes late.
+    ready.sim.params = dataclasses.replace(params, gripper=dataclasses.replace(params.gripper, timeout=0.05))
+    try:
+        result = ready.place(0.46, 0.36, 0.5)
+    finally:
+        ready.sim.params = params
+    (x, y, z), _ = ready.sim.object_pose("red_box")
+    resting = 0.75 + ready.sim.object_info("red_box").size[2] / 2
+    assert abs(z - resting) < 0.01, f"the box was carried off (z = {z:.3f})"
+    if result.ok:
+        assert math.dist((x, y), (0.46, 0.36)) <= 0.02
+    else:
+        assert result.error.code in ("gripper_not_open", "outcome_mismatch"), result.error
+        assert box.name in result.error.message or "gripper" in result.error.message
