@@ -140,4 +140,4 @@ def test_a_core_killed_while_idle_is_restarted_before_the_next_action(ready: Ses
     assert result.ok, result.error
     assert ready.core.pid != pid
     assert ready.state == State.TOOLED
-    assert any(e.kind == "log" and "restarted" in e.data["message"] for e in ready.events.backlog()[-40:])
+    assert any(e.kind == "log" and "restarted" in e.data["message"] for e in ready.events.backlog())

@@ -67,6 +67,9 @@ class Judge:
         if off > self.p.place_position:
             return f"{name} is {off * 100:.1f} cm from the target"
         info = self.sim.object_info(name)
+        if info.size[0] < info.size[1]:
+            # The engine's yaw is that of the perceived box, whose x axis is the major side.
+            pose = TruePose(pose.x, pose.y, pose.z, pose.yaw + math.pi / 2, pose.tilt)
         period = None if info.shape == "cylinder" else (
             math.pi / 2 if max(info.size[:2]) / max(min(info.size[:2]), 1e-6) < 1.15 else math.pi)
         if yaw is not None and period is not None and _yaw_gap(pose.yaw, yaw, period) > self.p.place_yaw:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from sati.bench.action_judge import Judge, true_name, true_pose
+from sati.bench.action_judge import Judge, TruePose, true_name, true_pose
 
 #: Refusals and failures for a correct reason: not counted against the success rate.
 CORRECT_REFUSALS = frozenset({"unreachable", "target_off_table", "target_occupied", "too_wide", "invalid_target",
@@ -118,11 +118,13 @@ class Episode:
         return self.act("place", {"x": spot[0], "y": spot[1], "yaw": yaw},
                         lambda: self.judge.placed(name, spot[0], spot[1], yaw))
 
-    def undo_pick_or_place(self, name: str, was_held: bool) -> None:
-        before = true_pose(self.s.sim, name)
-        verdict = (lambda: self.judge.back(name, before) or self.judge.upright_on(name, self.judge.table_z)) \
-            if was_held else (lambda: self.judge.held(name))
-        self.act("undo", {}, verdict)
+    def undo_pick(self, name: str, before: TruePose) -> None:
+        """Undo of a pick: the object back where it was before the pick, upright."""
+        self.act("undo", {}, lambda: self.judge.back(name, before) or self.judge.upright_on(name, self.judge.table_z))
+
+    def undo_put(self, name: str) -> None:
+        """Undo of a place or a stack: the object in the hand again."""
+        self.act("undo", {}, lambda: self.judge.held(name))
 
     def run(self) -> list[Record]:
         objects = [o for o in self.s.objects() if min(o.size[:2]) < self.s.params.motion.max_grasp_width]
@@ -140,15 +142,16 @@ class Episode:
         return self.records
 
     def pick_place_undo(self, obj: Any) -> None:
+        before = true_pose(self.s.sim, true_name(self.s.sim, obj))
         name = self.pick(obj)
         if name is None:
             return
-        self.undo_pick_or_place(name, was_held=True)  # put back where it was
+        self.undo_pick(name, before)  # put back where it was
         again = self.s.object(obj.id) if obj.id in {o.id for o in self.s.objects()} else None
         if again is None or self.pick(again) is None:
             return
         if self.place(name):
-            self.undo_pick_or_place(name, was_held=False)  # picked up again
+            self.undo_put(name)  # picked up again
             self.place(name)
 
     def stack(self, top: Any, base: Any) -> None:
@@ -162,7 +165,7 @@ class Episode:
         base_name = true_name(self.s.sim, base)
         if self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
                     lambda: self.judge.stacked(name, base_name)):
-            self.undo_pick_or_place(name, was_held=False)
+            self.undo_put(name)
         if self.s.held is not None:
             self.place(name)
 

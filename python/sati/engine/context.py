@@ -164,11 +164,41 @@ class ActionContext:
                 last = e
                 if e.code == "unreachable":
                     break  # beyond the arm's reach: disturbing by a centimetre will not help
-                self.log("info", f"planning {what} with the {side} arm failed ({e.message}); retrying with a disturbance")
+                self.log("debug", f"planning {what} with the {side} arm: {e.code}: {e.message}")
+                self.log("info", f"planning {what} with the {side} arm failed ({plain(e.code)}); retrying "
+                                 "with a disturbance")
                 continue
             return trajectory
         assert last is not None
-        raise ActionFailed(last.code, f"cannot move the {side} hand {what}: {last.message}")
+        self.log("debug", f"planning {what} with the {side} arm: {last.code}: {last.message}")
+        raise ActionFailed(last.code, f"cannot move the {side} hand {what}: {plain(last.code)}"
+                                      f"{self._hitting(side, goal)}")
+
+    def _hitting(self, side: str, pose: Pose) -> str:
+        """", it would hit the yellow box" when that can be told, else ""."""
+        names = self.blocking_names(side, pose)
+        return f"; it would hit {' and '.join(names)}" if names else ""
+
+    def blocking_names(self, side: str, pose: Pose) -> list[str]:
+        """What the arm would hit with its hand at ``pose``, in the operator's words."""
+        try:
+            pairs = self.motion.blockers(side, pose, self.joint_state())
+        except Exception:  # noqa: BLE001 -- only for the message
+            return []
+        self.log("debug", f"collisions with the {side} hand at the goal: {', '.join(pairs) or 'none'}")
+        names = set()
+        for pair in pairs:
+            for part in pair.split(" / "):
+                if part == "table":
+                    names.add("the table")
+                elif part.startswith("obj-"):
+                    try:
+                        names.add(self.world.get(part).name)
+                    except KeyError:
+                        pass
+                elif part.startswith(("left", "right")) and not part.startswith(side):
+                    names.add(f"the {part.split('_')[0]} arm")
+        return sorted(names)
 
     def _disturbed(self, goal: Pose) -> Pose:
         r = self.params.retry
@@ -190,14 +220,13 @@ class ActionContext:
             trajectory, fraction = self._timed_plan(
                 lambda: self.motion.plan_line(side, self.joint_state(), waypoints, collisions=collisions))
         except PlanningFailed as e:
-            raise ActionFailed(e.code, f"the {side} hand cannot move in a straight line {what}: {e.message}") from e
+            self.log("debug", f"straight line {what}, {side} hand: {e.code}: {e.message}")
+            raise ActionFailed(e.code, f"the {side} hand cannot move straight {what}: {plain(e.code)}") from e
         if fraction < self.params.min_cartesian_fraction:
-            blockers = self.motion.blockers(side, waypoints[-1], self.joint_state()) if collisions else []
-            why = f" (at the end it would hit: {', '.join(blockers)})" if blockers else ""
-            raise ActionFailed(
-                "blocked",
-                f"the {side} hand cannot move in a straight line {what}: only {fraction:.0%} of the path is free{why}",
-            )
+            self.log("debug", f"straight line {what}, {side} hand: {fraction:.0%} of the path is feasible")
+            names = self.blocking_names(side, waypoints[-1]) if collisions else []
+            why = f": it would hit {' and '.join(names)}" if names else ": the way is blocked or out of reach"
+            raise ActionFailed("blocked", f"the {side} hand cannot move straight {what}{why}")
         self.execute(trajectory, contact=contact)
 
     def line_is_free(self, side: str, start: dict[str, float], waypoints: list[Pose]) -> bool:
@@ -242,7 +271,8 @@ class ActionContext:
                 lambda: self.motion.plan_to_joints(side, self.robot.ready_positions(side), self.joint_state(),
                                                    timeout=self.params.plan_timeout))
         except PlanningFailed as e:
-            raise ActionFailed(e.code, f"cannot return the {side} arm to ready: {e.message}") from e
+            self.log("debug", f"planning the {side} arm to ready: {e.code}: {e.message}")
+            raise ActionFailed(e.code, f"cannot return the {side} arm to ready: {plain(e.code)}") from e
         self.execute(trajectory)
 
     def hand_pose(self, side: str) -> Pose:
@@ -284,6 +314,20 @@ class ActionContext:
         raise ActionFailed("gripper_not_open", f"the {side} gripper did not open fully "
                                                f"({self.robot.gripper_width(side) * 100:.1f} cm of "
                                                f"{self.robot.open_width() * 100:.1f} cm)")
+
+
+#: Why no motion was found, in the operator's words, by the core's status code.
+PLAIN_REASONS = {
+    "unreachable": "it is out of reach",
+    "goal_in_collision": "the hand would hit something there",
+    "start_in_collision": "the arm is touching something where it starts",
+    "timeout": "no collision-free motion was found in time",
+}
+
+
+def plain(code: str) -> str:
+    """A planning status in plain words."""
+    return PLAIN_REASONS.get(code, "no motion was found")
 
 
 def end_state(start: dict[str, float], trajectory: Any) -> dict[str, float]:
