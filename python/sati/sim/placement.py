@@ -95,7 +95,7 @@ def _fits(scene: SceneSpec, obj: ObjectSpec, cand: Placement, placed: dict[str, 
     if np.any(poly < lo) or np.any(poly > hi):
         return False
     return all(
-        _polygon_distance(poly, footprint(scene.object(name), other)) >= rnd.min_gap
+        polygon_distance(poly, footprint(scene.object(name), other)) >= rnd.min_gap
         for name, other in placed.items()
     )
 
@@ -112,14 +112,14 @@ def footprint(obj: ObjectSpec, where: Placement) -> np.ndarray:
     return local @ np.array([[c, s], [-s, c]]) + (where.x, where.y)
 
 
-def _polygon_distance(a: np.ndarray, b: np.ndarray) -> float:
+def polygon_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Distance between two convex polygons; 0 when they overlap."""
-    if _overlap(a, b):
+    if polygons_overlap(a, b):
         return 0.0
     return min(_point_edges_distance(a, b), _point_edges_distance(b, a))
 
 
-def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
+def polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
     # Separating-axis test over the edge normals of both polygons.
     for poly in (a, b):
         edges = np.roll(poly, -1, axis=0) - poly

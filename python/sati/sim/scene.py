@@ -136,6 +136,11 @@ def load_scene(scene: str | Path) -> SceneSpec:
         SceneError: the file is missing, is not TOML, or a field is missing, unknown or out
             of range; the message names the file and the field.
     """
+    if str(scene) == "random":
+        raise SceneError(
+            "the 'random' scene is generated, not a file: use Simulation('random', seed=N) or "
+            "sati.sim.scene_generator.generate_scene(N)"
+        )
     path = Path(scene)
     if path.suffix != ".toml" and not path.exists():
         path = SCENES_DIR / f"{scene}.toml"

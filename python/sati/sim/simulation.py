@@ -19,6 +19,7 @@ from sati.sim.params import SimParams
 from sati.sim.placement import place_objects
 from sati.sim.robot import DUAL_PANDA_URDF, SIDES, RobotModel, check_side
 from sati.sim.scene import SceneSpec, load_scene
+from sati.sim.scene_generator import RANDOM_SCENE, generate_scene
 from sati.sim.trajectory import (
     ExecutionResult,
     JointTrajectory,
@@ -58,8 +59,11 @@ class Simulation:
         """Builds the world and puts it in the scene's start state (see :meth:`reset`).
 
         Args:
-            scene: a packaged scene name, a path to a scene file, or a checked scene.
-            seed: seed of the object-pose randomisation and the camera noise.
+            scene: a packaged scene name, a path to a scene file, a checked scene, or
+                ``"random"``: a scene generated from ``seed`` (see
+                :func:`~sati.sim.scene_generator.generate_scene`).
+            seed: seed of the object-pose randomisation (or of the generated scene) and of
+                the camera noise.
             headless: True runs pybullet DIRECT (no window); False opens the GUI.
             params: settings; defaults documented in :class:`SimParams`.
             urdf: the robot; its SRDF must sit beside it.
@@ -68,7 +72,8 @@ class Simulation:
             SceneError: the scene file is unusable (the message says why).
             RuntimeError: pybullet cannot connect (e.g. GUI without a display).
         """
-        self.scene = scene if isinstance(scene, SceneSpec) else load_scene(scene)
+        self._generated = isinstance(scene, str) and scene == RANDOM_SCENE
+        self.scene = self._scene_for(scene, seed)
         self.params = params or SimParams()
         self.headless = headless
         self._lock = threading.RLock()
@@ -124,7 +129,8 @@ class Simulation:
 
         Args:
             seed: None reuses the current seed (the same start again); an integer draws new
-                object poses (and restarts the camera noise) with that seed.
+                object poses (and restarts the camera noise) with that seed; a ``"random"``
+                scene is generated anew from it (other objects, other names).
 
         Raises:
             SceneError: the objects cannot be placed with this seed.
@@ -133,6 +139,10 @@ class Simulation:
         with self._lock:
             if self._moving:
                 raise RuntimeError("cannot reset while a trajectory or gripper motion runs")
+            if seed is not None and seed != self.seed and self._generated:
+                self._attachments.detach_all()
+                self.scene = self._scene_for(RANDOM_SCENE, seed)
+                self.world.replace_objects(self.scene)
             if seed is not None:
                 self.seed = seed
             self._rng = np.random.default_rng(self.seed)
@@ -146,6 +156,14 @@ class Simulation:
             self._targets = {j: float(v) for j, v in zip(self.joint_names, self.joint_positions())}
             self._targets.update(start)
             self._run(self.params.settle_time)
+
+    @staticmethod
+    def _scene_for(scene: str | Path | SceneSpec, seed: int) -> SceneSpec:
+        if isinstance(scene, SceneSpec):
+            return scene
+        if isinstance(scene, str) and scene == RANDOM_SCENE:
+            return generate_scene(seed)
+        return load_scene(scene)
 
     # -- robot state -----------------------------------------------------------------------
 

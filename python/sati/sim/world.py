@@ -13,6 +13,12 @@ from sati.sim.scene import ObjectSpec, SceneSpec
 FLOOR_COLOUR = (0.80, 0.80, 0.78, 1.0)
 #: Half size of the square floor (m).
 FLOOR_HALF_SIZE = 3.0
+#: Torsional friction of the objects (m): stops a resting object from spinning in place.
+SPINNING_FRICTION = 0.002
+#: Rolling friction of the objects (m). With the solver's early exit (``solver_residual``)
+#: a resting long box otherwise creeps ~0.7 mm/s; 0.005 keeps every object of 25 random
+#: scenes below 0.2 mm/s.
+ROLLING_FRICTION = 0.005
 
 
 @dataclass(frozen=True)
@@ -49,6 +55,13 @@ class World:
             (t.center_xy[0], t.center_xy[1], t.top_z / 2), half, t.colour, t.friction
         )
         self.bodies: dict[str, int] = {o.name: self._object(o) for o in scene.objects}
+
+    def replace_objects(self, scene: SceneSpec) -> None:
+        """Removes every object body and creates those of ``scene`` (same table)."""
+        for body in self.bodies.values():
+            pybullet.removeBody(body, physicsClientId=self.client)
+        self.scene = scene
+        self.bodies = {o.name: self._object(o) for o in scene.objects}
 
     def place(self, placements: dict[str, Placement]) -> None:
         """Puts every object at rest at its placement, on the table top."""
@@ -120,7 +133,7 @@ class World:
             )
         body = pybullet.createMultiBody(obj.mass, col, vis, physicsClientId=c)
         pybullet.changeDynamics(
-            body, -1, lateralFriction=obj.friction, spinningFriction=0.002,
-            rollingFriction=0.0005, physicsClientId=c,
+            body, -1, lateralFriction=obj.friction, spinningFriction=SPINNING_FRICTION,
+            rollingFriction=ROLLING_FRICTION, physicsClientId=c,
         )  # fmt: skip
         return body
