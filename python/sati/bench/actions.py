@@ -5,6 +5,7 @@ judge every result with the engine's own tolerances)."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from collections import Counter, defaultdict
@@ -14,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sati.bench.action_judge import Judge, TruePose, true_name, true_pose
+from sati.bench.action_judge import Judge, true_name, true_pose
 
 #: Refusals and failures for a correct reason: not counted against the success rate.
 CORRECT_REFUSALS = frozenset({"unreachable", "target_off_table", "target_occupied", "too_wide", "invalid_target",
@@ -118,54 +119,40 @@ class Episode:
         return self.act("place", {"x": spot[0], "y": spot[1], "yaw": yaw},
                         lambda: self.judge.placed(name, spot[0], spot[1], yaw))
 
-    def undo_pick(self, name: str, before: TruePose) -> None:
-        """Undo of a pick: the object back where it was before the pick, upright."""
-        self.act("undo", {}, lambda: self.judge.back(name, before) or self.judge.upright_on(name, self.judge.table_z))
-
     def undo_put(self, name: str) -> None:
         """Undo of a place or a stack: the object in the hand again."""
         self.act("undo", {}, lambda: self.judge.held(name))
 
     def run(self) -> list[Record]:
+        """pick A, place A, undo (A in the hand again), stack A on B, push C, undo (C back),
+        pick a stick, use it on D, undo (D back), place the stick."""
         objects = [o for o in self.s.objects() if min(o.size[:2]) < self.s.params.motion.max_grasp_width]
         order = list(self.rng.permutation(len(objects)))
         sticks = [o for o in objects if "stick" in o.name]
         others = [objects[i] for i in order if "stick" not in objects[i].name]
-        if others:
-            self.pick_place_undo(others[0])
+        if len(others) >= 1:
+            self.pick_place_stack(others[0], others[1] if len(others) >= 2 else None)
         if len(others) >= 3:
-            self.stack(others[1], others[2])
-        if len(others) >= 4:
-            self.push(others[3])
-        if sticks and len(others) >= 2:
+            self.push(others[2])
+        if sticks and others:
             self.tool(sticks[0], others[-1])
         return self.records
 
-    def pick_place_undo(self, obj: Any) -> None:
-        before = true_pose(self.s.sim, true_name(self.s.sim, obj))
+    def pick_place_stack(self, obj: Any, base: Any | None) -> None:
         name = self.pick(obj)
         if name is None:
             return
-        self.undo_pick(name, before)  # put back where it was
-        again = self.s.object(obj.id) if obj.id in {o.id for o in self.s.objects()} else None
-        if again is None or self.pick(again) is None:
-            return
         if self.place(name):
-            self.undo_put(name)  # picked up again
-            self.place(name)
-
-    def stack(self, top: Any, base: Any) -> None:
-        top = self.current(top)
-        name = self.pick(top) if top is not None else None
-        if name is None:
+            self.undo_put(name)  # in the hand again
+        if self.s.held is None:
             return
-        base = self.current(base)
+        base = self.current(base) if base is not None else None
         if base is None:
+            self.place(name)
             return
         base_name = true_name(self.s.sim, base)
-        if self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
-                    lambda: self.judge.stacked(name, base_name)):
-            self.undo_put(name)
+        self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
+                 lambda: self.judge.stacked(name, base_name))
         if self.s.held is not None:
             self.place(name)
 
@@ -245,7 +232,14 @@ def summarize(records: list[Record], scenes: list[str], episodes: int) -> dict[s
     failures = [{"scene": r.scene, "seed": r.seed, "action": r.action, "code": r.code, "why": r.why}
                 for r in records if not r.claimed_ok]
     return {"scenes": scenes, "episodes": episodes, "actions": actions, "false_successes": false,
-            "failures": failures}
+            "failures": failures, "records": [dataclasses.asdict(r) for r in records]}
+
+
+def merge(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """One summary of several runs (e.g. run side by side on disjoint seeds)."""
+    records = [Record(**r) for result in results for r in result["records"]]
+    scenes = sorted({s for result in results for s in result["scenes"]})
+    return summarize(records, scenes, sum(result["episodes"] for result in results))
 
 
 def format(result: dict[str, Any]) -> str:
