@@ -36,10 +36,25 @@ def _wait_log(page, text: str) -> None:
                            ".some((e) => e.textContent.includes(t))", arg=text, timeout=ACTION_TIMEOUT_MS)
 
 
+#: The arm's speed in this module (the toolbar's slider, %): a slower approach leaves time to
+#: press Stop or Undo before the grasp, even on a loaded machine.
+SPEED_PERCENT = 30
+
+
+def _slow_down(page) -> None:
+    """Sets the speed slider as an operator would, once per module (the server keeps it)."""
+    if page.get_by_test_id("speed").input_value() != str(SPEED_PERCENT):
+        page.get_by_test_id("speed").fill(str(SPEED_PERCENT))
+        page.get_by_test_id("speed").dispatch_event("change")
+        page.wait_for_selector(f"[data-testid=speed-value]:has-text('{SPEED_PERCENT}%')")
+        _wait_log(page, f"Speed set to {SPEED_PERCENT} %")
+
+
 def _start_pick(page, obj) -> None:
     """Click -> Pick, and wait until the arm moves towards the object (progress "approach",
-    joints streaming). The approach lasts about 1.8 s at real time: the test presses its
-    button well before the fingers close (see the module's note on stopping a grasp)."""
+    joints streaming). The approach lasts seconds at real time and reduced speed: the test
+    presses its button well before the fingers close (see the module's note on stopping a grasp)."""
+    _slow_down(page)
     click_object(page, obj.id)
     page.get_by_test_id("menu-pick").click()
     wait_state(page, "executing")

@@ -12,10 +12,14 @@ from typing import Any
 import numpy as np
 
 from sati.engine.errors import ActionFailed, Interrupted
+from sati.engine.interfaces import Robot
 from sati.engine.motion import MotionPlanner, PlanningFailed
 from sati.engine.params import EngineParams
 from sati.engine.poses import Pose
 from sati.engine.world_model import WorldModel
+
+#: Tries of opening a gripper before a release counts as failed (each up to the gripper's timeout).
+OPEN_ATTEMPTS = 4
 
 
 @dataclass
@@ -36,7 +40,7 @@ class ActionContext:
     def __init__(
         self,
         *,
-        sim: Any,
+        robot: Robot,
         motion: MotionPlanner,
         world: WorldModel,
         params: EngineParams,
@@ -46,7 +50,7 @@ class ActionContext:
         log: Callable[[str, str], None],
         rng: np.random.Generator,
     ) -> None:
-        self.sim = sim
+        self.robot = robot
         self.motion = motion
         self.world = world
         self.params = params
@@ -88,7 +92,7 @@ class ActionContext:
     # -- motion --------------------------------------------------------------------------------
 
     def joint_state(self) -> dict[str, float]:
-        return self.sim.joint_state()
+        return self.robot.joint_state()
 
     def execute(self, trajectory: Any, *, contact: bool = False) -> None:
         """Runs a planned trajectory on the robot; raises Interrupted when stopped.
@@ -101,7 +105,7 @@ class ActionContext:
 
         self.check_stop()
         start = time.monotonic()
-        result = self.sim.execute(
+        result = self.robot.execute(
             trajectory, stop_event=self.stop, should_continue=self.core_alive, on_progress=self._within_phase
         )
         self.timings.execute_s += time.monotonic() - start
@@ -160,11 +164,41 @@ class ActionContext:
                 last = e
                 if e.code == "unreachable":
                     break  # beyond the arm's reach: disturbing by a centimetre will not help
-                self.log("info", f"planning {what} with the {side} arm failed ({e.message}); retrying with a disturbance")
+                self.log("debug", f"planning {what} with the {side} arm: {e.code}: {e.message}")
+                self.log("info", f"planning {what} with the {side} arm failed ({plain(e.code)}); retrying "
+                                 "with a disturbance")
                 continue
             return trajectory
         assert last is not None
-        raise ActionFailed(last.code, f"cannot move the {side} hand {what}: {last.message}")
+        self.log("debug", f"planning {what} with the {side} arm: {last.code}: {last.message}")
+        raise ActionFailed(last.code, f"cannot move the {side} hand {what}: {plain(last.code)}"
+                                      f"{self._hitting(side, goal)}")
+
+    def _hitting(self, side: str, pose: Pose) -> str:
+        """", it would hit the yellow box" when that can be told, else ""."""
+        names = self.blocking_names(side, pose)
+        return f"; it would hit {' and '.join(names)}" if names else ""
+
+    def blocking_names(self, side: str, pose: Pose) -> list[str]:
+        """What the arm would hit with its hand at ``pose``, in the operator's words."""
+        try:
+            pairs = self.motion.blockers(side, pose, self.joint_state())
+        except Exception:  # noqa: BLE001 -- only for the message
+            return []
+        self.log("debug", f"collisions with the {side} hand at the goal: {', '.join(pairs) or 'none'}")
+        names = set()
+        for pair in pairs:
+            for part in pair.split(" / "):
+                if part == "table":
+                    names.add("the table")
+                elif part.startswith("obj-"):
+                    try:
+                        names.add(self.world.get(part).name)
+                    except KeyError:
+                        pass
+                elif part.startswith(("left", "right")) and not part.startswith(side):
+                    names.add(f"the {part.split('_')[0]} arm")
+        return sorted(names)
 
     def _disturbed(self, goal: Pose) -> Pose:
         r = self.params.retry
@@ -186,14 +220,13 @@ class ActionContext:
             trajectory, fraction = self._timed_plan(
                 lambda: self.motion.plan_line(side, self.joint_state(), waypoints, collisions=collisions))
         except PlanningFailed as e:
-            raise ActionFailed(e.code, f"the {side} hand cannot move in a straight line {what}: {e.message}") from e
+            self.log("debug", f"straight line {what}, {side} hand: {e.code}: {e.message}")
+            raise ActionFailed(e.code, f"the {side} hand cannot move straight {what}: {plain(e.code)}") from e
         if fraction < self.params.min_cartesian_fraction:
-            blockers = self.motion.blockers(side, waypoints[-1], self.joint_state()) if collisions else []
-            why = f" (at the end it would hit: {', '.join(blockers)})" if blockers else ""
-            raise ActionFailed(
-                "blocked",
-                f"the {side} hand cannot move in a straight line {what}: only {fraction:.0%} of the path is free{why}",
-            )
+            self.log("debug", f"straight line {what}, {side} hand: {fraction:.0%} of the path is feasible")
+            names = self.blocking_names(side, waypoints[-1]) if collisions else []
+            why = f": it would hit {' and '.join(names)}" if names else ": the way is blocked or out of reach"
+            raise ActionFailed("blocked", f"the {side} hand cannot move straight {what}{why}")
         self.execute(trajectory, contact=contact)
 
     def line_is_free(self, side: str, start: dict[str, float], waypoints: list[Pose]) -> bool:
@@ -235,15 +268,16 @@ class ActionContext:
         self.check_stop()
         try:
             trajectory = self._timed_plan(
-                lambda: self.motion.plan_to_joints(side, self.sim.ready_positions(side), self.joint_state(),
+                lambda: self.motion.plan_to_joints(side, self.robot.ready_positions(side), self.joint_state(),
                                                    timeout=self.params.plan_timeout))
         except PlanningFailed as e:
-            raise ActionFailed(e.code, f"cannot return the {side} arm to ready: {e.message}") from e
+            self.log("debug", f"planning the {side} arm to ready: {e.code}: {e.message}")
+            raise ActionFailed(e.code, f"cannot return the {side} arm to ready: {plain(e.code)}") from e
         self.execute(trajectory)
 
     def hand_pose(self, side: str) -> Pose:
         """The measured pose of ``side``'s tool frame."""
-        position, orientation = self.sim.link_pose(f"{side}_hand")
+        position, orientation = self.robot.hand_pose(side)
         return Pose(tuple(position), tuple(orientation))
 
     def planned_hand_pose(self, side: str, state: dict[str, float]) -> Pose:
@@ -256,15 +290,44 @@ class ActionContext:
     def close_gripper(self, side: str) -> bool:
         """Closes the fingers; True when both touch an object (the robot then holds it)."""
         self.check_stop()
-        result = self.sim.close_gripper(side, stop_event=self.stop)
+        result = self.robot.close_gripper(side, stop_event=self.stop)
         if result.status == "interrupted":
             raise Interrupted()
         return result.status == "holding"
 
     def open_gripper(self, side: str) -> None:
-        self.check_stop()
-        if self.sim.open_gripper(side, stop_event=self.stop).status == "interrupted":
-            raise Interrupted()
+        """Opens the fingers fully, and waits until they are: a release must be finished before
+        the hand moves away, or the object is carried off between half-open fingers.
+
+        Raises:
+            ActionFailed("gripper_not_open"): the fingers did not open fully after
+                ``OPEN_ATTEMPTS`` tries (the hand does not move).
+        """
+        wanted = self.robot.open_width() - self.params.verify.gripper_open
+        for _ in range(OPEN_ATTEMPTS):
+            self.check_stop()
+            if self.robot.open_gripper(side, stop_event=self.stop).status == "interrupted":
+                raise Interrupted()
+            if self.robot.gripper_width(side) >= wanted:
+                return
+            self.log("debug", f"the {side} gripper is {self.robot.gripper_width(side) * 100:.1f} cm open; opening on")
+        raise ActionFailed("gripper_not_open", f"the {side} gripper did not open fully "
+                                               f"({self.robot.gripper_width(side) * 100:.1f} cm of "
+                                               f"{self.robot.open_width() * 100:.1f} cm)")
+
+
+#: Why no motion was found, in the operator's words, by the core's status code.
+PLAIN_REASONS = {
+    "unreachable": "it is out of reach",
+    "goal_in_collision": "the hand would hit something there",
+    "start_in_collision": "the arm is touching something where it starts",
+    "timeout": "no collision-free motion was found in time",
+}
+
+
+def plain(code: str) -> str:
+    """A planning status in plain words."""
+    return PLAIN_REASONS.get(code, "no motion was found")
 
 
 def end_state(start: dict[str, float], trajectory: Any) -> dict[str, float]:

@@ -11,11 +11,8 @@ const PROTOCOL = 1;
 const RECONNECT_MS = 2000;       // after a lost connection, try again this often
 const CLICK_SLOP_PX = 5;          // a press that moves further is a camera drag, not a click
 const $ = (id) => document.getElementById(id);
-const ACTIONS_BY_STATE = {
-  ready: ["pick", "push"],
-  tooled: ["place", "stack", "use_as_tool", "undo"],
-  executing: ["stop", "undo"],
-};
+// The actions valid in each state come from the engine's registry, in the welcome message.
+let ACTIONS_BY_STATE = {};
 const STACK_COLORS = [0x33aaff, 0xff44aa];   // orientation A (aligned), B (turned 90°)
 const NOTICE_MS = 6000;                        // how long a hand-off notice stays up
 // What the target dialog tells the operator to do, per action.
@@ -119,6 +116,8 @@ const HANDLERS = {
     }
     app.canUndo = !!m.can_undo;
     if (m.speed) HANDLERS.speed({ scaling: m.speed });
+    ACTIONS_BY_STATE = m.actions.by_state;
+    P.setActionLabels(m.actions.actions);
     view.setObjects(m.objects);
     setState(m.state, m.held);
     for (const l of m.log) P.addLog(l.time, l.level, l.message, l.replaces);
@@ -206,7 +205,8 @@ function updateHint() {
 function updateButtons() {
   const c = app.control && app.connected;
   $("stop-button").disabled = !(c && app.state === "executing");
-  $("undo-button").disabled = !(c && (app.state === "executing" || app.canUndo));
+  const undoable = app.canUndo && (ACTIONS_BY_STATE[app.state] || []).includes("undo");
+  $("undo-button").disabled = !(c && (app.state === "executing" || undoable));
   $("perceive-button").disabled = !(c && app.state !== "executing");
   $("reset-button").disabled = !(c && app.state !== "executing");
   $("speed").disabled = !c;
@@ -288,6 +288,7 @@ function openMenu(id, x, y) {
   header.textContent = obj ? obj.name : id;
   menu.appendChild(header);
   for (const action of ACTIONS_BY_STATE[app.state] || []) {
+    if (action === "undo" && !app.canUndo && app.state !== "executing") continue;  // nothing to undo
     const li = document.createElement("li");
     li.dataset.testid = `menu-${action}`;
     li.dataset.action = action;
@@ -354,13 +355,20 @@ function chooseAction(action, objectId) {
   openDialog(action, objectId);
 }
 
+// The pop-up's buttons: the actions of the tooled state, from the engine's registry.
 function showSubactions() {
   $("subaction-title").textContent = app.held ? `Holding ${app.held.name}. What next?` : "What next?";
+  const buttons = (ACTIONS_BY_STATE.tooled || []).map((action) => {
+    const b = document.createElement("button");
+    b.dataset.testid = `subaction-${action}`;
+    b.dataset.action = action;
+    b.textContent = P.ACTION_LABELS[action] || action;
+    b.addEventListener("click", () => chooseAction(action, null));
+    return b;
+  });
+  $("subaction-buttons").replaceChildren(...buttons);
   $("subaction-popup").hidden = false;
 }
-
-document.querySelectorAll("#subaction-popup button").forEach((b) =>
-  b.addEventListener("click", () => chooseAction(b.dataset.action, null)));
 
 // ------------------------------------------------------------------ target / confirm dialog
 function openDialog(action, objectId) {
