@@ -59,7 +59,7 @@ def test_boxes_meet_issue_tolerances_in_world_frame(core: CoreProcess, scene) ->
         assert quaternion_to_matrix(o.orientation)[0, 0] >= 0  # x . world x >= 0
     red = [o for o in seg.objects if o.mean_color is not None and o.mean_color[0] > 150]
     assert len(red) == 2
-    assert set(seg.timing_ms) == {"input", "decimate", "normals", "planes", "hull", "prism", "clustering", "boxes", "total"}
+    assert set(seg.timing_ms) == {"input", "decimate", "normals", "planes", "hull", "band", "clustering", "boxes", "total"}
 
 
 def test_without_pose_results_are_in_sensor_frame(core: CoreProcess, scene) -> None:
@@ -118,7 +118,7 @@ def test_table_not_facing_up_is_no_table(core: CoreProcess, scene) -> None:
     with pytest.raises(CoreError) as info:
         core.segment(scene.xyz, sensor_position=scene.position, sensor_orientation=quaternion_from_matrix(r))
     assert info.value.code == "no_table"
-    assert "faces up" in info.value.message
+    assert "no upward-facing plane" in info.value.message and "sensor_to_world" in info.value.message
 
 
 @pytest.mark.parametrize("args, code, words", [
@@ -126,7 +126,9 @@ def test_table_not_facing_up_is_no_table(core: CoreProcess, scene) -> None:
     ({"cloud": {"width": 4, "height": 4, "xyz": np.full(48, np.nan, "<f4").tobytes()}}, "invalid_argument", "no finite point"),
     ({"cloud": {"width": 4, "height": 4, "xyz": np.zeros(48, "<f4").tobytes(), "rgb": b"\x00" * 5}}, "invalid_argument",
      "args.cloud.rgb has 5 bytes"),
-    ({"cloud": {"width": 2, "height": 4, "xyz": np.zeros(24, "<f4").tobytes()}}, "invalid_argument", "width"),
+    ({"cloud": {"width": 0, "height": 4, "xyz": b""}}, "invalid_argument", "width"),
+    ({"cloud": {"width": 4, "height": 4, "xyz": np.zeros(48, "<f4").tobytes()}, "up": [0, 0, 0]}, "invalid_argument",
+     "args.up must be a finite, non-zero direction"),
     ({"cloud": {"width": 4, "height": 4, "xyz": np.zeros(48, "<f4").tobytes()},
       "sensor_to_world": {"position": [0, 0, float("nan")], "orientation": [0, 0, 0, 1]}}, "invalid_argument", "position"),
     ({"cloud": {"width": 4, "height": 4, "xyz": np.zeros(48, "<f4").tobytes()},
@@ -151,7 +153,7 @@ def test_client_refuses_non_finite_pose_before_sending(core: CoreProcess) -> Non
     xyz = np.zeros((4, 4, 3), np.float32)
     with pytest.raises(ValidationError):
         core.segment(xyz, sensor_position=[0, 0, math.inf], sensor_orientation=[0, 0, 0, 1])
-    with pytest.raises(ValueError, match="organized"):
-        core.segment(np.zeros((16, 3), np.float32))
+    with pytest.raises(ValueError, match=r"\(height, width, 3\) or \(n, 3\)"):
+        core.segment(np.zeros((2, 2, 2, 3), np.float32))
     with pytest.raises(ValueError, match="both"):
         core.segment(xyz, sensor_position=[0, 0, 0])

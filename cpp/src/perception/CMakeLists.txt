@@ -2,7 +2,10 @@
 add_library(sati_perception STATIC
   segment_params.cc
   organized_cloud.cc
+  up_prior.cc
+  plane_choice.cc
   table_detection.cc
+  sac_table_detection.cc
   object_extraction.cc
   oriented_box.cc
   segmenter.cc)

@@ -3,19 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdint>
 #include <stdexcept>
+#include <unordered_map>
 
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/euclidean_cluster_comparator.h>
 #include <pcl/segmentation/extract_clusters.h>
-#include <pcl/segmentation/extract_polygonal_prism_data.h>
 #include <pcl/segmentation/organized_connected_component_segmentation.h>
 
 namespace sati::perception {
 namespace {
 
-/* The linear pre-pass: ExtractPolygonalPrismData projects every input point before it tests
-   heights, so handing it only the height band saves most of its time. */
 pcl::IndicesPtr HeightBand(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table, double lo,
                            double hi) {
   pcl::IndicesPtr band(new pcl::Indices);
@@ -102,49 +101,104 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
   return clusters;
 }
 
-std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
+/* One voxel of ClusterKdTree's reduction: the centroid of its points and their indices. */
+struct Voxel {
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  std::vector<int> points;
+};
+
+/* Packs the voxel coordinates (21 bits each, wrapping) into one hash key. */
+std::uint64_t VoxelKey(const pcl::PointXYZ& p, float inv_leaf) {
+  const auto cell = [inv_leaf](float v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * inv_leaf)) & 0x1FFFFF);
+  };
+  return cell(p.x) << 42 | cell(p.y) << 21 | cell(p.z);
+}
+
+/* pcl::EuclideanClusterExtraction over a kd-tree of voxel centroids (leaf = tolerance / 2)
+   instead of every point: the points of one voxel lie within 0.87 tolerance of each other, so
+   they belong together anyway, and the kd-tree holds 10-50x fewer points. Two voxels join
+   when their centroids are within the tolerance. Size limits count the original points. */
+std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                             const std::vector<int>& indices, const SegmentParams& params) {
-  pcl::IndicesPtr candidates(new pcl::Indices(indices.begin(), indices.end()));
+  const float inv_leaf = static_cast<float>(2.0 / params.cluster_tolerance);
+  std::unordered_map<std::uint64_t, int> slot;
+  std::vector<Voxel> voxels;
+  slot.reserve(indices.size() / 4 + 16);
+  for (int idx : indices) {
+    const auto& p = cloud.points[static_cast<std::size_t>(idx)];
+    const auto [it, fresh] = slot.try_emplace(VoxelKey(p, inv_leaf), static_cast<int>(voxels.size()));
+    if (fresh) voxels.emplace_back();
+    Voxel& v = voxels[static_cast<std::size_t>(it->second)];
+    v.sum += p.getVector3fMap();
+    v.points.push_back(idx);
+  }
+  pcl::PointCloud<pcl::PointXYZ>::Ptr centroids(new pcl::PointCloud<pcl::PointXYZ>);
+  centroids->reserve(voxels.size());
+  for (const auto& v : voxels) {
+    const Eigen::Vector3f c = v.sum / static_cast<float>(v.points.size());
+    centroids->push_back(pcl::PointXYZ(c.x(), c.y(), c.z()));
+  }
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  tree->setInputCloud(cloud, candidates);
+  tree->setInputCloud(centroids);
   pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
   ec.setClusterTolerance(params.cluster_tolerance);
-  ec.setMinClusterSize(params.min_cluster_size);
-  ec.setMaxClusterSize(params.max_cluster_size);
+  ec.setMinClusterSize(1);
+  ec.setMaxClusterSize(std::numeric_limits<int>::max());
   ec.setSearchMethod(tree);
-  ec.setInputCloud(cloud);
-  ec.setIndices(candidates);
+  ec.setInputCloud(centroids);
   std::vector<pcl::PointIndices> found;
   ec.extract(found);
   std::vector<std::vector<int>> clusters;
-  for (const auto& f : found) clusters.emplace_back(f.indices.begin(), f.indices.end());
+  for (const auto& f : found) {
+    std::size_t n = 0;
+    for (int v : f.indices) n += voxels[static_cast<std::size_t>(v)].points.size();
+    if (n < static_cast<std::size_t>(params.min_cluster_size) || n > static_cast<std::size_t>(params.max_cluster_size))
+      continue;
+    std::vector<int> cluster;
+    cluster.reserve(n);
+    for (int v : f.indices) {
+      const auto& pts = voxels[static_cast<std::size_t>(v)].points;
+      cluster.insert(cluster.end(), pts.begin(), pts.end());
+    }
+    clusters.push_back(std::move(cluster));
+  }
   return clusters;
 }
 
 }  // namespace
 
-std::vector<int> ExtractPrismPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table,
-                                    const SegmentParams& params) {
-  if (table.hull.size() < 3) throw std::invalid_argument("ExtractPrismPoints needs a hull of >= 3 vertices");
+std::vector<int> ExtractBandPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table,
+                                   const SegmentParams& params) {
   const pcl::IndicesPtr band = HeightBand(cloud, table, params.object_min_height, params.object_max_height);
-  if (band->empty()) return {};
-  pcl::PointCloud<pcl::PointXYZ>::Ptr hull(new pcl::PointCloud<pcl::PointXYZ>);
-  for (const auto& v : table.hull)
-    hull->push_back(pcl::PointXYZ(static_cast<float>(v.x()), static_cast<float>(v.y()),
-                                  static_cast<float>(v.z())));
-  /* The prism takes a shared pointer; the cloud is only read and outlives the call. */
-  pcl::PointCloud<pcl::PointXYZ>::ConstPtr input(&cloud, [](const pcl::PointCloud<pcl::PointXYZ>*) {});
-  pcl::ExtractPolygonalPrismData<pcl::PointXYZ> prism;
-  prism.setInputCloud(input);
-  prism.setIndices(band);
-  prism.setInputPlanarHull(hull);
-  prism.setHeightLimits(params.object_min_height, params.object_max_height);
-  /* Heights are measured towards the viewpoint; table.normal points to the sensor origin. */
-  prism.setViewPoint(0.0f, 0.0f, 0.0f);
-  pcl::PointIndices inside;
-  prism.segment(inside);
-  std::vector<int> out(inside.indices.begin(), inside.indices.end());
-  std::sort(out.begin(), out.end());
+  return std::vector<int>(band->begin(), band->end());
+}
+
+std::vector<std::vector<int>> KeepObjectsOnTable(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                                 std::vector<std::vector<int>> clusters, const Table& table) {
+  if (table.hull.size() < 3) throw std::invalid_argument("KeepObjectsOnTable needs a hull of >= 3 vertices");
+  /* A point projects inside a convex counter-clockwise hull iff it lies left of every edge:
+     ((b - a) x (p - a)) . n >= 0 for each edge (a, b). */
+  const Eigen::Vector3d n = table.normal;
+  std::vector<Eigen::Vector3d> edge_normals, origins;
+  for (std::size_t i = 0; i < table.hull.size(); ++i) {
+    const Eigen::Vector3d& a = table.hull[i];
+    const Eigen::Vector3d& b = table.hull[(i + 1) % table.hull.size()];
+    edge_normals.push_back(n.cross(b - a));  // points into the hull
+    origins.push_back(a);
+  }
+  auto inside = [&](const Eigen::Vector3d& p) {
+    for (std::size_t e = 0; e < edge_normals.size(); ++e)
+      if (edge_normals[e].dot(p - origins[e]) < 0) return false;
+    return true;
+  };
+  std::vector<std::vector<int>> out;
+  for (auto& c : clusters) {
+    const bool on_table = std::any_of(c.begin(), c.end(), [&](int i) {
+      return inside(cloud.points[static_cast<std::size_t>(i)].getVector3fMap().cast<double>());
+    });
+    if (on_table) out.push_back(std::move(c));
+  }
   return out;
 }
 
@@ -154,7 +208,7 @@ std::vector<std::vector<int>> ClusterObjects(const pcl::PointCloud<pcl::PointXYZ
   if (indices.empty()) return {};
   std::vector<std::vector<int>> clusters = params.clustering == ClusteringMethod::kOrganized
                                                ? ClusterOrganized(*cloud, indices, params)
-                                               : ClusterKdTree(cloud, indices, params);
+                                               : ClusterKdTree(*cloud, indices, params);
   SortClusters(clusters);
   return clusters;
 }

@@ -49,6 +49,11 @@ void ValidateParams(const SegmentParams& p) {
   Require(p.plane_distance_threshold > 0, "plane_distance_threshold must be positive");
   Require(p.plane_max_curvature > 0, "plane_max_curvature must be positive");
   Require(p.up_max_angle >= 0 && p.up_max_angle <= 3.15, "up_max_angle must be in [0, pi]");
+  Require(p.optical_up_max_angle >= 0 && p.optical_up_max_angle <= 3.15, "optical_up_max_angle must be in [0, pi]");
+  Require(p.table_min_support >= 0 && p.table_min_support <= 1, "table_min_support must be in [0, 1]");
+  Require(p.sac_distance_threshold > 0, "sac_distance_threshold must be positive");
+  Require(p.sac_max_iterations >= 1, "sac_max_iterations must be at least 1");
+  Require(p.sac_sample_points >= 3, "sac_sample_points must be at least 3");
   Require(p.object_min_height < p.object_max_height,
           "object_min_height must be below object_max_height");
   Require(p.cluster_tolerance > 0, "cluster_tolerance must be positive");

@@ -40,13 +40,37 @@ Table TransformTable(const Table& t, const Eigen::Isometry3d& pose) {
 
 }  // namespace
 
+namespace {
+
+/* The table of either path, with its stage timings added to result. */
+TableDetection FindTable(const OrganizedCloud& cloud, const UpPrior& prior, const SegmentParams& params,
+                         SegmentResult& result) {
+  if (result.method == "unorganized") {
+    TableDetection detection = DetectTableUnorganized(cloud.xyz, prior, params);
+    result.timing_ms.emplace_back("sample", detection.normals_ms);
+    result.timing_ms.emplace_back("planes", detection.planes_ms);
+    result.timing_ms.emplace_back("hull", detection.hull_ms);
+    return detection;
+  }
+  const auto t0 = Clock::now();
+  const auto small = params.plane_decimation == 1 ? cloud.xyz : DecimateOrganized(*cloud.xyz, params.plane_decimation);
+  result.timing_ms.emplace_back("decimate", MsSince(t0));
+  if (small->width < 3 || small->height < 3)
+    throw std::invalid_argument("the cloud is too small for plane_decimation " +
+                                std::to_string(params.plane_decimation));
+  TableDetection detection = DetectTable(small, prior, params);
+  result.timing_ms.emplace_back("normals", detection.normals_ms);
+  result.timing_ms.emplace_back("planes", detection.planes_ms);
+  result.timing_ms.emplace_back("hull", detection.hull_ms);
+  return detection;
+}
+
+}  // namespace
+
 SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Isometry3d>& sensor_to_world,
-                      const SegmentParams& params) {
+                      const SegmentParams& params, const std::optional<Eigen::Vector3d>& up_in_sensor) {
   ValidateParams(params);
-  if (!cloud.xyz || cloud.xyz->empty() || !cloud.xyz->isOrganized())
-    throw std::invalid_argument("the cloud is empty or not organized");
-  if (cloud.width() < 3 || cloud.height() < 3)
-    throw std::invalid_argument("the cloud must be at least 3x3 points");
+  if (!cloud.xyz || cloud.xyz->empty()) throw std::invalid_argument("the cloud is empty");
   if (cloud.has_rgb() && cloud.rgb.size() != 3 * cloud.xyz->size())
     throw std::invalid_argument("rgb must hold 3 bytes per point");
   if (sensor_to_world && !IsFinite(*sensor_to_world))
@@ -54,27 +78,16 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
 
   SegmentResult result;
   result.frame = sensor_to_world ? "world" : "sensor";
+  result.method = cloud.width() >= 3 && cloud.height() >= 3 ? "organized" : "unorganized";
+  result.prior = ResolveUp(sensor_to_world, up_in_sensor, params);
   const auto t_start = Clock::now();
-
-  auto t0 = Clock::now();
-  const auto small = params.plane_decimation == 1 ? cloud.xyz : DecimateOrganized(*cloud.xyz, params.plane_decimation);
-  /* A decimated pixel is finite iff its block has a finite point: counting there is exact. */
-  if (CountFinitePoints(*small) == 0) {
+  if (CountFinitePoints(*cloud.xyz) == 0) {
     result.status = SegmentStatus::kNoValidPoints;
     result.message = "the cloud has no finite point (every point is NaN or infinite)";
     return result;
   }
-  result.timing_ms.emplace_back("decimate", MsSince(t0));
 
-  std::optional<Eigen::Vector3d> up;
-  if (sensor_to_world) up = sensor_to_world->linear().transpose() * Eigen::Vector3d::UnitZ();
-  if (small->width < 3 || small->height < 3)
-    throw std::invalid_argument("the cloud is too small for plane_decimation " +
-                                std::to_string(params.plane_decimation));
-  TableDetection detection = DetectTable(small, up, params);
-  result.timing_ms.emplace_back("normals", detection.normals_ms);
-  result.timing_ms.emplace_back("planes", detection.planes_ms);
-  result.timing_ms.emplace_back("hull", detection.hull_ms);
+  TableDetection detection = FindTable(cloud, result.prior, params, result);
   if (!detection.table) {
     result.status = SegmentStatus::kNoTable;
     result.message = detection.message;
@@ -83,12 +96,14 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   }
   const Table& table = *detection.table;
 
-  t0 = Clock::now();
-  const std::vector<int> candidates = ExtractPrismPoints(*cloud.xyz, table, params);
-  result.timing_ms.emplace_back("prism", MsSince(t0));
+  auto t0 = Clock::now();
+  const std::vector<int> candidates = ExtractBandPoints(*cloud.xyz, table, params);
+  result.timing_ms.emplace_back("band", MsSince(t0));
 
   t0 = Clock::now();
-  const auto clusters = ClusterObjects(cloud.xyz, candidates, params);
+  SegmentParams cluster_params = params;
+  if (result.method == "unorganized") cluster_params.clustering = ClusteringMethod::kKdTree;
+  const auto clusters = KeepObjectsOnTable(*cloud.xyz, ClusterObjects(cloud.xyz, candidates, cluster_params), table);
   result.timing_ms.emplace_back("clustering", MsSince(t0));
 
   t0 = Clock::now();
@@ -111,6 +126,7 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
     result.objects.push_back(std::move(obj));
   }
   result.table = sensor_to_world ? TransformTable(table, pose) : table;
+  if (sensor_to_world) result.prior.up = Eigen::Vector3d::UnitZ();
   result.timing_ms.emplace_back("boxes", MsSince(t0));
   result.timing_ms.emplace_back("total", MsSince(t_start));
   return result;

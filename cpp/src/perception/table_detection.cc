@@ -1,5 +1,8 @@
 #include "sati/perception/table_detection.h"
 
+#include "sati/perception/organized_cloud.h"
+#include "sati/perception/plane_choice.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -43,33 +46,6 @@ pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::Poi
   return normals;
 }
 
-/* Unit-normal coefficients with the sensor origin on the positive side (d > 0). PCL 1.13's
-   segment() means to orient them so but accumulates its viewpoint vector across regions, so
-   only the first region is reliably oriented. */
-Eigen::Vector4d SensorSide(const Eigen::Vector4f& c) {
-  Eigen::Vector4d out = c.cast<double>() / c.head<3>().cast<double>().norm();
-  return out[3] < 0 ? Eigen::Vector4d(-out) : out;
-}
-
-/* The region with the most points; with up, among those whose sensor-side normal is within
-   up_max_angle of up (a table seen from above). */
-int PickTable(const std::vector<pcl::PlanarRegion<pcl::PointXYZ>,
-                                Eigen::aligned_allocator<pcl::PlanarRegion<pcl::PointXYZ>>>& regions,
-              const std::optional<Eigen::Vector3d>& up, double up_max_angle) {
-  int best = -1;
-  unsigned best_count = 0;
-  const double min_cos = std::cos(up_max_angle);
-  for (std::size_t i = 0; i < regions.size(); ++i) {
-    const Eigen::Vector4f c = regions[i].getCoefficients();
-    if (up && SensorSide(c).head<3>().dot(*up) < min_cos) continue;
-    if (regions[i].getCount() > best_count) {
-      best_count = regions[i].getCount();
-      best = static_cast<int>(i);
-    }
-  }
-  return best;
-}
-
 /* Convex hull of the region, projected onto the plane (qhull in 2D). Only the leftmost and
    rightmost inlier of each image row can be a hull vertex (the image of a plane is a
    projective map of it, which keeps convexity), so qhull sees two points per row. */
@@ -82,18 +58,24 @@ std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& clo
     if (left[r] < 0 || idx < left[r]) left[r] = idx;
     if (idx > right[r]) right[r] = idx;
   }
-  pcl::PointCloud<pcl::PointXYZ>::Ptr projected(new pcl::PointCloud<pcl::PointXYZ>);
-  const Eigen::Vector3d n = plane.head<3>();
-  auto add = [&](int idx) {
-    const Eigen::Vector3d p = cloud.points[idx].getVector3fMap().cast<double>();
-    const Eigen::Vector3d q = p - (n.dot(p) + plane[3]) * n;
-    projected->push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()),
-                                       static_cast<float>(q.z())));
-  };
+  pcl::PointCloud<pcl::PointXYZ> extremes;
   for (std::size_t r = 0; r < left.size(); ++r) {
     if (left[r] < 0) continue;
-    add(left[r]);
-    if (right[r] != left[r]) add(right[r]);
+    extremes.push_back(cloud.points[left[r]]);
+    if (right[r] != left[r]) extremes.push_back(cloud.points[right[r]]);
+  }
+  return ProjectedHull(extremes, plane);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> ProjectedHull(const pcl::PointCloud<pcl::PointXYZ>& points, const Eigen::Vector4d& plane) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr projected(new pcl::PointCloud<pcl::PointXYZ>);
+  const Eigen::Vector3d n = plane.head<3>();
+  for (const auto& pt : points.points) {
+    const Eigen::Vector3d p = pt.getVector3fMap().cast<double>();
+    const Eigen::Vector3d q = p - (n.dot(p) + plane[3]) * n;
+    projected->push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
   }
   std::vector<Eigen::Vector3d> hull;
   if (projected->size() < 3) return hull;
@@ -106,17 +88,19 @@ std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& clo
   if (hull.size() >= 3) {
     /* Counter-clockwise about the normal: positive signed area (shoelace formula in 3D). */
     double area = 0.0;
-    for (std::size_t i = 0; i < hull.size(); ++i)
-      area += hull[i].cross(hull[(i + 1) % hull.size()]).dot(n);
+    for (std::size_t i = 0; i < hull.size(); ++i) area += hull[i].cross(hull[(i + 1) % hull.size()]).dot(n);
     if (area < 0) std::reverse(hull.begin(), hull.end());
   }
   return hull;
 }
 
-}  // namespace
-
 TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                            const std::optional<Eigen::Vector3d>& up, const SegmentParams& params) {
+  return DetectTable(cloud, ResolveUp(std::nullopt, up, params), params);
+}
+
+TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const UpPrior& prior,
+                           const SegmentParams& params) {
   if (!cloud || !cloud->isOrganized() || cloud->width < 3 || cloud->height < 3)
     throw std::invalid_argument("DetectTable needs an organized cloud of at least 3x3 points");
   TableDetection out;
@@ -144,18 +128,30 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   out.planes_ms = MsSince(t0);
 
   t0 = Clock::now();
-  const int best = PickTable(regions, up, params.up_max_angle);
+  out.prior = prior;
+  std::vector<PlaneCandidate> candidates;
+  const double min_cos = std::cos(prior.max_angle);
+  for (const auto& region : regions) {
+    PlaneCandidate c{region.getCoefficients().cast<double>(), static_cast<int>(region.getCount()), 0};
+    c.coefficients /= c.coefficients.head<3>().norm();
+    if (c.coefficients[3] < 0) c.coefficients = -c.coefficients;  // the sensor's side
+    /* Only a plane inside the cone can win; counting what stands on it is one pass over the
+       decimated cloud. */
+    if (c.coefficients.head<3>().dot(prior.up) >= min_cos) c.above = CountPointsAbove(*cloud, c.coefficients, params);
+    candidates.push_back(c);
+  }
+  const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(CountFinitePoints(*cloud)),
+                                                std::max(3, params.plane_min_inliers / k2), params);
+  const int best = choice.index;
   if (best < 0) {
-    out.message = regions.empty()
-                      ? "no planar region of at least " + std::to_string(params.plane_min_inliers) +
-                            " points was found in the cloud"
-                      : "none of the " + std::to_string(regions.size()) +
-                            " planar regions faces up within up_max_angle of world +z";
+    out.message = choice.message;
     out.hull_ms = MsSince(t0);
     return out;
   }
   Table table;
-  table.coefficients = SensorSide(regions[best].getCoefficients());
+  table.coefficients = choice.coefficients;
+  table.angle_to_up = choice.angle_to_up;
+  table.confidence = choice.confidence;
   table.normal = table.coefficients.head<3>();
   table.centroid = regions[best].getCentroid().cast<double>();
   table.inlier_count = static_cast<int>(regions[best].getCount());

@@ -64,6 +64,11 @@ SegmentParams ReadParams(const std::optional<View>& v) {
   p.plane_distance_threshold = v->get_or("plane_distance_threshold", p.plane_distance_threshold);
   p.plane_max_curvature = v->get_or("plane_max_curvature", p.plane_max_curvature);
   p.up_max_angle = v->get_or("up_max_angle", p.up_max_angle);
+  p.optical_up_max_angle = v->get_or("optical_up_max_angle", p.optical_up_max_angle);
+  p.table_min_support = v->get_or("table_min_support", p.table_min_support);
+  p.sac_distance_threshold = v->get_or("sac_distance_threshold", p.sac_distance_threshold);
+  p.sac_max_iterations = static_cast<int>(v->get_int_or("sac_max_iterations", p.sac_max_iterations));
+  p.sac_sample_points = static_cast<int>(v->get_int_or("sac_sample_points", p.sac_sample_points));
   p.object_min_height = v->get_or("object_min_height", p.object_min_height);
   p.object_max_height = v->get_or("object_max_height", p.object_max_height);
   if (v->has("clustering")) p.clustering = perception::ParseClusteringMethod(std::string((*v)["clustering"].as_str()));
@@ -88,7 +93,9 @@ Value TableValue(const perception::Table& t) {
       .set("normal", Vec(t.normal))
       .set("centroid", Vec(t.centroid))
       .set("hull", std::move(hull))
-      .set("inlier_count", t.inlier_count);
+      .set("inlier_count", t.inlier_count)
+      .set("angle_to_up", t.angle_to_up)
+      .set("confidence", t.confidence);
   return out;
 }
 
@@ -120,12 +127,18 @@ Value Segment(const View& args, perception::OrganizedCloud& cloud) {
   ReadCloud(args["cloud"], cloud);
   std::optional<Eigen::Isometry3d> pose;
   if (auto p = args.find("sensor_to_world")) pose = ReadPose(*p);
+  std::optional<Eigen::Vector3d> up;
+  if (auto u = args.find("up")) {
+    const auto v = u->as_fixed<3>();
+    up = Eigen::Vector3d(v[0], v[1], v[2]);
+    if (!up->allFinite() || up->norm() < 1e-9) throw InvalidArgument("args.up must be a finite, non-zero direction");
+  }
   perception::SegmentResult r;
   double input_ms = 0.0;
   try {  // the library states violated preconditions as std::invalid_argument
     const SegmentParams params = ReadParams(args.find("params"));
     input_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    r = perception::Segment(cloud, pose, params);
+    r = perception::Segment(cloud, pose, params, up);
   } catch (const std::invalid_argument& e) {
     throw InvalidArgument(e.what());
   }
@@ -138,8 +151,10 @@ Value Segment(const View& args, perception::OrganizedCloud& cloud) {
   Value timing = Value::MakeMap();
   timing.set("input", input_ms);
   for (const auto& [stage, ms] : r.timing_ms) timing.set(stage, stage == "total" ? ms + input_ms : ms);
+  Value up_value = Value::MakeMap();
+  up_value.set("direction", Vec(r.prior.up)).set("source", r.prior.source).set("max_angle", r.prior.max_angle);
   Value out = Value::MakeMap();
-  out.set("frame", r.frame).set("table", TableValue(r.table)).set("objects", std::move(objects)).set("timing_ms", std::move(timing));
+  out.set("frame", r.frame).set("method", r.method).set("up", std::move(up_value)).set("table", TableValue(r.table)).set("objects", std::move(objects)).set("timing_ms", std::move(timing));
   return out;
 }
 

@@ -32,7 +32,7 @@ TEST(ObjectExtractionTest, PrismKeepsOnlyPointsInHeightBandAboveHull) {
   scene.boxes = {SceneBox{0.0, 0.0, 0.0, 0.1, 0.1, 0.1}};
   SegmentParams params;
   const Fixture f = Prepare(scene, params);
-  const std::vector<int> dut = ExtractPrismPoints(*f.rendered.cloud.xyz, f.table, params);
+  const std::vector<int> dut = ExtractBandPoints(*f.rendered.cloud.xyz, f.table, params);
   ASSERT_GT(dut.size(), 1000u);
   EXPECT_TRUE(std::is_sorted(dut.begin(), dut.end()));
   for (int i : dut) {
@@ -43,7 +43,7 @@ TEST(ObjectExtractionTest, PrismKeepsOnlyPointsInHeightBandAboveHull) {
   /* A lower ceiling cuts the box's top off. */
   SegmentParams low = params;
   low.object_max_height = 0.05;
-  EXPECT_LT(ExtractPrismPoints(*f.rendered.cloud.xyz, f.table, low).size(), dut.size());
+  EXPECT_LT(ExtractBandPoints(*f.rendered.cloud.xyz, f.table, low).size(), dut.size());
 }
 
 TEST(ObjectExtractionTest, OrganizedAndKdTreeClustersMatch) {
@@ -52,7 +52,7 @@ TEST(ObjectExtractionTest, OrganizedAndKdTreeClustersMatch) {
   SegmentParams params;
   params.cluster_depth_scaled = false;  // the kd-tree has one tolerance for every depth
   const Fixture f = Prepare(scene, params);
-  const auto candidates = ExtractPrismPoints(*f.rendered.cloud.xyz, f.table, params);
+  const auto candidates = ExtractBandPoints(*f.rendered.cloud.xyz, f.table, params);
   const auto organized = ClusterObjects(f.rendered.cloud.xyz, candidates, params);
   params.clustering = ClusteringMethod::kKdTree;
   const auto kdtree = ClusterObjects(f.rendered.cloud.xyz, candidates, params);
@@ -73,7 +73,7 @@ TEST(ObjectExtractionTest, ClusterSizeLimitsApply) {
   scene.boxes = {SceneBox{0.0, 0.0, 0.0, 0.1, 0.1, 0.1}};
   SegmentParams params;
   const Fixture f = Prepare(scene, params);
-  const auto candidates = ExtractPrismPoints(*f.rendered.cloud.xyz, f.table, params);
+  const auto candidates = ExtractBandPoints(*f.rendered.cloud.xyz, f.table, params);
   params.max_cluster_size = 100;
   EXPECT_TRUE(ClusterObjects(f.rendered.cloud.xyz, candidates, params).empty());
   EXPECT_TRUE(ClusterObjects(f.rendered.cloud.xyz, {}, params).empty());

@@ -174,7 +174,7 @@ TEST(SegmentTest, PlaneNotFacingUpIsNoTable) {
   tilted.linear() = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix() * rendered.sensor_to_world.linear();
   const auto dut = Segment(rendered.cloud, tilted, SegmentParams{});
   EXPECT_EQ(dut.status, SegmentStatus::kNoTable);
-  EXPECT_NE(dut.message.find("faces up"), std::string::npos) << dut.message;
+  EXPECT_NE(dut.message.find("no upward-facing plane"), std::string::npos) << dut.message;
 }
 
 TEST(SegmentTest, BadInputsThrowWithMessages) {
@@ -211,8 +211,68 @@ TEST(SegmentTest, TimingListsEveryStageEndingWithTotal) {
     names.push_back(name);
     EXPECT_GE(ms, 0.0);
   }
-  EXPECT_EQ(names, (std::vector<std::string>{"decimate", "normals", "planes", "hull", "prism", "clustering",
+  EXPECT_EQ(names, (std::vector<std::string>{"decimate", "normals", "planes", "hull", "band", "clustering",
                                              "boxes", "total"}));
+}
+
+/* The organized cloud's finite points as one row: the unorganized path. */
+OrganizedCloud Flatten(const OrganizedCloud& in) {
+  std::vector<float> xyz;
+  for (const auto& p : in.xyz->points)
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) xyz.insert(xyz.end(), {p.x, p.y, p.z});
+  return MakeOrganizedCloud(static_cast<int>(xyz.size() / 3), 1, xyz.data(), nullptr);
+}
+
+TEST(SegmentTest, UnorganizedCloudGivesTheSameBoxes) {
+  SceneParams scene;
+  scene.distance = 1.1;
+  scene.boxes = {SceneBox{-0.15, 0.0, 0.3, 0.16, 0.08, 0.10}, SceneBox{0.15, 0.05, -0.6, 0.12, 0.07, 0.15}};
+  const auto rendered = RenderScene(scene);
+  const SegmentResult dut = Segment(Flatten(rendered.cloud), rendered.sensor_to_world, SegmentParams{});
+  ASSERT_EQ(dut.status, SegmentStatus::kOk) << dut.message;
+  EXPECT_EQ(dut.method, "unorganized");
+  EXPECT_NEAR(dut.table.normal.z(), 1.0, 2e-3);
+  EXPECT_NEAR(dut.table.coefficients[3], 0.0, 0.005);
+  ASSERT_EQ(dut.objects.size(), 2u);
+  for (const auto& b : scene.boxes) {
+    const DetectedObject* o = Nearest(dut, b.x, b.y);
+    ASSERT_NE(o, nullptr);
+    EXPECT_LE(std::hypot(o->box.center.x() - b.x, o->box.center.y() - b.y), 0.01);
+    EXPECT_NEAR(o->box.size.z(), b.sz, 0.015);
+  }
+  std::vector<std::string> names;
+  for (const auto& [name, ms] : dut.timing_ms) names.push_back(name);
+  EXPECT_EQ(names.front(), "sample");
+}
+
+TEST(SegmentTest, LowStepsAreNotObjectsButTheMinimumIsAParameter) {
+  /* A 1.2 cm high mat (a rug edge, a floor step) and a 10 cm box. */
+  SceneParams scene;
+  scene.noise = false;
+  scene.boxes = {SceneBox{-0.2, 0.0, 0.0, 0.3, 0.2, 0.012}, SceneBox{0.2, 0.0, 0.0, 0.1, 0.08, 0.10}};
+  const auto rendered = RenderScene(scene);
+  const SegmentResult dut = Segment(rendered.cloud, rendered.sensor_to_world, SegmentParams{});
+  ASSERT_EQ(dut.status, SegmentStatus::kOk) << dut.message;
+  ASSERT_EQ(dut.objects.size(), 1u);
+  EXPECT_NEAR(dut.objects[0].box.size.z(), 0.10, 0.01);
+  SegmentParams low;
+  low.object_min_height = 0.005;
+  EXPECT_EQ(Segment(rendered.cloud, rendered.sensor_to_world, low).objects.size(), 2u);
+}
+
+TEST(SegmentTest, ObjectPartlyOutsideTheHullIsWhole) {
+  /* A box overhanging the table's back edge by half its length: its points beyond the edge
+     hang over the floor but still belong to it. */
+  SceneParams scene;
+  scene.distance = 1.2;
+  scene.boxes = {SceneBox{0.0, 0.5, 0.0, 0.12, 0.16, 0.10}};
+  const auto rendered = RenderScene(scene);
+  const SegmentResult dut = Segment(rendered.cloud, rendered.sensor_to_world, SegmentParams{});
+  ASSERT_EQ(dut.status, SegmentStatus::kOk) << dut.message;
+  ASSERT_EQ(dut.objects.size(), 1u);
+  EXPECT_NEAR(dut.objects[0].box.size.y(), 0.12, 0.02);
+  EXPECT_NEAR(std::max(dut.objects[0].box.size.x(), dut.objects[0].box.size.y()), 0.16, 0.02);
+  EXPECT_NEAR(dut.objects[0].box.center.y(), 0.5, 0.02);
 }
 
 }  // namespace

@@ -49,7 +49,7 @@ TEST(TableDetectionTest, UpRequirementRejectsTiltedPlanes) {
   /* Claim "up" is the camera's x axis: no plane faces that way. */
   const TableDetection dut = DetectTable(small, Eigen::Vector3d::UnitX(), params);
   EXPECT_FALSE(dut.table.has_value());
-  EXPECT_NE(dut.message.find("up_max_angle"), std::string::npos) << dut.message;
+  EXPECT_NE(dut.message.find("no upward-facing plane"), std::string::npos) << dut.message;
 }
 
 TEST(TableDetectionTest, RefusesTinyOrUnorganizedClouds) {

@@ -1,7 +1,9 @@
 """Perception: the core's segment op beside an Open3D pipeline, on the same VGA clouds.
 
 Scenes: synthetic tabletops with 1, 5 and 20 boxes (sati.perception.synthetic, Kinect-like
-noise) and PCL's recorded ``table_scene_mug_stereo_textured.pcd`` when ../shared/data has it.
+noise) and PCL's recorded clouds when ../shared/data has them (the stereo mug scene and two
+Kinect frames of a floor with a laptop and a box), each real cloud both organized and
+flattened to an unorganized cloud of its finite points (the core's second path).
 SATI is measured single-threaded (one core process; its timing_ms per stage, plus the client's
 round trip), then with every core (one core process per CPU, frames dealt round-robin: the
 throughput of a pipelined sensor stream), and with kd-tree clustering instead of organized
@@ -27,7 +29,12 @@ from sati.perception.open3d_peer import run_in_subprocess
 from sati.perception.pcd import read_pcd
 from sati.perception.synthetic import RenderedScene, render, tabletop
 
-REAL_PCD = Path(__file__).resolve().parents[3].parent / "shared" / "data" / "table_scene_mug_stereo_textured.pcd"
+SHARED_DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
+#: (scene name, file, objects a person counts on the support plane) of the recorded clouds;
+#: the floor frames' laptop and box (the cabinet at the image's edge is not counted).
+REAL_PCDS = (("real_mug", "table_scene_mug_stereo_textured.pcd", 1),
+             ("real_floor_1", "frame_20121214T142256.068683.pcd", 2),
+             ("real_floor_2", "frame_20121214T142256.332395.pcd", 2))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,8 +57,10 @@ def _stage_stats(runs: list[dict[str, float]]) -> dict[str, dict[str, float]]:
 class _Frame:
     """One benchmark cloud: sensor-frame xyz/rgb, optional pose and ground truth."""
 
-    def __init__(self, name: str, xyz: np.ndarray, rgb: np.ndarray | None, rendered: RenderedScene | None) -> None:
+    def __init__(self, name: str, xyz: np.ndarray, rgb: np.ndarray | None, rendered: RenderedScene | None,
+                 true_objects: int | None = None) -> None:
         self.name, self.xyz, self.rgb, self.rendered = name, xyz, rgb, rendered
+        self.true_objects = len(rendered.scene.boxes) if rendered is not None else (true_objects or 0)
 
     def pose_kwargs(self) -> dict[str, Any]:
         if self.rendered is None:
@@ -72,9 +81,14 @@ def _frames(object_counts: list[int]) -> list[_Frame]:
     for n in object_counts:
         rendered = render(tabletop(n, seed=n))
         frames.append(_Frame(f"synthetic_{n}", rendered.xyz, rendered.rgb, rendered))
-    if REAL_PCD.is_file():
-        cloud = read_pcd(REAL_PCD)
-        frames.append(_Frame("real_mug_pcd", cloud.xyz, cloud.rgb, None))
+    for name, file, count in REAL_PCDS:
+        if not (SHARED_DATA / file).is_file():
+            continue
+        cloud = read_pcd(SHARED_DATA / file)
+        frames.append(_Frame(f"{name}_org", cloud.xyz, cloud.rgb, None, count))
+        finite = np.isfinite(cloud.xyz).all(axis=-1)
+        flat_rgb = cloud.rgb[finite].reshape(1, -1, 3) if cloud.rgb is not None else None
+        frames.append(_Frame(f"{name}_flat", cloud.xyz[finite].reshape(1, -1, 3), flat_rgb, None, count))
     return frames
 
 
@@ -93,7 +107,9 @@ def _run_sati(core: CoreProcess, frame: _Frame, repeats: int, params: dict[str, 
         trips.append((time.perf_counter() - start) * 1e3)
         runs.append(seg.timing_ms)
     assert seg is not None
-    out: dict[str, Any] = {"stages_ms": _stage_stats(runs), "roundtrip_ms": _stats(trips), "objects": len(seg.objects)}
+    out: dict[str, Any] = {"stages_ms": _stage_stats(runs), "roundtrip_ms": _stats(trips), "objects": len(seg.objects),
+                           "method": seg.method, "table_angle_to_up_deg": round(float(np.degrees(seg.table.angle_to_up)), 2),
+                           "table_normal": [round(float(v), 4) for v in seg.table.normal]}
     if frame.rendered is not None:
         out["box_errors"] = box_errors(frame.rendered.scene.boxes, _sati_boxes(seg)).as_dict()
     else:
@@ -150,16 +166,17 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     frames = _frames(counts)
     result: dict[str, Any] = {
         "machine": {"cpus": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2)},
-        "cloud": "640x480 organized, float32 xyz + uint8 rgb",
+        "cloud": "640x480 organized (and *_flat: the finite points as one row), float32 xyz + uint8 rgb",
         "scenes": [],
     }
     with CoreProcess() as core:
         for frame in frames:
-            scene: dict[str, Any] = {"name": frame.name, "true_objects": len(frame.rendered.scene.boxes) if frame.rendered else 1}
+            scene: dict[str, Any] = {"name": frame.name, "true_objects": frame.true_objects}
             scene["sati"] = _run_sati(core, frame, repeats)
-            kd = _run_sati(core, frame, max(3, repeats // 6), params={"clustering": "kdtree"})
-            scene["sati_kdtree_clustering"] = {"clustering_ms": kd["stages_ms"]["clustering"],
-                                               "total_ms": kd["stages_ms"]["total"], "objects": kd["objects"]}
+            if scene["sati"]["method"] == "organized":
+                kd = _run_sati(core, frame, max(3, repeats // 6), params={"clustering": "kdtree"})
+                scene["sati_kdtree_clustering"] = {"clustering_ms": kd["stages_ms"]["clustering"],
+                                                   "total_ms": kd["stages_ms"]["total"], "objects": kd["objects"]}
             result["scenes"].append(scene)
     n_cpu = os.cpu_count() or 1
     cores = [CoreProcess() for _ in range(n_cpu)]
@@ -188,7 +205,7 @@ def format(result: dict[str, Any]) -> str:
     title = (f"perception benchmark, {result['cloud']}, {machine['cpus']} CPUs, "
              f"load {machine['load_average_1min']} -> {result['load_average_1min_after']}")
     lines = [title]
-    head = f"{'scene':<16}{'SATI ms med/p95':>18}{'round trip':>12}{'2-core fps':>12}{'kd-tree clust':>15}" \
+    head = f"{'scene':<19}{'SATI ms med/p95':>18}{'round trip':>12}{'2-core fps':>12}{'kd-tree clust':>15}" \
            f"{'O3D 1T ms':>11}{'O3D all ms':>11}{'speedup':>9}{'objects S/O3D/true':>20}"
     lines.append(head)
     for s in result["scenes"]:
@@ -198,8 +215,9 @@ def format(result: dict[str, Any]) -> str:
         oa = o3d.get("threads_all", {}).get("stages_ms", {}).get("total", {}).get("median", float("nan"))
         speed = s.get("speedup_median", {}).get("single_thread", float("nan"))
         lines.append(
-            f"{s['name']:<16}{sati['median']:>9.1f}/{sati['p95']:<8.1f}{s['sati']['roundtrip_ms']['median']:>12.1f}"
-            f"{s['sati_all_cores']['throughput_fps']:>12.1f}{s['sati_kdtree_clustering']['clustering_ms']['median']:>15.1f}"
+            f"{s['name']:<19}{sati['median']:>9.1f}/{sati['p95']:<8.1f}{s['sati']['roundtrip_ms']['median']:>12.1f}"
+            f"{s['sati_all_cores']['throughput_fps']:>12.1f}"
+            f"{s.get('sati_kdtree_clustering', {}).get('clustering_ms', {}).get('median', float('nan')):>15.1f}"
             f"{o1:>11.1f}{oa:>11.1f}{speed:>8.1f}x{s['sati']['objects']:>10}/{o3d.get('objects', '-')}/{s['true_objects']}"
         )
     lines.append("")

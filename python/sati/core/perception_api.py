@@ -14,10 +14,13 @@ class Table:
 
     Attributes:
         coefficients: (a, b, c, d) with a x + b y + c z + d = 0 and (a, b, c) = normal.
-        normal: unit normal on the sensor's side (up for a sensor above the table).
+        normal: unit normal on the up side of the plane.
         centroid: metres.
         hull: (k, 3) convex hull vertices on the plane, counter-clockwise about normal.
-        inlier_count: plane points in the decimated cloud the planes were found in.
+        inlier_count: plane points in the cloud the planes were found in (organized:
+            decimated by plane_decimation).
+        angle_to_up: radians between normal and up.
+        confidence: 1 - runner-up plane's score / this plane's score (1: no other candidate).
     """
 
     coefficients: np.ndarray
@@ -25,6 +28,8 @@ class Table:
     centroid: np.ndarray
     hull: np.ndarray
     inlier_count: int
+    angle_to_up: float = 0.0
+    confidence: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -56,9 +61,12 @@ class Segmentation:
 
     Attributes:
         frame: ``"world"`` when a sensor pose was given, else ``"sensor"``.
+        method: ``"organized"`` or ``"unorganized"`` (chosen by the cloud's layout).
+        up: unit up in the result's frame, as the plane was judged against.
+        up_source: ``"sensor_to_world"``, ``"up"`` or ``"optical_convention"``.
         table: the table.
         objects: the objects, largest first.
-        timing_ms: milliseconds per stage (input, decimate, normals, planes, hull, prism,
+        timing_ms: milliseconds per stage (input, decimate, normals, planes, hull, band,
             clustering, boxes) and ``total``, measured in the core.
         raw: the op's result exactly as the core sent it (``sati perceive --json`` prints it).
     """
@@ -68,12 +76,18 @@ class Segmentation:
     objects: tuple[DetectedObject, ...]
     timing_ms: dict[str, float]
     raw: dict[str, Any]
+    method: str = "organized"
+    up: np.ndarray | None = None
+    up_source: str = ""
 
 
 def _cloud_args(xyz: np.ndarray, rgb: np.ndarray | None) -> dict[str, Any]:
     xyz = np.asarray(xyz)
+    if xyz.ndim == 2 and xyz.shape[1] == 3:
+        xyz = xyz.reshape(1, -1, 3)  # unorganized: one row
+        rgb = None if rgb is None else np.asarray(rgb).reshape(1, -1, 3)
     if xyz.ndim != 3 or xyz.shape[2] != 3:
-        raise ValueError(f"xyz must be an organized (height, width, 3) array, not {xyz.shape}")
+        raise ValueError(f"xyz must be a (height, width, 3) or (n, 3) array, not {xyz.shape}")
     height, width = xyz.shape[:2]
     cloud: dict[str, Any] = {"width": int(width), "height": int(height),
                              "xyz": np.ascontiguousarray(xyz, dtype="<f4").tobytes()}
@@ -102,7 +116,10 @@ def parse_segmentation(result: dict[str, Any]) -> Segmentation:
         centroid=np.asarray(t["centroid"], dtype=float),
         hull=np.asarray(t["hull"], dtype=float).reshape(-1, 3),
         inlier_count=int(t["inlier_count"]),
+        angle_to_up=float(t.get("angle_to_up", 0.0)),
+        confidence=float(t.get("confidence", 0.0)),
     )
+    up = result.get("up", {})
     objects = tuple(
         DetectedObject(
             id=int(o["id"]),
@@ -116,7 +133,10 @@ def parse_segmentation(result: dict[str, Any]) -> Segmentation:
         for o in result["objects"]
     )
     return Segmentation(frame=str(result["frame"]), table=table, objects=objects,
-                        timing_ms={k: float(v) for k, v in result["timing_ms"].items()}, raw=result)
+                        timing_ms={k: float(v) for k, v in result["timing_ms"].items()}, raw=result,
+                        method=str(result.get("method", "organized")),
+                        up=np.asarray(up["direction"], dtype=float) if "direction" in up else None,
+                        up_source=str(up.get("source", "")))
 
 
 class PerceptionApi:
@@ -133,17 +153,21 @@ class PerceptionApi:
         sensor_position: Any = None,
         sensor_orientation: Any = None,
         params: dict[str, Any] | None = None,
+        up: Any = None,
         timeout: float | None = None,
     ) -> Segmentation:
         """Finds the table and the objects on it in one organized cloud (op ``segment``).
 
         Args:
-            xyz: (height, width, 3) float array in the sensor frame, metres; NaN for no return.
-            rgb: (height, width, 3) uint8 colours, or None.
+            xyz: (height, width, 3) float array in the sensor frame, metres; NaN for no
+                return. (n, 3) or height 1 is an unorganized cloud (the unorganized path).
+            rgb: (height, width, 3) uint8 colours (or (n, 3)), or None.
             sensor_position: the sensor's position in the world (3 numbers, metres); give it
                 with sensor_orientation to get world-frame results and the "up" check.
             sensor_orientation: the sensor's orientation in the world, quaternion (x, y, z, w).
             params: pipeline settings (see docs/perception.md), every one optional.
+            up: up in the sensor frame (3 numbers) when no sensor pose is given; without
+                either the core takes the optical-frame -y.
             timeout: seconds; the client's default when None.
 
         Returns:
@@ -152,7 +176,8 @@ class PerceptionApi:
         Raises:
             ValueError: the arrays have the wrong shapes, or only one of the two pose parts
                 is given.
-            CoreError: ``no_table`` when no supporting plane is found; ``invalid_argument``
+            CoreError: ``no_table`` when no upward-facing support plane is found (the message
+                says why); ``invalid_argument``
                 for a cloud the core refuses (all NaN, bad sizes, non-unit quaternion, ...).
         """
         args: dict[str, Any] = {"cloud": _cloud_args(xyz, rgb)}
@@ -160,6 +185,11 @@ class PerceptionApi:
             raise ValueError("give both sensor_position and sensor_orientation, or neither")
         if sensor_position is not None:
             args["sensor_to_world"] = _pose_args(sensor_position, sensor_orientation)
+        if up is not None:
+            u = np.asarray(up, dtype=float).ravel()
+            if u.shape != (3,):
+                raise ValueError("up needs 3 numbers")
+            args["up"] = u.tolist()
         if params:
             args["params"] = dict(params)
         return parse_segmentation(self.request("segment", args, timeout=timeout))

@@ -20,25 +20,7 @@ import numpy as np
 
 from sati.engine.naming import colour_name, shape_name, unique_names
 from sati.engine.types import PerceivedObject
-
-
-@dataclass(frozen=True)
-class AssociationParams:
-    """How detections are matched to known objects. Costs add up; a pair whose cost exceeds
-    ``max_cost`` is not matched (the detection becomes a new object).
-
-    Attributes:
-        position_scale: metres of in-plane distance that cost 1.
-        size_scale: metres of size difference (L1 over the three sides) that cost 1.
-        colour_scale: RGB distance (0..1 components, Euclidean) that costs 1.
-        max_cost: the largest cost of a match.
-    """
-
-    position_scale: float = 0.05
-    size_scale: float = 0.05
-    colour_scale: float = 0.25
-    max_cost: float = 3.0
-
+from sati.perception.tracking import AssociationParams, associate
 
 #: A detection is a known stack when it is this close to the base (m, in the plane) ...
 STACK_XY_TOLERANCE = 0.03
@@ -208,26 +190,7 @@ class WorldModel:
         return out
 
     def _associate(self, detections: list[PerceivedObject]) -> dict[int, str]:
-        p = self.params
-        pairs = []
-        for index, det in enumerate(detections):
-            for object_id, known in self._objects.items():
-                where = self._expected.get(object_id, known.position)
-                cost = (
-                    math.dist(det.position[:2], where[:2]) / p.position_scale
-                    + sum(abs(a - b) for a, b in zip(sorted(det.size[:2]) + [det.size[2]], sorted(known.size[:2]) + [known.size[2]])) / p.size_scale
-                    + math.dist(det.color, known.color) / p.colour_scale
-                )
-                if cost <= p.max_cost:
-                    pairs.append((cost, index, object_id))
-        matches: dict[int, str] = {}
-        taken: set[str] = set()
-        for cost, index, object_id in sorted(pairs):
-            if index in matches or object_id in taken:
-                continue
-            matches[index] = object_id
-            taken.add(object_id)
-        return matches
+        return associate(detections, self._objects, self._expected, self.params)
 
 
 def _detection(raw: dict[str, Any], round_footprint: bool) -> PerceivedObject:

@@ -1,4 +1,5 @@
-"""Box accuracy against a synthetic scene's ground truth, the same way for every pipeline."""
+"""Judging perception the same way for every pipeline: box accuracy against a synthetic
+scene's ground truth, and a reference support plane (numpy RANSAC) for recorded clouds."""
 
 from __future__ import annotations
 
@@ -99,3 +100,51 @@ def box_errors(truth: tuple[SceneBox, ...], found: list[WorldBox], match_radius:
         centroid_max=stat(cen, max), yaw_max=stat(yaw, max), size_max=stat(size, max),
         centroid_median=stat(cen, np.median), yaw_median=stat(yaw, np.median), size_median=stat(size, np.median),
     )
+
+
+# The reference support plane: plain RANSAC in numpy (no PCL), the judge of the tests and of
+# the defaults sweep.
+
+def ransac_plane(points: np.ndarray, up: np.ndarray, *, threshold: float = 0.015, iterations: int = 400,
+                 sample: int = 30000, max_angle_deg: float = 60.0, seed: int = 0) -> np.ndarray:
+    """(a, b, c, d) of the plane with the most inliers among those whose normal is within
+    max_angle_deg of up (normal turned towards up).
+
+    Args:
+        points: (n, 3) finite points, metres.
+        up: the up direction (any length).
+    """
+    rng = np.random.default_rng(seed)
+    pts = points[rng.choice(len(points), size=min(sample, len(points)), replace=False)]
+    up = np.asarray(up, float) / np.linalg.norm(up)
+    min_cos = np.cos(np.radians(max_angle_deg))
+    best, best_count = None, -1
+    for _ in range(iterations):
+        a, b, c = pts[rng.choice(len(pts), 3, replace=False)]
+        n = np.cross(b - a, c - a)
+        norm = np.linalg.norm(n)
+        if norm < 1e-9:
+            continue
+        n /= norm
+        if n @ up < 0:
+            n = -n
+        if n @ up < min_cos:
+            continue
+        count = int((np.abs((pts - a) @ n) < threshold).sum())
+        if count > best_count:
+            best, best_count = (n, -n @ a), count
+    if best is None:
+        raise ValueError("no plane faces up within max_angle_deg of up")
+    n, d = best
+    inliers = points[np.abs(points @ n + d) < threshold]
+    centre = inliers.mean(axis=0)
+    normal = np.linalg.svd(inliers - centre, full_matrices=False)[2][2]
+    if normal @ up < 0:
+        normal = -normal
+    return np.append(normal, -normal @ centre)
+
+
+def angle_deg(n1: np.ndarray, n2: np.ndarray) -> float:
+    """Angle between two normals (sign ignored), degrees."""
+    c = abs(float(np.dot(n1[:3], n2[:3]) / np.linalg.norm(n1[:3]) / np.linalg.norm(n2[:3])))
+    return float(np.degrees(np.arccos(min(1.0, c))))

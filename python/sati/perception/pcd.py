@@ -89,6 +89,14 @@ def _parse_header(raw: bytes) -> tuple[_Header, int]:
         raise PcdError(f"malformed PCD header: {e}") from None
     if not (len(sizes) == len(types) == len(counts) == n):
         raise PcdError("FIELDS, SIZE, TYPE and COUNT have different lengths")
+    if width < 0 or height < 0:
+        raise PcdError(f"WIDTH {width} and HEIGHT {height} must not be negative")
+    if width == 0 or height == 0:
+        raise PcdError(f"the cloud has no points (WIDTH {width}, HEIGHT {height})")
+    if any(c < 1 for c in counts) or any(sz < 1 for sz in sizes):
+        raise PcdError("every SIZE and COUNT must be at least 1")
+    if len(viewpoint) != 7:
+        raise PcdError(f"VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz), not {len(viewpoint)}")
     if points != width * height:
         raise PcdError(f"POINTS {points} differs from WIDTH*HEIGHT {width * height}")
     if data not in ("ascii", "binary", "binary_compressed"):
@@ -112,7 +120,11 @@ def _dtype(header: _Header) -> np.dtype:
 
 
 def _read_ascii(header: _Header, body: bytes) -> dict[str, np.ndarray]:
-    values = np.array(body.split(), dtype=np.float64)
+    _dtype(header)  # refuses unsupported types before parsing
+    try:
+        values = np.array(body.split(), dtype=np.float64)
+    except ValueError:
+        raise PcdError("ascii data holds a value that is not a number") from None
     per_point = sum(header.counts)
     if values.size != per_point * header.points:
         raise PcdError(f"ascii data has {values.size} values, {per_point * header.points} expected")
@@ -144,12 +156,26 @@ def _read_binary(header: _Header, body: bytes) -> dict[str, np.ndarray]:
     return {name: records[name] for name in header.fields if name != "_"}
 
 
+#: The most bytes one LZF token can produce per byte it takes: a 3-byte back reference gives
+#: up to 264 bytes. A stream of c bytes never decodes to more than 88 c bytes.
+LZF_MAX_EXPANSION = 88
+
+
 def _read_compressed(header: _Header, body: bytes) -> dict[str, np.ndarray]:
+    """Checks every announced size against the header and the file before allocating: the
+    memory used is bounded by the file's size."""
     if len(body) < 8:
         raise PcdError("binary_compressed data is shorter than its 8-byte size header")
     compressed, uncompressed = struct.unpack_from("<II", body, 0)
     if 8 + compressed > len(body):
         raise PcdError(f"binary_compressed data announces {compressed} bytes but has {len(body) - 8}")
+    expected = _dtype(header).itemsize * header.points
+    if uncompressed != expected:
+        raise PcdError(f"binary_compressed data announces {uncompressed} uncompressed bytes; "
+                       f"WIDTH x HEIGHT x point size = {expected} expected")
+    if uncompressed > LZF_MAX_EXPANSION * compressed:
+        raise PcdError(f"binary_compressed data announces {uncompressed} bytes from {compressed} compressed "
+                       f"bytes, more than LZF can encode ({LZF_MAX_EXPANSION}x)")
     raw = lzf_decompress(body[8:8 + compressed], uncompressed)
     # Decompressed, the fields are stored one after the other (all x, then all y, ...).
     columns, offset = {}, 0
@@ -180,8 +206,9 @@ def read_pcd(path: str | Path) -> PcdCloud:
         The cloud as (height, width, 3) arrays; non-finite coordinates become NaN.
 
     Raises:
-        PcdError: the file is malformed, truncated or unorganized (HEIGHT 1 is accepted and
-            read as one row).
+        PcdError: the file is malformed or truncated, announces negative or zero dimensions,
+            or announces more data than it holds (checked before allocating: the memory used
+            is bounded by the file's size). HEIGHT 1 (unorganized) is read as one row.
         OSError: the file cannot be read.
     """
     raw = Path(path).read_bytes()

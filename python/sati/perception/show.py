@@ -36,7 +36,8 @@ def _scene_text(text: str, font_size: int = 96):
     return SceneText()
 
 
-def draw(vis, xyz: np.ndarray, rgb: np.ndarray | None, seg: Segmentation, *, to_world: np.ndarray | None = None) -> None:
+def draw(vis, xyz: np.ndarray, rgb: np.ndarray | None, seg: Segmentation, *, to_world: np.ndarray | None = None,
+         frame: np.ndarray | None = None, labels: list[str] | None = None) -> None:
     """Sends the scene to a meshcat Visualizer under ``perception/``.
 
     Args:
@@ -45,13 +46,18 @@ def draw(vis, xyz: np.ndarray, rgb: np.ndarray | None, seg: Segmentation, *, to_
         rgb: its colours or None.
         seg: the segment result.
         to_world: 4x4 sensor-to-world pose when seg.frame is "world" (to place the cloud).
+        frame: 4x4 pose applied to everything (p_shown = frame p_result), e.g. the inverse of
+            the table frame to show the table horizontal.
+        labels: one label per object (default: the object ids).
     """
     import meshcat.geometry as g
     import meshcat.transformations as tf
 
     root = vis["perception"]
     root.delete()
-    valid = np.isfinite(xyz).all(axis=-1)
+    if frame is not None:
+        root.set_transform(np.asarray(frame, dtype=float))
+    valid = np.isfinite(xyz).all(axis=-1)  # any layout: (h, w, 3) or (1, n, 3)
     points = xyz[valid].astype(np.float32)
     colours = (rgb[valid].astype(np.float32) / 255.0) if rgb is not None else np.full_like(points, 0.7)
     cloud_node = root["cloud"]
@@ -62,11 +68,12 @@ def draw(vis, xyz: np.ndarray, rgb: np.ndarray | None, seg: Segmentation, *, to_
     if len(hull):
         loop = np.vstack([hull, hull[:1]]).astype(np.float32)
         root["table_hull"].set_object(g.Line(g.PointsGeometry(loop.T), g.LineBasicMaterial(color=0x00FF00, linewidth=3)))
-    for obj in seg.objects:
+    names = labels if labels is not None else [str(o.id) for o in seg.objects]
+    for obj, name in zip(seg.objects, names):
         colour = PALETTE[obj.id % len(PALETTE)]
         node = root["objects"][str(obj.id)]
         node["box"].set_object(g.Box(obj.size.tolist()), g.MeshLambertMaterial(color=colour, opacity=0.4, transparent=True))
         node.set_transform(box_transform(obj.centroid, obj.orientation))
         label = node["label"]
-        label.set_object(g.Box([0.08, 0.001, 0.04]), g.MeshBasicMaterial(map=_scene_text(f"{obj.id}"), transparent=True))
+        label.set_object(g.Box([0.08, 0.001, 0.04]), g.MeshBasicMaterial(map=_scene_text(name), transparent=True))
         label.set_transform(tf.translation_matrix([0.0, 0.0, float(obj.size[2]) / 2 + 0.03]))

@@ -12,19 +12,27 @@
 
 namespace sati::perception {
 
-/// Indices of the points inside the polygonal prism over the table's hull, between
-/// params.object_min_height and params.object_max_height above the plane
-/// (pcl::ExtractPolygonalPrismData, after a linear pre-pass that keeps only the height band).
-/// \param[in] cloud the full-resolution organized cloud.
-/// \param[in] table a table with a hull of at least 3 vertices.
-/// \returns sorted row-major indices.
-std::vector<int> ExtractPrismPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table,
-                                    const SegmentParams& params);
+/// Indices of the points between params.object_min_height and params.object_max_height
+/// above the table plane, anywhere in the cloud (a linear pass). Whether a group of them stands
+/// on the table is decided per object (KeepObjectsOnTable), so that an object standing on the
+/// plane but partly outside its hull (at the image border, overhanging) stays whole.
+/// \param[in] cloud the full-resolution cloud (organized or not).
+/// \param[in] table the support plane, normal facing up.
+/// \returns sorted indices.
+std::vector<int> ExtractBandPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table,
+                                   const SegmentParams& params);
+
+/// The clusters with at least one point whose projection on the plane lies inside the table's
+/// hull (objects standing on the table, wholly or partly), in their input order.
+/// \param[in] table a table with a hull of at least 3 vertices, counter-clockwise about normal.
+/// \throws std::invalid_argument if the hull has fewer than 3 vertices.
+std::vector<std::vector<int>> KeepObjectsOnTable(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                                 std::vector<std::vector<int>> clusters, const Table& table);
 
 /// Groups points into objects by Euclidean distance (params.cluster_tolerance), keeping groups
 /// of params.min_cluster_size..max_cluster_size points, with params.clustering's method.
-/// \param[in] cloud the full-resolution organized cloud.
-/// \param[in] indices the candidate points (ExtractPrismPoints).
+/// \param[in] cloud the full-resolution cloud (organized for ClusteringMethod::kOrganized).
+/// \param[in] indices the candidate points (ExtractBandPoints).
 /// \returns one sorted index list per object, largest first (ties: smallest first index).
 std::vector<std::vector<int>> ClusterObjects(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                                              const std::vector<int>& indices,

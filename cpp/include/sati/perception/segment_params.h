@@ -37,11 +37,26 @@ struct SegmentParams {
   double plane_distance_threshold = 0.02;
   /// Largest curvature (smallest eigenvalue / trace of the covariance) of a planar region.
   double plane_max_curvature = 0.01;
-  /// With a sensor pose: the table's normal must lie within this angle of world +z.
-  double up_max_angle = 0.35;
-  /// Object points lie between these heights above the table plane.
-  double object_min_height = 0.005;
+  /// With a known up (sensor pose, or an up given by the caller): the table's normal must
+  /// lie within this angle of up; a plane outside the cone is never the table.
+  double up_max_angle = 0.785398;  // 45 deg
+  /// Without a known up, "up" is the optical-frame convention -y (a camera held roughly
+  /// level, at most tilted down); the cone is wider because such cameras are usually pitched
+  /// down 40-55 deg at a table or floor (the shared real frames: ~43 deg; the synthetic
+  /// scenes: 52 deg). A side wall is 90 deg from -y, a wall ahead 90 deg + the pitch.
+  double optical_up_max_angle = 1.22173;  // 70 deg
+  /// Smallest table, as a share of the finite points of the decimated cloud.
+  double table_min_support = 0.05;
+  /// Object points lie between these heights above the table plane. 2 cm drops rug edges,
+  /// cables and floor steps; lower it for flat objects (a phone, a book).
+  double object_min_height = 0.02;
   double object_max_height = 0.5;
+  /// Unorganized path: largest point-to-plane distance of a table inlier (SAC), metres.
+  double sac_distance_threshold = 0.015;
+  /// Unorganized path: SAC iterations, and points the SAC samples from (a seeded random
+  /// subset; the plane is then refitted to every inlier of the full cloud).
+  int sac_max_iterations = 200;
+  int sac_sample_points = 20000;
   ClusteringMethod clustering = ClusteringMethod::kOrganized;
   /// Largest distance between neighbouring points of one object, at 1 m depth. Must stay
   /// below the gap between objects that should be told apart (2 cm at 1 m in the tests).

@@ -11,6 +11,7 @@
 #include <pcl/point_types.h>
 
 #include "sati/perception/segment_params.h"
+#include "sati/perception/up_prior.h"
 
 namespace sati::perception {
 
@@ -18,13 +19,17 @@ namespace sati::perception {
 struct Table {
   /// (a, b, c, d) with a*x + b*y + c*z + d = 0 and (a, b, c) the unit normal below.
   Eigen::Vector4d coefficients = Eigen::Vector4d::Zero();
-  /// Unit normal pointing to the sensor's side of the plane (up for a camera above it).
+  /// Unit normal on the up side of the plane (see UpPrior).
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   /// Convex hull of the plane's points, on the plane, counter-clockwise about normal.
   std::vector<Eigen::Vector3d> hull;
   /// Points of the planar region in the cloud the planes were found in (decimated).
   int inlier_count = 0;
+  /// Angle between normal and up, radians.
+  double angle_to_up = 0.0;
+  /// 1 - runner-up score / this plane's score (PlaneChoice::confidence), in [0, 1].
+  double confidence = 0.0;
 };
 
 /// The outcome of DetectTable: the table, or why there is none.
@@ -32,21 +37,38 @@ struct TableDetection {
   std::optional<Table> table;
   std::string message;  ///< why table is empty, for a person
   int planes_found = 0;
+  UpPrior prior;  ///< the up the planes were judged against
   double normals_ms = 0.0;
   double planes_ms = 0.0;
   double hull_ms = 0.0;
 };
 
 /// Finds the table in an organized cloud: normals by integral images, planar regions by
-/// pcl::OrganizedMultiPlaneSegmentation::segmentAndRefine, then the largest region (among
-/// those whose normal lies within params.up_max_angle of up when up is given) and its convex
-/// hull.
+/// pcl::OrganizedMultiPlaneSegmentation::segmentAndRefine, then the region ChooseSupportPlane
+/// picks with the prior, and its convex hull.
 /// \param[in] cloud organized cloud, already decimated as wanted (see DecimateOrganized).
-/// \param[in] up unit "up" direction in the cloud's frame, when the sensor pose is known.
+/// \param[in] prior which way is up, in the cloud's frame (ResolveUp).
 /// \param[in] params plane settings; pixel counts are scaled by params.plane_decimation.
 /// \throws std::invalid_argument if the cloud is not organized or smaller than 3x3.
+TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const UpPrior& prior,
+                           const SegmentParams& params);
+
+/// As above with the prior ResolveUp(nullopt, up, params): the given up, or the optical
+/// convention when up is empty.
 TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                            const std::optional<Eigen::Vector3d>& up, const SegmentParams& params);
+
+/// Finds the table in an unorganized cloud (any layout): pcl::SACSegmentation with a plane
+/// perpendicular to prior.up within prior.max_angle (RANSAC on a seeded subset of
+/// params.sac_sample_points points), refitted to every inlier of the full cloud, checked by
+/// ChooseSupportPlane, with the 2D convex hull of its inliers.
+/// \throws std::invalid_argument if the cloud has fewer than 3 points.
+TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const UpPrior& prior,
+                                      const SegmentParams& params);
+
+/// Convex hull of points projected onto plane, counter-clockwise about its normal (qhull).
+/// \returns the vertices, or fewer than 3 when the points are degenerate.
+std::vector<Eigen::Vector3d> ProjectedHull(const pcl::PointCloud<pcl::PointXYZ>& points, const Eigen::Vector4d& plane);
 
 /// Signed height of p above the table plane (positive on the normal's side), metres.
 inline double HeightAbove(const Table& table, const Eigen::Vector3d& p) {

@@ -1,0 +1,158 @@
+/* The support plane of an unorganized cloud: RANSAC with the up prior (DetectTableUnorganized). */
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+#include <pcl/common/point_tests.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include "sati/perception/plane_choice.h"
+#include "sati/perception/table_detection.h"
+
+namespace sati::perception {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+/* Up to `count` finite points, drawn without replacement by a fixed-seed generator: the same
+   cloud always gives the same plane. */
+pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const pcl::PointCloud<pcl::PointXYZ>& cloud, int count,
+                                                 std::size_t& finite) {
+  std::vector<int> valid;
+  valid.reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (pcl::isFinite(cloud.points[i])) valid.push_back(static_cast<int>(i));
+  finite = valid.size();
+  std::mt19937 rng(12345u);
+  if (static_cast<int>(valid.size()) > count) {
+    for (int i = 0; i < count; ++i) {
+      std::uniform_int_distribution<std::size_t> pick(static_cast<std::size_t>(i), valid.size() - 1);
+      std::swap(valid[static_cast<std::size_t>(i)], valid[pick(rng)]);
+    }
+    valid.resize(static_cast<std::size_t>(count));
+  }
+  pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
+  out->reserve(valid.size());
+  for (int i : valid) out->push_back(cloud.points[static_cast<std::size_t>(i)]);
+  return out;
+}
+
+/* Least-squares plane (PCA) of the full cloud's points within threshold of plane; keeps the
+   orientation of plane. Returns the inliers' count and fills inliers. */
+Eigen::Vector4d Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane, double threshold,
+                      pcl::PointCloud<pcl::PointXYZ>& inliers) {
+  const Eigen::Vector3f n = plane.head<3>().cast<float>();
+  const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  for (const auto& p : cloud.points) {
+    if (!(std::abs(n.dot(p.getVector3fMap()) + d) <= t)) continue;  // NaN fails
+    inliers.push_back(p);
+    const Eigen::Vector3d q = p.getVector3fMap().cast<double>();
+    sum += q;
+    outer += q * q.transpose();
+  }
+  if (inliers.size() < 3) return plane;
+  const Eigen::Vector3d mean = sum / static_cast<double>(inliers.size());
+  const Eigen::Matrix3d cov = outer / static_cast<double>(inliers.size()) - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Vector3d normal = eig.eigenvectors().col(0);
+  if (normal.dot(plane.head<3>()) < 0) normal = -normal;
+  Eigen::Vector4d out;
+  out << normal, -normal.dot(mean);
+  return out;
+}
+
+}  // namespace
+
+TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const UpPrior& prior,
+                                      const SegmentParams& params) {
+  if (!cloud || cloud->size() < 3) throw std::invalid_argument("DetectTableUnorganized needs at least 3 points");
+  TableDetection out;
+  out.prior = prior;
+  auto t0 = Clock::now();
+  std::size_t finite = 0;
+  auto sample = FiniteSample(*cloud, params.sac_sample_points, finite);
+  out.normals_ms = MsSince(t0);  // the unorganized path has no normals: this is the sampling
+
+  t0 = Clock::now();
+  /* RANSAC finds planes whose normal lies in the cone either way; one seen from behind (a wall
+     ahead of a camera pitched down) is removed and the search repeats, up to kRounds planes. */
+  constexpr int kRounds = 3;
+  std::vector<PlaneCandidate> candidates;
+  pcl::PointCloud<pcl::PointXYZ> inliers;
+  const double min_cos = std::cos(prior.max_angle);
+  for (int round = 0; round < kRounds && sample->size() >= 3; ++round) {
+    pcl::SACSegmentation<pcl::PointXYZ> sac;
+    sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);  // normal along the axis, within eps
+    sac.setMethodType(pcl::SAC_RANSAC);
+    sac.setAxis(prior.up.cast<float>());
+    sac.setEpsAngle(prior.max_angle);
+    sac.setDistanceThreshold(params.sac_distance_threshold);
+    sac.setMaxIterations(params.sac_max_iterations);
+    sac.setOptimizeCoefficients(true);
+    sac.setInputCloud(sample);
+    pcl::PointIndices sample_inliers;
+    pcl::ModelCoefficients coefficients;
+    sac.segment(sample_inliers, coefficients);
+    if (coefficients.values.size() != 4 || sample_inliers.indices.size() < 3) break;
+    Eigen::Vector4d c(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
+    c /= c.head<3>().norm();
+    if (c[3] < 0) c = -c;  // the sensor's side
+    const auto scale = static_cast<double>(finite) / static_cast<double>(sample->size());
+    PlaneCandidate candidate{c, static_cast<int>(sample_inliers.indices.size() * scale), 0};
+    if (c.head<3>().dot(prior.up) >= min_cos) {
+      candidate.coefficients = Refit(*cloud, c, params.sac_distance_threshold, inliers);
+      candidate.support = static_cast<int>(inliers.size());
+      candidates.push_back(candidate);
+      break;
+    }
+    candidates.push_back(candidate);
+    pcl::PointCloud<pcl::PointXYZ>::Ptr rest(new pcl::PointCloud<pcl::PointXYZ>);
+    std::vector<bool> drop(sample->size(), false);
+    for (int k : sample_inliers.indices) drop[static_cast<std::size_t>(k)] = true;
+    for (std::size_t k = 0; k < sample->size(); ++k)
+      if (!drop[k]) rest->push_back(sample->points[k]);
+    sample = rest;
+  }
+  out.planes_found = static_cast<int>(candidates.size());
+  out.planes_ms = MsSince(t0);
+
+  t0 = Clock::now();
+  const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(finite), 3, params);
+  if (choice.index < 0) {
+    out.message = choice.message;
+    out.hull_ms = MsSince(t0);
+    return out;
+  }
+  Table table;
+  table.coefficients = choice.coefficients;
+  table.normal = table.coefficients.head<3>();
+  table.angle_to_up = choice.angle_to_up;
+  table.confidence = choice.confidence;
+  table.inlier_count = candidates[static_cast<std::size_t>(choice.index)].support;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : inliers.points) sum += p.getVector3fMap().cast<double>();
+  table.centroid = sum / static_cast<double>(inliers.size());
+  /* qhull on every inlier costs tens of ms for a VGA floor; a stride keeps <= 5k of them
+     (the outline moves inwards by at most the point spacing times the stride). */
+  const std::size_t stride = std::max<std::size_t>(1, inliers.size() / 5000);
+  pcl::PointCloud<pcl::PointXYZ> outline;
+  for (std::size_t i = 0; i < inliers.size(); i += stride) outline.push_back(inliers.points[i]);
+  table.hull = ProjectedHull(outline, table.coefficients);
+  out.hull_ms = MsSince(t0);
+  if (table.hull.size() < 3) {
+    out.message = "the support plane has a degenerate outline";
+    return out;
+  }
+  out.table = std::move(table);
+  return out;
+}
+
+}  // namespace sati::perception

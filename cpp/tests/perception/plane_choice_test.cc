@@ -1,0 +1,77 @@
+#include "sati/perception/plane_choice.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace sati::perception {
+namespace {
+
+UpPrior Up(double max_angle_deg) {
+  UpPrior prior;
+  prior.up = -Eigen::Vector3d::UnitY();
+  prior.max_angle = max_angle_deg * M_PI / 180.0;
+  prior.source = "optical_convention";
+  return prior;
+}
+
+PlaneCandidate Plane(const Eigen::Vector3d& normal, double d, int support) {
+  PlaneCandidate c;
+  c.coefficients << normal.normalized(), d;
+  c.support = support;
+  return c;
+}
+
+TEST(PlaneChoiceTest, LargerWallLosesToTheTable) {
+  /* A camera pitched down 50 deg: the table 50 deg from -y; a wall ahead (its seen side faces
+     the camera, 90 + 50 deg from -y; the other side, 40 deg, is never seen) with three times
+     the table's points, given with either sign. */
+  const double pitch = 50.0 * M_PI / 180.0;
+  const Eigen::Vector3d wall(0, std::sin(pitch), -std::cos(pitch));
+  const std::vector<PlaneCandidate> candidates = {
+      Plane(-wall, -2.0, 30000), Plane(Eigen::Vector3d(0, -std::cos(pitch), -std::sin(pitch)), 1.0, 10000),
+      Plane(wall, 2.0, 30000)};
+  const PlaneChoice dut = ChooseSupportPlane(candidates, Up(70), 50000, 100, SegmentParams{});
+  ASSERT_EQ(dut.index, 1) << dut.message;
+  EXPECT_NEAR(dut.angle_to_up, pitch, 1e-9);
+  EXPECT_DOUBLE_EQ(dut.confidence, 1.0);  // the wall never qualified
+  EXPECT_GT(dut.coefficients.head<3>().dot(-Eigen::Vector3d::UnitY()), 0.0);
+}
+
+TEST(PlaneChoiceTest, FloorQualifiesWithEitherSignButCeilingNever) {
+  /* y = 0.5 is 0.5 m below the camera: seen from above. */
+  const PlaneChoice floor = ChooseSupportPlane({Plane(Eigen::Vector3d(0, 1, 0), -0.5, 1000)}, Up(45), 2000, 10, SegmentParams{});
+  ASSERT_EQ(floor.index, 0);
+  EXPECT_TRUE(floor.coefficients.isApprox(Eigen::Vector4d(0, -1, 0, 0.5)));
+  /* y = -0.5 is above the camera: seen from below, whatever the sign it is given with. */
+  for (double sign : {1.0, -1.0}) {
+    const PlaneChoice ceiling =
+        ChooseSupportPlane({Plane(sign * Eigen::Vector3d(0, 1, 0), sign * 0.5, 1000)}, Up(45), 2000, 10, SegmentParams{});
+    EXPECT_EQ(ceiling.index, -1);
+    EXPECT_NE(ceiling.message.find("at 180 deg from up"), std::string::npos) << ceiling.message;
+  }
+}
+
+TEST(PlaneChoiceTest, ConfidenceDropsWhenTwoPlanesAreAlike) {
+  const std::vector<PlaneCandidate> candidates = {Plane(Eigen::Vector3d(0, -1, 0), 1.0, 10000),
+                                                  Plane(Eigen::Vector3d(0, -1, 0), 0.3, 9000)};
+  const PlaneChoice dut = ChooseSupportPlane(candidates, Up(45), 40000, 10, SegmentParams{});
+  ASSERT_EQ(dut.index, 0);
+  EXPECT_NEAR(dut.confidence, 0.1, 1e-9);
+}
+
+TEST(PlaneChoiceTest, NoneQualifiesSaysWhy) {
+  const std::vector<PlaneCandidate> candidates = {Plane(Eigen::Vector3d(-1, 0, 0), 1.0, 30000),
+                                                  Plane(Eigen::Vector3d(0, -1, 0), 1.0, 100)};
+  const PlaneChoice dut = ChooseSupportPlane(candidates, Up(45), 40000, 10, SegmentParams{});
+  EXPECT_EQ(dut.index, -1);
+  EXPECT_EQ(dut.message,
+            "no upward-facing plane larger than 5 % of the valid points (2000 points) within 45 deg of up "
+            "(optical_convention); the largest of 2 planes has 30000 points at 90 deg from up");
+  const PlaneChoice empty = ChooseSupportPlane({}, Up(45), 40000, 10, SegmentParams{});
+  EXPECT_EQ(empty.index, -1);
+  EXPECT_NE(empty.message.find("no planar region was found"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sati::perception

@@ -1,0 +1,87 @@
+"""The support plane is chosen with gravity: a wall is never the table, however large."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sati import CoreError
+from sati.core import CoreProcess
+from sati.perception.evaluation import quaternion_to_matrix
+from sati.perception.synthetic import Camera, Scene, SceneBox, render
+
+#: A wall 20 cm behind a small table, from a camera 20 deg above the horizontal: the wall's
+#: face covers more pixels than the table top.
+WALL_SCENE = Scene(camera=Camera(distance=1.3, elevation=0.35), table_half_x=0.45, table_half_y=0.3,
+                   boxes=(SceneBox(0.0, 0.0, 0.3, 0.12, 0.08, 0.1),
+                          SceneBox(0.0, 0.55, 0.0, 2.4, 0.04, 1.5, color=(200, 200, 190))), seed=4)
+
+
+def _pixels(rendered, world_test) -> int:
+    r = quaternion_to_matrix(rendered.orientation)
+    pts = rendered.xyz.reshape(-1, 3)
+    ok = np.isfinite(pts).all(axis=1)
+    world = pts[ok] @ r.T + rendered.position
+    return int(world_test(world).sum())
+
+
+@pytest.fixture(scope="module")
+def wall_scene():
+    rendered = render(WALL_SCENE)
+    wall = _pixels(rendered, lambda w: np.abs(w[:, 1] - 0.53) < 0.01)  # its face towards the camera
+    table = _pixels(rendered, lambda w: (np.abs(w[:, 2]) < 0.01) & (np.abs(w[:, 1]) < 0.3) & (np.abs(w[:, 0]) < 0.45))
+    assert wall > table, f"the wall ({wall} px) must be larger than the table ({table} px)"
+    return rendered
+
+
+@pytest.mark.parametrize("with_pose", [True, False])
+def test_wall_larger_than_the_table_still_gives_the_table(core: CoreProcess, wall_scene, with_pose: bool) -> None:
+    pose = {"sensor_position": wall_scene.position, "sensor_orientation": wall_scene.orientation} if with_pose else {}
+    seg = core.segment(wall_scene.xyz, wall_scene.rgb, **pose)
+    normal = seg.table.normal if with_pose else quaternion_to_matrix(wall_scene.orientation) @ seg.table.normal
+    assert math.degrees(math.acos(min(1.0, normal[2]))) < 3.0
+    assert seg.up_source == ("sensor_to_world" if with_pose else "optical_convention")
+    heights = sorted(round(float(o.size[2]), 2) for o in seg.objects)
+    assert heights == [0.1], heights  # the box; the wall does not stand on the table
+
+
+def _wall_cloud(normal_axis: str) -> np.ndarray:
+    """A level camera (optical frame) seeing only a wall: ahead of it (normal along -z) or
+    beside it (normal along x), with 2 mm noise."""
+    v, u = np.mgrid[0:240, 0:320]
+    rays = np.stack([(u - 159.5) / 262.5, (v - 119.5) / 262.5, np.ones_like(u, float)], axis=-1)
+    if normal_axis == "ahead":
+        depth = 1.5 / rays[..., 2]
+    else:  # the plane x = 0.6, seen where rays go right
+        depth = np.where(rays[..., 0] > 0.05, 0.6 / np.maximum(rays[..., 0], 1e-9), np.nan)
+    xyz = rays * depth[..., None]
+    xyz += np.random.default_rng(1).normal(0.0, 0.002, xyz.shape)
+    xyz[np.linalg.norm(xyz, axis=-1) > 6.0] = np.nan
+    return xyz.astype(np.float32)
+
+
+@pytest.mark.parametrize("where", ["ahead", "beside"])
+def test_cloud_of_a_wall_only_is_no_table_with_the_reason(core: CoreProcess, where: str) -> None:
+    with pytest.raises(CoreError) as info:
+        core.segment(_wall_cloud(where))
+    assert info.value.code == "no_table"
+    assert "no upward-facing plane larger than 5 % of the valid points" in info.value.message
+    assert "deg from up" in info.value.message
+
+
+def test_given_up_overrides_the_optical_convention(core: CoreProcess) -> None:
+    """With up = the wall's normal the wall is a valid support (e.g. a camera looking down at a
+    floor, whose image shows it 'ahead')."""
+    seg = core.segment(_wall_cloud("ahead"), up=[0.0, 0.0, -1.0])
+    assert seg.up_source == "up"
+    np.testing.assert_allclose(seg.table.normal, [0.0, 0.0, -1.0], atol=0.02)
+    assert seg.table.angle_to_up < math.radians(2.0)
+
+
+def test_unorganized_wall_is_no_table_too(core: CoreProcess) -> None:
+    pts = _wall_cloud("ahead").reshape(-1, 3)
+    with pytest.raises(CoreError) as info:
+        core.segment(pts[np.isfinite(pts).all(axis=1)])
+    assert info.value.code == "no_table"
