@@ -13,6 +13,7 @@ add_library(sati_planning STATIC
   cartesian_path.cc
   fcl/mesh_loader.cc
   fcl/convex_hull.cc
+  motion_bound.cc
   fcl/collision_checker.cc
   ompl/motion_planner.cc)
 target_include_directories(sati_planning PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)

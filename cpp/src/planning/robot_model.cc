@@ -165,11 +165,19 @@ void RobotModelBuilder::Build(const urdf::ModelInterface& urdf, const fs::path& 
   for (auto& j : m.joints_) {
     auto it = mimic_of.find(j.name);
     if (it == mimic_of.end()) continue;
-    j.mimic_variable = m.FindVariable(it->second);
-    if (j.mimic_variable < 0) {
-      throw RobotLoadError("joint '" + j.name + "' mimics '" + it->second +
-                           "', which is not a moving joint");
+    if (j.type == JointType::kFixed) {  // MoveIt and pybullet ignore a mimic tag on a fixed joint
+      j.mimic_offset = 0.0;
+      continue;
     }
+    j.mimic_variable = m.FindVariable(it->second);
+    if (j.mimic_variable >= 0) continue;
+    const bool leader_exists = std::any_of(m.joints_.begin(), m.joints_.end(),
+                                           [&](const Joint& o) { return o.name == it->second; });
+    if (!leader_exists) {
+      throw RobotLoadError("joint '" + j.name + "' mimics '" + it->second +
+                           "', which the URDF does not have");
+    }
+    // The leader is fixed (at 0): the follower stays at its offset.
   }
 }
 
@@ -357,6 +365,8 @@ void RobotModel::ComputeLinkPoses(const Eigen::VectorXd& q,
       value = q[j.variable];
     } else if (j.mimic_variable >= 0) {
       value = j.mimic_multiplier * q[j.mimic_variable] + j.mimic_offset;
+    } else {
+      value = j.mimic_offset;  // 0, or a follower of a fixed joint
     }
     (*poses)[l] = (*poses)[j.parent_link] * JointTransform(j, value);
   }

@@ -18,6 +18,17 @@ void CheckSize(const Eigen::Vector3d& size, const std::string& id) {
 
 void Scene::Upsert(const SceneBox& box) {
   CheckSize(box.size, box.id);
+  CheckSize(Eigen::Vector3d(box.radius, box.length, 0.0), box.id);
+  if (box.shape == ShapeType::kPoints) {
+    if (!(box.resolution > 0.0) || !std::isfinite(box.resolution)) {
+      throw std::invalid_argument("point cloud '" + box.id + "' needs a resolution > 0");
+    }
+    for (const auto& p : box.points) {
+      if (!p.allFinite()) {
+        throw std::invalid_argument("point cloud '" + box.id + "' has a non-finite point");
+      }
+    }
+  }
   attached_.erase(box.id);
   boxes_[box.id] = box;
   ++revision_;

@@ -115,11 +115,19 @@ Value RobotInfo(const pl::RobotModel& m, const pl::CollisionMatrixResult& acm,
     pairs.set(reason, acm.allowed.Count(reason));
   }
   pairs.set("total", acm.allowed.pairs().size());
+  Value pair_list = Value::MakeArray();
+  for (const auto& dp : acm.allowed.pairs()) {
+    Value pv = Value::MakeMap();
+    pv.set("link1", m.links()[dp.link1].name).set("link2", m.links()[dp.link2].name);
+    pv.set("reason", dp.reason);
+    pair_list.push(std::move(pv));
+  }
   Value out = Value::MakeMap();
   out.set("name", m.name()).set("root_link", m.links()[0].name).set("links", std::move(links));
   out.set("joints", std::move(joints)).set("groups", std::move(groups));
   out.set("named_states", std::move(states)).set("state", StateValue(m, state));
-  out.set("disabled_pairs", std::move(pairs)).set("matrix_source", acm.source);
+  out.set("disabled_pairs", std::move(pairs)).set("disabled_pair_list", std::move(pair_list));
+  out.set("matrix_source", acm.source);
   out.set("cache_path", acm.cache_path);
   return out;
 }
@@ -148,6 +156,7 @@ class PlanningService {
   int ToolLink(const View& args, const pl::Group& group);
   Eigen::Isometry3d ReadPose(const View& pose, const Eigen::VectorXd& q);
   void Attach(const View& spec);
+  pl::SceneBox ReadObject(const View& o);
   pl::TimeParams ReadTiming(const View& args);
   void ReadGoal(const View& goal, const pl::Group& group, pl::PlanRequest& req);
 
@@ -164,10 +173,18 @@ void PlanningService::ApplyState(const View& map, Eigen::VectorXd& q) {
   const pl::RobotModel& model = *robot_->model;
   ForEachEntry(map, [&](const std::string& name, const View& value) {
     const int v = model.FindVariable(name);
-    if (v < 0)
+    if (v >= 0) {
+      q[v] = value.as_double();
+      return;
+    }
+    // A full joint state (MoveIt's, pybullet's) also names fixed and mimic joints: their
+    // positions follow from the URDF and the moving joints, so they are ignored.
+    const bool known = std::any_of(model.joints().begin(), model.joints().end(),
+                                   [&](const pl::Joint& j) { return j.name == name; });
+    if (!known)
       throw OpError("not_found",
-                    "field '" + value.path() + "': the robot has no moving joint '" + name + "'");
-    q[v] = value.as_double();
+                    "field '" + value.path() + "': the robot has no joint '" + name + "'");
+    value.as_double();  // still a number
   });
 }
 
@@ -186,6 +203,11 @@ const pl::Group& PlanningService::FindGroup(const View& name) {
       known += (known.empty() ? "" : ", ") + group.name;
     throw OpError("not_found",
                   "field '" + name.path() + "': no group '" + n + "' (groups: " + known + ")");
+  }
+  if (g->variables.empty()) {
+    throw protocol::InvalidArgument("field '" + name.path() + "': group '" + n +
+                                    "' has no moving joints (all of its joints are fixed or "
+                                    "mimic joints), so it cannot be planned for");
   }
   return *g;
 }
@@ -289,6 +311,41 @@ Value PlanningService::SetState(const View& args) {
   return out;
 }
 
+pl::SceneBox PlanningService::ReadObject(const View& o) {
+  pl::SceneBox obj;
+  obj.id = std::string(o["id"].as_str());
+  obj.pose = ReadPose(o["pose"], Robot().state);
+  const std::string shape = o.get_str_or("shape", "box");
+  auto positive = [&](const char* field) {
+    const double v = o[field].as_double();
+    if (!(v >= 0))
+      throw protocol::InvalidArgument("field '" + o.path() + "." + field + "' must be >= 0");
+    return v;
+  };
+  if (shape == "box") {
+    const auto s = o["size"].as_fixed<3>();
+    if (s[0] < 0 || s[1] < 0 || s[2] < 0)
+      throw protocol::InvalidArgument("field '" + o.path() + ".size' must be >= 0");
+    obj.size = Eigen::Vector3d(s[0], s[1], s[2]);
+  } else if (shape == "points") {
+    obj.shape = pl::ShapeType::kPoints;
+    const auto xyz = o["points"].as_doubles();
+    if (xyz.size() % 3 != 0)
+      throw protocol::InvalidArgument("field '" + o.path() + ".points' needs x, y, z per point (" +
+                                      std::to_string(xyz.size()) + " values)");
+    for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) obj.points.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2]);
+    obj.resolution = o.get_or("resolution", obj.resolution);
+  } else if (shape == "sphere") {
+    obj.shape = pl::ShapeType::kSphere;
+    obj.radius = positive("radius");
+  } else {
+    obj.shape = shape == "cylinder" ? pl::ShapeType::kCylinder : pl::ShapeType::kCapsule;
+    obj.radius = positive("radius");
+    obj.length = positive("length");
+  }
+  return obj;
+}
+
 void PlanningService::Attach(const View& spec) {
   LoadedRobot& r = Robot();
   const std::string id(spec["id"].as_str());
@@ -342,12 +399,7 @@ Value PlanningService::SetScene(const View& args) {
   }
   if (auto objects = args.find("objects")) {
     for (std::size_t i = 0; i < objects->size(); ++i) {
-      const View o = objects->at(i);
-      const auto s = o["size"].as_fixed<3>();
-      if (s[0] < 0 || s[1] < 0 || s[2] < 0)
-        throw protocol::InvalidArgument("field '" + o.path() + ".size' must be >= 0");
-      r.scene.Upsert({std::string(o["id"].as_str()), Eigen::Vector3d(s[0], s[1], s[2]),
-                      ReadPose(o["pose"], r.state)});
+      r.scene.Upsert(ReadObject(objects->at(i)));
     }
   }
   if (auto attach = args.find("attach")) {
@@ -450,6 +502,8 @@ Value PlanningService::Plan(const View& args) {
       static_cast<int>(args.get_int_or("goal_candidates", params.goal_candidates));
   params.simplify = args.get_bool_or("simplify", params.simplify);
   params.try_direct = args.get_bool_or("direct", params.try_direct);
+  params.seed = static_cast<unsigned>(args.get_int_or("seed", params.seed));
+  params.use_clearance = args.get_bool_or("use_clearance", params.use_clearance);
   params.time = ReadTiming(args);
   pl::PlanResult res;
   try {
@@ -465,6 +519,7 @@ Value PlanningService::Plan(const View& args) {
   out.set("planning_time", res.planning_time).set("path_length", res.path_length);
   out.set("duration", res.trajectory.duration()).set("method", res.method);
   out.set("goal_candidates", res.goal_candidates);
+  out.set("clearance_applied", res.clearance_applied);
   return out;
 }
 

@@ -41,21 +41,53 @@ TEST(CollisionCheckerTest, BoxAroundTheHandCollides) {
   r.checker->SetScene(Scene());
 }
 
-TEST(CollisionCheckerTest, PaddingGrowsBoxes) {
+TEST(CollisionCheckerTest, ClearanceGrowsBoxesOnlyWhenAskedFor) {
   auto& r = Dual();
   const Eigen::VectorXd q = r.model->DefaultState();
   const Eigen::Vector3d hand = r.model->LinkPose(q, r.model->FindLink("left_hand")).translation();
   Scene scene;
-  // A 2 cm cube 25 cm beside the left hand (outwards): free unpadded, hit with 25 cm padding.
+  // A 2 cm cube 25 cm beside the left hand (outwards): free exactly, hit with 25 cm clearance.
   scene.Upsert(Box("cube", hand + Eigen::Vector3d(0, 0.25, 0), Eigen::Vector3d::Constant(0.02)));
   scene.set_padding(0.0);
   r.checker->SetScene(scene);
-  EXPECT_FALSE(r.checker->InCollision(q));
+  EXPECT_FALSE(r.checker->InCollision(q, nullptr, true));
+  EXPECT_FALSE(r.checker->HasClearance());
   scene.set_padding(0.25);
   r.checker->SetScene(scene);
-  EXPECT_TRUE(r.checker->InCollision(q));
+  EXPECT_TRUE(r.checker->HasClearance());
+  EXPECT_TRUE(r.checker->InCollision(q, nullptr, true));
+  EXPECT_FALSE(r.checker->InCollision(q));  // the exact verdict ignores the clearance
+  EXPECT_TRUE(r.checker->CollidingPairs(q).empty());
   EXPECT_THROW(scene.set_padding(-1.0), std::invalid_argument);
   EXPECT_THROW(scene.set_padding(std::nan("")), std::invalid_argument);
+  r.checker->SetScene(Scene());
+}
+
+/* A 2 mm plate crossed by the hand between two checked states: sampled at the endpoints only
+   the motion looks free; the certification finds the plate. */
+TEST(CollisionCheckerTest, MotionCertificationFindsAThinPlateBetweenStates) {
+  auto& r = Panda();
+  const Group& arm = *r.model->FindGroup("panda_arm");
+  const Eigen::VectorXd q = r.model->DefaultState();
+  Eigen::VectorXd a = q, b = q;
+  a[arm.variables[0]] -= 0.4;
+  b[arm.variables[0]] += 0.4;
+  const int hand = r.model->FindLink("panda_hand");
+  const Eigen::Vector3d mid = r.model->LinkPose(q, hand) * Eigen::Vector3d(0, 0, 0.03);
+  Scene scene;
+  scene.set_padding(0.0);
+  scene.Upsert(Box("plate", mid, {0.3, 0.002, 0.02}));  // thin in y, across the hand's arc
+  r.checker->SetScene(scene);
+  ASSERT_TRUE(r.checker->InCollision(q));  // the plate cuts the hand halfway
+  ASSERT_FALSE(r.checker->InCollision(a));
+  ASSERT_FALSE(r.checker->InCollision(b));
+  EXPECT_TRUE(r.checker->MotionCollides(a, b, &arm));
+  EXPECT_TRUE(MotionInCollision(*r.checker, arm, q, GroupValues(a, arm), GroupValues(b, arm), 1.0));
+  // The same plate 30 cm above the hand's path: certified free.
+  scene.Upsert(Box("plate", mid + Eigen::Vector3d(0, 0, 0.3), {0.3, 0.002, 0.02}));
+  r.checker->SetScene(scene);
+  EXPECT_FALSE(r.checker->MotionCollides(a, b, &arm));
+  EXPECT_FALSE(MotionInCollision(*r.checker, arm, q, GroupValues(a, arm), GroupValues(b, arm), 1.0));
   r.checker->SetScene(Scene());
 }
 

@@ -102,6 +102,104 @@ TEST_F(MotionPlannerTest, JointGoalThroughClutterNeedsRrt) {
               res.path.size());
 }
 
+/* A goal 3 mm from a box is free under the exact shapes: the 1 cm clearance (default padding)
+   does not refuse it, and the path to it is free under a dense check of the exact shapes. */
+TEST_F(MotionPlannerTest, GoalWithThreeMillimetreClearanceIsAccepted) {
+  auto& r = Dual();
+  IkSolver ik(r.model, 3);
+  MotionPlanner dut(r.model, r.checker.get(), &ik);
+  const Group& left = *r.model->FindGroup("left_arm");
+  PlanRequest req;
+  req.group = &left;
+  req.start = r.model->DefaultState();
+  IkResult goal =
+      ik.Solve(req.start, left, left.tip_link, Pose(0.5, 0.1, 0.95, Down()), {}, r.checker.get());
+  ASSERT_TRUE(goal.status.ok()) << goal.status.message;
+  // A box beside the goal hand, 3 mm from it: slide it in from afar until it touches, back off.
+  std::vector<Eigen::Isometry3d> poses;
+  Scene s = Tabletop();
+  ASSERT_EQ(s.padding(), 0.01);
+  const Eigen::Vector3d hand = r.model->LinkPose(goal.state, left.tip_link).translation();
+  double y = hand.y() + 0.3;
+  auto place = [&](double at) {
+    s.Upsert(Box("near", {hand.x(), at, hand.z()}, {0.1, 0.1, 0.1}));
+    r.checker->SetScene(s);
+    return r.checker->InCollision(goal.state);
+  };
+  while (!place(y - 0.0005)) y -= 0.0005;
+  ASSERT_FALSE(place(y + 0.003));
+  ASSERT_TRUE(r.checker->InCollision(goal.state, &left, true));  // inside the clearance
+  req.joint_goal = GroupValues(goal.state, left);
+  const PlanResult res = dut.Plan(req, {});
+  ASSERT_TRUE(res.status.ok()) << res.status.message;
+  EXPECT_FALSE(res.clearance_applied);
+  Scene exact = s;
+  exact.set_padding(0.0);
+  CollisionChecker judge(r.model, {});
+  judge.SetAllowedCollisions(r.checker->allowed_collisions());
+  judge.SetScene(exact);
+  for (std::size_t k = 1; k < res.path.size(); ++k) {
+    EXPECT_FALSE(MotionInCollision(judge, left, req.start, res.path[k - 1], res.path[k], 0.001));
+  }
+}
+
+/* The same request with the same seed gives the same path; RRTConnect is needed here. */
+TEST_F(MotionPlannerTest, SameSeedSamePath) {
+  auto& r = Dual();
+  IkSolver ik(r.model, 3);
+  MotionPlanner dut(r.model, r.checker.get(), &ik);
+  const Group& left = *r.model->FindGroup("left_arm");
+  Scene s = Tabletop();
+  s.Upsert(Box("wall", {0.55, 0.15, 1.05}, {0.5, 0.02, 0.6}));
+  r.checker->SetScene(s);
+  PlanRequest req;
+  req.group = &left;
+  req.start = r.model->DefaultState();
+  req.pose_goal = PoseGoal{left.tip_link, Pose(0.55, 0.0, 0.95, Down()), {}};
+  PlannerParams params;
+  params.seed = 42;
+  const PlanResult first = dut.Plan(req, params);
+  ASSERT_TRUE(first.status.ok()) << first.status.message;
+  ASSERT_EQ(first.method, "rrtconnect");
+  const PlanResult again = dut.Plan(req, params);
+  ASSERT_TRUE(again.status.ok()) << again.status.message;
+  ASSERT_EQ(first.path.size(), again.path.size());
+  for (std::size_t k = 0; k < first.path.size(); ++k) {
+    EXPECT_LT((first.path[k] - again.path[k]).norm(), 1e-12) << "vertex " << k;
+  }
+}
+
+/* The timeout is hard: a query returns within 10 ms of it, whatever it was doing (IK, search
+   or simplification) when the time ran out. */
+TEST_F(MotionPlannerTest, TimeoutIsHonouredWithinTenMilliseconds) {
+  auto& r = Dual();
+  IkSolver ik(r.model, 3);
+  MotionPlanner dut(r.model, r.checker.get(), &ik);
+  const Group& left = *r.model->FindGroup("left_arm");
+  Scene s = Tabletop();
+  s.Upsert(Box("wall", {0.55, 0.15, 1.05}, {0.5, 0.02, 0.6}));
+  r.checker->SetScene(s);
+  PlanRequest req;
+  req.group = &left;
+  req.start = r.model->DefaultState();
+  IkResult goal =
+      ik.Solve(req.start, left, left.tip_link, Pose(0.55, 0.0, 0.95, Down()), {}, r.checker.get());
+  ASSERT_TRUE(goal.status.ok()) << goal.status.message;
+  req.joint_goal = GroupValues(goal.state, left);
+  int timeouts = 0;
+  for (double timeout : {0.002, 0.005, 0.01, 0.02, 0.05}) {
+    PlannerParams params;
+    params.timeout = timeout;
+    const auto t0 = std::chrono::steady_clock::now();
+    const PlanResult res = dut.Plan(req, params);
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_TRUE(res.status.ok() || res.status.code == StatusCode::kTimeout) << res.status.message;
+    timeouts += res.status.code == StatusCode::kTimeout;
+    EXPECT_LE(took, timeout + 0.010) << "timeout " << timeout;
+  }
+  EXPECT_GT(timeouts, 0);  // at least the shortest limit cut a query short
+}
+
 TEST_F(MotionPlannerTest, StatusCodes) {
   auto& r = Dual();
   IkSolver ik(r.model, 3);

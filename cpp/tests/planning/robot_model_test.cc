@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "test_robot.h"
 
@@ -63,6 +64,31 @@ TEST(RobotModelTest, PybulletDataPandaResolvesPackageUris) {
   }
   EXPECT_EQ(meshes, 11);  // link0-7, hand, two fingers: package://meshes/... resolved
   EXPECT_EQ(dut.FindGroup("panda_arm")->variables.size(), 7u);
+}
+
+/* A two-link arm whose fingers carry MoveIt-style mimic tags: one on a fixed joint (ignored),
+   one on a prismatic joint that follows the fixed one (stays at its offset). */
+TEST(RobotModelTest, MimicOfAFixedJointIsAccepted) {
+  const auto dir = std::filesystem::temp_directory_path() / "sati_mimic_test";
+  std::filesystem::create_directories(dir);
+  const auto urdf = (dir / "mimic.urdf").string();
+  std::ofstream(urdf) << R"(<robot name="m">
+  <link name="base"/><link name="arm"/><link name="f1"/><link name="f2"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>
+  <joint name="finger1" type="fixed"><parent link="arm"/><child link="f1"/>
+    <origin xyz="0.1 0 0"/><mimic joint="j1"/></joint>
+  <joint name="finger2" type="prismatic"><parent link="arm"/><child link="f2"/>
+    <axis xyz="0 1 0"/><limit lower="0" upper="0.04" velocity="1" effort="1"/>
+    <mimic joint="finger1" multiplier="1" offset="0.02"/></joint>
+</robot>)";
+  const RobotModel dut = RobotModel::Load(urdf, "");
+  ASSERT_EQ(dut.num_variables(), 1);
+  EXPECT_EQ(dut.variables()[0].name, "j1");
+  Eigen::VectorXd q(1);
+  q << 0.0;
+  EXPECT_NEAR(dut.LinkPose(q, dut.FindLink("f2")).translation().y(), 0.02, 1e-12);
+  EXPECT_NEAR(dut.LinkPose(q, dut.FindLink("f1")).translation().x(), 0.1, 1e-12);
 }
 
 TEST(RobotModelTest, MissingFilesAreNamed) {

@@ -23,9 +23,11 @@ class PybulletJudge:
     Args:
         urdf: the robot's URDF.
         srdf: its SRDF; its ``disable_collisions`` pairs are not checked.
+        skip_pairs: further link-name pairs not checked (links in contact by design).
     """
 
-    def __init__(self, urdf: Path, srdf: Path | None = None) -> None:
+    def __init__(self, urdf: Path, srdf: Path | None = None, *,
+                 skip_pairs: Iterable[tuple[str, str]] = ()) -> None:
         self.client = p.connect(p.DIRECT)
         self.robot = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=self.client)
         self.joint_index: dict[str, int] = {}
@@ -50,6 +52,9 @@ class PybulletJudge:
                 a, b = e.get("link1"), e.get("link2")
                 if a in self.link_index and b in self.link_index:
                     skip.add(frozenset((self.link_index[a], self.link_index[b])))
+        for a, b in skip_pairs:  # e.g. pairs in contact at every state (MoveIt's "Default")
+            if a in self.link_index and b in self.link_index:
+                skip.add(frozenset((self.link_index[a], self.link_index[b])))
         links = [i for i in self.link_index.values() if has_shape[i]]
         self.self_pairs = [(a, b) for k, a in enumerate(links) for b in links[k + 1:]
                            if frozenset((a, b)) not in skip]
@@ -59,12 +64,33 @@ class PybulletJudge:
         p.disconnect(self.client)
 
     def set_boxes(self, boxes: Iterable[Mapping]) -> None:
-        """Replaces the world boxes: ``{"id", "size", "position", "orientation"}`` (unpadded)."""
+        """Replaces the world objects, in the core's object form (unpadded): ``{"id",
+        ["shape"], "size" | "radius" [+ "length"], "position", "orientation"}``."""
         for body in self.boxes.values():
             p.removeBody(body, physicsClientId=self.client)
         self.boxes = {}
         for b in boxes:
-            self.boxes[b["id"]] = self.add_box(b["size"], b["position"], b.get("orientation", (0, 0, 0, 1)))
+            self.boxes[b["id"]] = self.add_shape(b)
+
+    def add_shape(self, obj: Mapping) -> int:
+        """A static body for one object in the core's form (box, cylinder, sphere, capsule)."""
+        kind = obj.get("shape", "box")
+        position, orientation = obj["position"], obj.get("orientation", (0, 0, 0, 1))
+        if kind == "box":
+            return self.add_box(obj["size"], position, orientation)
+        c = self.client
+        if kind == "sphere":
+            shape = p.createCollisionShape(p.GEOM_SPHERE, radius=obj["radius"], physicsClientId=c)
+        elif kind == "cylinder":
+            shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=obj["radius"], height=obj["length"],
+                                           physicsClientId=c)
+        elif kind == "capsule":
+            shape = p.createCollisionShape(p.GEOM_CAPSULE, radius=obj["radius"], height=obj["length"],
+                                           physicsClientId=c)
+        else:
+            raise ValueError(f"object '{obj.get('id')}': unknown shape '{kind}'")
+        return p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=list(position),
+                                 baseOrientation=list(orientation), physicsClientId=c)
 
     def add_box(self, size, position, orientation=(0, 0, 0, 1)) -> int:
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[s / 2 for s in size], physicsClientId=self.client)

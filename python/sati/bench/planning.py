@@ -349,6 +349,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="comma-separated peers to run beside sati ('' for none)")
     parser.add_argument("--judge-step", type=float, default=0.01,
                         help="joint-space spacing of the judged states, rad (default 0.01)")
+    parser.add_argument("--suite", default="tabletop,mbm",
+                        help="comma-separated problem sets: tabletop (seeded, dual-arm) and mbm "
+                             "(MotionBenchMaker Panda, fetched with pip on first use)")
+    parser.add_argument("--mbm-per-scenario", type=int, default=100,
+                        help="MBM problems per scenario (default 100: all 700)")
 
 
 def _summary(outcomes: list[Outcome], clearances: list[tuple[float, float]], n: int) -> dict[str, Any]:
@@ -371,6 +376,24 @@ def _summary(outcomes: list[Outcome], clearances: list[tuple[float, float]], n: 
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
+    """The suites of ``--suite``: the tabletop result's keys at the top level (see
+    run_tabletop), the MBM result under ``"mbm"`` (sati.bench.planning_mbm.run_mbm)."""
+    from sati.bench.planning_mbm import run_mbm
+
+    suites = [s for s in str(getattr(args, "suite", "tabletop,mbm")).split(",") if s]
+    unknown = set(suites) - {"tabletop", "mbm"}
+    if unknown:
+        raise SystemExit(f"sati bench planning: unknown suite {sorted(unknown)} (tabletop, mbm)")
+    result: dict[str, Any] = run_tabletop(args) if "tabletop" in suites else {}
+    if "mbm" in suites:
+        peers = [p for p in getattr(args, "peers", "mplib,pybullet_planning").split(",") if p]
+        result["mbm"] = run_mbm(per_scenario=int(getattr(args, "mbm_per_scenario", 100)),
+                                timeout=float(getattr(args, "timeout", 1.0)), peers=peers,
+                                judge_step=float(getattr(args, "judge_step", 0.01)))
+    return result
+
+
+def run_tabletop(args: argparse.Namespace) -> dict[str, Any]:
     """Runs every planner on the same seeded problems and judges every path with pybullet.
 
     SATI runs three ways: as shipped (straight motion tried first, convex link shapes), with
@@ -435,7 +458,17 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def format(result: dict[str, Any]) -> str:
-    """A side-by-side table of the planners."""
+    """Side-by-side tables of the planners, one per suite."""
+    from sati.bench.planning_mbm import format_mbm
+
+    parts = [format_tabletop(result)] if "planners" in result else []
+    if "mbm" in result:
+        parts.append(format_mbm(result["mbm"]))
+    return "\n\n".join(parts)
+
+
+def format_tabletop(result: dict[str, Any]) -> str:
+    """A side-by-side table of the planners on the tabletop problems."""
     head = (f"{result['problems']} tabletop problems {result['goal_kinds']}, seed {result['seed']}, "
             f"timeout {result['timeout_s']} s")
     lines = [head, result["judge"], "",

@@ -117,6 +117,8 @@ class PlanResult:
         path_length: joint-space length of path, rad.
         method: ``"direct"`` or ``"rrtconnect"``.
         goal_candidates: goal states offered to the planner.
+        clearance_applied: the path keeps the scene's padding at its checked states (it is
+            free under the exact shapes either way).
     """
 
     trajectory: Trajectory
@@ -125,6 +127,7 @@ class PlanResult:
     path_length: float
     method: str
     goal_candidates: int
+    clearance_applied: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,8 +175,16 @@ def _put(args: dict[str, Any], **options: Any) -> dict[str, Any]:
 
 def _box(obj: Mapping[str, Any], name: str) -> dict[str, Any]:
     out: dict[str, Any] = {"id": str(obj["id"])}
+    if "shape" in obj:
+        out["shape"] = str(obj["shape"])
     if "size" in obj:
         out["size"] = _vec(obj["size"], 3, f"{name} size")
+    for key in ("radius", "length", "resolution"):
+        if key in obj:
+            out[key] = float(obj[key])
+    if "points" in obj:
+        out["points"] = np.asarray(obj["points"], dtype=float).reshape(-1).tolist()
+        obj = {"position": (0.0, 0.0, 0.0), **obj}  # points are in the world frame by default
     if "position" in obj:
         out["pose"] = _pose(obj["position"], obj.get("orientation"), obj.get("frame", "world"), name)
     return out
@@ -238,14 +249,18 @@ class PlanningApi:
         detach, in that order).
 
         Args:
-            objects: world boxes ``{"id", "size" (3,), "position" (3,), "orientation" (4,),
-                "frame"}`` to add, or to move when the id exists.
+            objects: world shapes ``{"id", ["shape"], "size" (3,) | "radius" [+ "length"],
+                "position" (3,), "orientation" (4,), "frame"}`` to add, or to move when the id
+                exists; shape is ``"box"`` (default), ``"cylinder"``, ``"sphere"`` or
+                ``"capsule"`` (axis along the local z) or ``"points"`` (``"points"`` (N, 3) in
+                the world frame unless a pose is given, ``"resolution"``: an occupancy
+                obstacle for clutter perception did not segment).
             remove: ids to remove.
             attach: ``{"id", "link", ["size", "position", "orientation", "frame"],
                 ["touch_links"]}``; without size the world box of that id is attached.
             detach: attached ids turned back into world boxes.
             clear: remove everything first.
-            padding: growth of every box on each side, m.
+            padding: clearance, m: steers the planner, never refuses an exactly-free state.
 
         Returns:
             objects (ids), attached (ids), padding.
@@ -321,11 +336,14 @@ class PlanningApi:
         velocity_scaling: float | None = None,
         max_acceleration: float | None = None,
         sample_dt: float | None = None,
+        seed: int | None = None,
+        use_clearance: bool | None = None,
     ) -> PlanResult:
         """Plans a collision-free trajectory to exactly one goal: ``goal_positions`` (the group's
         joints), ``goal_joints`` (name -> position), ``goal_named_state`` or a tool pose
         (``goal_position`` + ``goal_orientation`` in ``frame``, optionally any of
-        ``yaw_offsets`` about the tool z axis).
+        ``yaw_offsets`` about the tool z axis). ``seed`` makes the plan repeatable;
+        ``use_clearance=False`` plans on the exact shapes only (the scene's padding ignored).
 
         Raises:
             ValueError: not exactly one goal.
@@ -347,7 +365,8 @@ class PlanningApi:
         args = _put({"group": group, "goal": goal}, state=_state(state), timeout=timeout,
                     motion_resolution=motion_resolution, range=range, goal_candidates=goal_candidates,
                     simplify=simplify, direct=direct, velocity_scaling=velocity_scaling,
-                    max_acceleration=max_acceleration, sample_dt=sample_dt)
+                    max_acceleration=max_acceleration, sample_dt=sample_dt, seed=seed,
+                    use_clearance=use_clearance)
         reply = self.request("plan", args, timeout=(timeout or 1.0) + 30.0)
         return PlanResult(
             trajectory=Trajectory.from_wire(reply["trajectory"]),
@@ -356,6 +375,7 @@ class PlanningApi:
             path_length=float(reply["path_length"]),
             method=str(reply["method"]),
             goal_candidates=int(reply["goal_candidates"]),
+            clearance_applied=bool(reply.get("clearance_applied", False)),
         )
 
     def plan_cartesian(

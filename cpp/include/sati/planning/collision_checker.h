@@ -30,6 +30,14 @@ struct CollisionParams {
   CollisionShape shape = CollisionShape::kConvex;
   /// libccd measured 4x faster than FCL's own GJK on the Panda hulls (docs/planning.md).
   GjkSolver gjk = GjkSolver::kLibccd;
+  /// Motion certification: two shapes closer than this are taken to be in contact, m.
+  double contact_distance = 1e-5;
+  /// Motion certification: GJK distances are scaled by this before use (GJK converges from
+  /// above, so its estimate may exceed the true distance slightly).
+  double distance_safety = 0.98;
+  /// Motion certification: a pair needing more advancement steps than this over one motion
+  /// is treated as colliding (it slides within micrometres of contact).
+  int max_advance_steps = 400;
 };
 
 /// A colliding pair, named for messages: a link name, "object 'id'" or "attached 'id'".
@@ -53,14 +61,25 @@ class CollisionChecker {
   /// Sets the self-collision pairs that are not checked (every pair is checked by default).
   void SetAllowedCollisions(const AllowedCollisions& acm);
   const AllowedCollisions& allowed_collisions() const;
-  /// Takes the scene's boxes, attached boxes and padding (no-op if its revision is unchanged).
+  /// Takes the scene's boxes, attached boxes and clearance (the scene's padding; no-op if its
+  /// revision is unchanged).
   void SetScene(const Scene& scene);
 
-  /// True when q collides.
+  /// True when q collides under the exact shapes.
   /// \param[in] q a full state vector.
   /// \param[in] group when given, only pairs in which at least one body moves with the group's
   ///   variables are checked (the rest cannot change while planning that group).
-  bool InCollision(const Eigen::VectorXd& q, const Group* group = nullptr) const;
+  /// \param[in] with_clearance check world and attached boxes grown by the scene's clearance
+  ///   instead (used to steer the planner away from obstacles, never to refuse a state).
+  bool InCollision(const Eigen::VectorXd& q, const Group* group = nullptr,
+                   bool with_clearance = false) const;
+  /// True unless the straight joint-space motion between full states a and b is certified
+  /// free under the exact shapes at every intermediate state, not just at sampled ones:
+  /// conservative advancement per pair, stepping by the pair's distance (FCL) divided by a
+  /// bound on how fast its bodies approach each other (joint offsets and link extents).
+  /// Does not check a and b themselves, only the motion between them.
+  bool MotionCollides(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                      const Group* group = nullptr) const;
   /// The colliding pairs of q (at most max_pairs), for messages and tests.
   std::vector<NamedPair> CollidingPairs(const Eigen::VectorXd& q, std::size_t max_pairs = 16) const;
   /// Every pair of robot links in contact at q, ignoring the allowed collisions and the scene
@@ -69,6 +88,8 @@ class CollisionChecker {
   ///   (a superset of the colliding pairs: links that come within a few centimetres).
   std::vector<std::pair<int, int>> CollidingLinkPairs(
       const Eigen::VectorXd& q, std::vector<std::pair<int, int>>* near = nullptr) const;
+  /// True when the scene sets a clearance (padding > 0) and has boxes it applies to.
+  bool HasClearance() const;
   /// True when the link has at least one collision geometry.
   bool HasGeometry(int link) const;
   /// Number of fcl collision calls made so far (for benchmarks).
@@ -83,14 +104,17 @@ class CollisionChecker {
 
 namespace sati::planning {
 
-/// True when the straight joint-space motion from a to b collides, checked at states spaced
-/// at most resolution apart (joint-space Euclidean distance, rad), endpoints included, in
-/// bisection order (so a collision in the middle is found early).
+/// True when the straight joint-space motion from a to b collides under the exact shapes:
+/// first checked at states spaced at most resolution apart (joint-space Euclidean distance,
+/// rad), endpoints included, in bisection order (a collision in the middle is found early),
+/// then certified free between them (CollisionChecker::MotionCollides).
 /// \param[in] base full state that supplies every variable outside group.
 /// \param[in] a,b the group's variables at both ends.
+/// \param[in] with_clearance the sampled states are checked with the scene's clearance (the
+///   certification always uses the exact shapes).
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
-                       const Eigen::VectorXd& b, double resolution);
+                       const Eigen::VectorXd& b, double resolution, bool with_clearance = false);
 
 /// The full state: base with the group's variables replaced by values.
 Eigen::VectorXd WithGroup(const Eigen::VectorXd& base, const Group& group,

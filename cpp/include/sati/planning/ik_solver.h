@@ -60,6 +60,9 @@ class IkSolver {
   /// \param[in] seed seeds the random restarts (reproducible results).
   explicit IkSolver(std::shared_ptr<const RobotModel> model, unsigned seed = 7);
 
+  /// Restarts the random restarts' sequence from seed (a repeatable query).
+  void Seed(unsigned seed) { rng_.seed(seed); }
+
   /// The chain of group up to tool_link.
   /// \throws std::invalid_argument if tool_link is not below the group's base, or the group
   ///   has no chain.

@@ -20,11 +20,18 @@ namespace sati::planning {
 struct PlannerParams {
   /// Wall-clock limit for the whole query (IK for pose goals included), s.
   double timeout = 1.0;
-  /// Motions are collision-checked at states at most this far apart (joint-space Euclidean
-  /// distance over the group's variables), rad. 0.02 rad moves a Panda fingertip by <= ~3 cm
-  /// (arm stretched, all joints moving), typically < 1 cm; the scene padding (default 1 cm per
-  /// side) covers the gap in between, and the pybullet judge of the tests confirms it.
+  /// Motions are first checked at states at most this far apart (joint-space Euclidean
+  /// distance over the group's variables), rad, which rejects most colliding motions quickly;
+  /// a motion that passes is then certified free in between under the exact shapes
+  /// (CollisionChecker::MotionCollides), so the resolution affects speed, not correctness.
   double motion_resolution = 0.02;
+  /// Seeds the planner's sampler, the simplifier and the IK restarts: the same query with the
+  /// same seed gives the same path (unless the time limit cuts the search short).
+  unsigned seed = 1;
+  /// Steer the search by the scene's clearance (its padding) when the start and every goal
+  /// keep it; otherwise, or when that search fails in half the time left, plan with the exact
+  /// shapes only. A state free under the exact shapes is never refused for lack of clearance.
+  bool use_clearance = true;
   /// RRTConnect's maximum extension per step, rad (joint-space distance); 0 = OMPL's default
   /// (a fifth of the space's diameter).
   double range = 1.5;
@@ -66,6 +73,8 @@ struct PlanResult {
   double path_length = 0.0;           ///< rad, joint-space length of path
   int goal_candidates = 0;            ///< goal states offered to the planner
   std::string method;                 ///< "direct" or "rrtconnect"
+  /// True when the returned path keeps the scene's clearance at its checked states.
+  bool clearance_applied = false;
 };
 
 class MotionPlanner {

@@ -43,7 +43,8 @@ struct Joint {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           ///< unit axis in the child frame
   /// Index into the state vector, or -1 for fixed and mimic joints.
   int variable = -1;
-  /// For a mimic joint: position = multiplier * state[mimic_variable] + offset.
+  /// For a mimic joint: position = multiplier * state[mimic_variable] + offset. A mimic tag on a
+  /// fixed joint is ignored; a joint mimicking a fixed joint stays at offset.
   int mimic_variable = -1;
   double mimic_multiplier = 1.0;
   double mimic_offset = 0.0;

@@ -11,11 +11,21 @@
 
 namespace sati::planning {
 
-/// A box fixed in the world.
+/// The shape of a world object. Cylinders and capsules have their axis along the local z.
+/// kPoints is an occupancy obstacle from a point cloud: every cube of the resolution's edge
+/// (an octree leaf) that holds a point is occupied (MoveIt's octomap role).
+enum class ShapeType { kBox, kCylinder, kSphere, kCapsule, kPoints };
+
+/// A shape fixed in the world (the name is historical: boxes came first).
 struct SceneBox {
   std::string id;
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();          ///< full edge lengths, m
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< box centre in the world frame
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();          ///< box: full edge lengths, m
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< shape centre in the world frame
+  ShapeType shape = ShapeType::kBox;
+  double radius = 0.0;  ///< cylinder, sphere, capsule, m
+  double length = 0.0;  ///< cylinder, capsule: along local z (capsule: without the caps), m
+  std::vector<Eigen::Vector3d> points;  ///< kPoints: in the object's frame (pose), m
+  double resolution = 0.02;             ///< kPoints: voxel edge, m (> 0)
 };
 
 /// A box that moves with a robot link.
@@ -30,8 +40,9 @@ struct AttachedBox {
 
 class Scene {
  public:
-  /// Adds a world box or moves / resizes the one with the same id. An attached box of that id
-  /// is detached first. \throws std::invalid_argument if size has a negative or non-finite entry.
+  /// Adds a world shape or moves / resizes the one with the same id. An attached box of that id
+  /// is detached first. \throws std::invalid_argument if a size, radius or length is negative
+  /// or not finite.
   void Upsert(const SceneBox& box);
   /// Removes the world or attached box id. \returns false if there was none.
   bool Remove(const std::string& id);

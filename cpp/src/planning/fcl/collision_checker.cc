@@ -1,6 +1,8 @@
 #include "sati/planning/collision_checker.h"
 
 #include <fcl/fcl.h>
+#include <fcl/geometry/octree/octree.h>
+#include <octomap/OcTree.h>
 
 #include <algorithm>
 #include <map>
@@ -8,6 +10,7 @@
 
 #include "fcl/convex_hull.h"
 #include "fcl/mesh_loader.h"
+#include "motion_bound.h"
 
 namespace sati::planning {
 
@@ -20,6 +23,11 @@ struct Body {
   int link = -1;  // robot link (or the attach link); -1 for world boxes
   Eigen::Isometry3d local = Eigen::Isometry3d::Identity();  // in the link frame
   std::unique_ptr<fcl::CollisionObjectd> obj;
+  // The shape grown by the scene's clearance (world and attached boxes; null when none).
+  std::unique_ptr<fcl::CollisionObjectd> padded;
+  // Speed bound: a point of the body moves at most sum(coefficient * |dq[variable]|) per unit
+  // of joint motion (internal::MotionArms).
+  std::vector<std::pair<int, double>> arms;
   std::string name;
   std::vector<int> touch_links;  // attached boxes only
 };
@@ -61,6 +69,65 @@ bool Overlap(const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b) {
   return a.getAABB().overlap(b.getAABB());
 }
 
+/* Distance between two world AABBs: a lower bound on the distance of the shapes inside. */
+double AabbDistance(const fcl::AABBd& a, const fcl::AABBd& b) {
+  const Eigen::Vector3d gap =
+      (a.min_ - b.max_).cwiseMax(b.min_ - a.max_).cwiseMax(Eigen::Vector3d::Zero());
+  return gap.norm();
+}
+
+/* Largest distance of the body's shape from its link frame's origin. */
+double BodyRadius(const fcl::CollisionObjectd& obj, const Eigen::Isometry3d& local) {
+  const fcl::AABBd& box = obj.collisionGeometry()->aabb_local;
+  double r = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner((c & 1) ? box.max_.x() : box.min_.x(),
+                                 (c & 2) ? box.max_.y() : box.min_.y(),
+                                 (c & 4) ? box.max_.z() : box.min_.z());
+    r = std::max(r, (local * corner).norm());
+  }
+  return r;
+}
+
+std::unique_ptr<fcl::CollisionObjectd> MakeBox(const Eigen::Vector3d& size) {
+  return std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(size));
+}
+
+/* Occupancy of a point cloud: an octree whose leaves of the resolution's edge hold points. */
+GeometryPtr MakeOccupancy(const SceneBox& s) {
+  auto tree = std::make_shared<octomap::OcTree>(s.resolution);
+  // Certainly occupied (the clamping maximum), well above FCL's occupancy threshold.
+  const float occupied = tree->getClampingThresMaxLog();
+  for (const auto& p : s.points) {  // in the object's frame: the body's transform is s.pose
+    tree->updateNode(octomap::point3d(p.x(), p.y(), p.z()), occupied, true);
+  }
+  tree->updateInnerOccupancy();
+  return std::make_shared<fcl::OcTreed>(tree);
+}
+
+/* A world shape grown by pad on every side (a point cloud is never grown: null). */
+std::unique_ptr<fcl::CollisionObjectd> MakeShape(const SceneBox& s, double pad) {
+  GeometryPtr g;
+  switch (s.shape) {
+    case ShapeType::kBox:
+      return MakeBox(s.size + Eigen::Vector3d::Constant(2 * pad));
+    case ShapeType::kCylinder:
+      g = std::make_shared<fcl::Cylinderd>(s.radius + pad, s.length + 2 * pad);
+      break;
+    case ShapeType::kSphere:
+      g = std::make_shared<fcl::Sphered>(s.radius + pad);
+      break;
+    case ShapeType::kCapsule:
+      g = std::make_shared<fcl::Capsuled>(s.radius + pad, s.length);
+      break;
+    case ShapeType::kPoints:
+      if (pad > 0) return nullptr;
+      g = MakeOccupancy(s);
+      break;
+  }
+  return std::make_unique<fcl::CollisionObjectd>(g);
+}
+
 }  // namespace
 
 struct CollisionChecker::Impl {
@@ -73,6 +140,7 @@ struct CollisionChecker::Impl {
   std::vector<bool> has_geometry;
   std::uint64_t scene_revision = 0;
   fcl::CollisionRequestd request{1, false};
+  fcl::DistanceRequestd distance_request;
   mutable std::map<const Group*, PairLists> pair_cache;
   mutable std::vector<Eigen::Isometry3d> poses;
   mutable std::uint64_t narrowphase_calls = 0;
@@ -80,13 +148,31 @@ struct CollisionChecker::Impl {
   GeometryPtr MakeGeometry(const CollisionGeometry& g, std::map<std::string, GeometryPtr>& meshes);
   const PairLists& Pairs(const Group* group) const;
   void Update(const Eigen::VectorXd& q) const;
-  bool Collide(const Body& a, const Body& b) const {
-    if (!Overlap(*a.obj, *b.obj)) return false;
+  static const fcl::CollisionObjectd& Shape(const Body& b, bool clearance) {
+    return clearance && b.padded ? *b.padded : *b.obj;
+  }
+  bool Collide(const Body& a, const Body& b, bool clearance = false) const {
+    const auto& sa = Shape(a, clearance);
+    const auto& sb = Shape(b, clearance);
+    if (!Overlap(sa, sb)) return false;
     ++narrowphase_calls;
     fcl::CollisionResultd result;
-    fcl::collide(a.obj.get(), b.obj.get(), request, result);
+    fcl::collide(&sa, &sb, request, result);
     return result.isCollision();
   }
+  double Rate(const Body& b, const Eigen::VectorXd& dq) const {
+    double rate = 0.0;
+    for (const auto& [v, c] : b.arms) rate += c * std::abs(dq[v]);
+    return rate;
+  }
+  void Place(const Body& b) const {
+    if (b.link < 0) return;
+    b.obj->setTransform(poses[b.link] * b.local);
+    b.obj->computeAABB();
+  }
+  double Distance(const Body& a, const Body& b, double enough) const;
+  bool PairMotionCollides(const Body& a, const Body& b, const Eigen::VectorXd& qa,
+                          const Eigen::VectorXd& qb) const;
 };
 
 GeometryPtr CollisionChecker::Impl::MakeGeometry(const CollisionGeometry& g,
@@ -135,6 +221,7 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
   impl_->has_geometry.assign(links.size(), false);
   impl_->request.gjk_solver_type =
       params.gjk == GjkSolver::kLibccd ? fcl::GST_LIBCCD : fcl::GST_INDEP;
+  impl_->distance_request.gjk_solver_type = impl_->request.gjk_solver_type;
   std::map<std::string, GeometryPtr> meshes;
   for (std::size_t l = 0; l < links.size(); ++l) {
     for (const auto& g : links[l].collision) {
@@ -143,6 +230,7 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
       body.local = g.origin;
       body.obj = std::make_unique<fcl::CollisionObjectd>(impl_->MakeGeometry(g, meshes));
       body.name = links[l].name;
+      body.arms = internal::MotionArms(*impl_->model, body.link, BodyRadius(*body.obj, body.local));
       impl_->robot.push_back(std::move(body));
       impl_->has_geometry[l] = true;
     }
@@ -172,9 +260,13 @@ void CollisionChecker::SetScene(const Scene& scene) {
   const Eigen::Vector3d pad = Eigen::Vector3d::Constant(2.0 * scene.padding());
   for (const auto& [id, box] : scene.boxes()) {
     Body body;
-    body.obj = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(box.size + pad));
-    body.obj->setTransform(box.pose);
-    body.obj->computeAABB();
+    body.obj = MakeShape(box, 0.0);
+    if (scene.padding() > 0) body.padded = MakeShape(box, scene.padding());
+    for (auto* obj : {body.obj.get(), body.padded.get()}) {
+      if (obj == nullptr) continue;
+      obj->setTransform(box.pose);
+      obj->computeAABB();
+    }
     body.local = box.pose;
     body.name = "object '" + id + "'";
     impl_->world.push_back(std::move(body));
@@ -183,9 +275,11 @@ void CollisionChecker::SetScene(const Scene& scene) {
     Body body;
     body.link = box.link;
     body.local = box.pose_in_link;
-    body.obj = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(box.size + pad));
+    body.obj = MakeBox(box.size);
+    if (scene.padding() > 0) body.padded = MakeBox(box.size + pad);
     body.name = "attached '" + id + "'";
     body.touch_links = box.touch_links;
+    body.arms = internal::MotionArms(*impl_->model, box.link, BodyRadius(*body.obj, body.local));
     impl_->attached.push_back(std::move(body));
   }
 }
@@ -228,27 +322,85 @@ void CollisionChecker::Impl::Update(const Eigen::VectorXd& q) const {
   model->ComputeLinkPoses(q, &poses);
   for (const auto* bodies : {&robot, &attached}) {
     for (const Body& b : *bodies) {
-      b.obj->setTransform(poses[b.link] * b.local);
-      b.obj->computeAABB();
+      const Eigen::Isometry3d pose = poses[b.link] * b.local;
+      for (auto* obj : {b.obj.get(), b.padded.get()}) {
+        if (obj == nullptr) continue;
+        obj->setTransform(pose);
+        obj->computeAABB();
+      }
     }
   }
 }
 
-bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group) const {
+bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group,
+                                   bool with_clearance) const {
   const Impl& m = *impl_;
   const PairLists& lists = m.Pairs(group);
   m.Update(q);
+  const bool c = with_clearance;
   for (const auto& [r, w] : lists.robot_world) {
-    if (m.Collide(m.robot[r], m.world[w])) return true;
+    if (m.Collide(m.robot[r], m.world[w], c)) return true;
   }
   for (const auto& [a, w] : lists.attached_world) {
-    if (m.Collide(m.attached[a], m.world[w])) return true;
+    if (m.Collide(m.attached[a], m.world[w], c)) return true;
   }
   for (const auto& [i, j] : lists.self) {
     if (m.Collide(m.robot[i], m.robot[j])) return true;
   }
   for (const auto& [a, r] : lists.attached_robot) {
-    if (m.Collide(m.attached[a], m.robot[r])) return true;
+    if (m.Collide(m.attached[a], m.robot[r], c)) return true;
+  }
+  return false;
+}
+
+double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double enough) const {
+  const double lower = AabbDistance(a.obj->getAABB(), b.obj->getAABB());
+  if (lower >= enough) return lower;
+  ++narrowphase_calls;
+  fcl::DistanceResultd result;
+  fcl::distance(a.obj.get(), b.obj.get(), distance_request, result);
+  // GJK approaches the distance from above; keep a margin so the step stays conservative.
+  return std::max(lower, params.distance_safety * result.min_distance - params.contact_distance);
+}
+
+bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b,
+                                                const Eigen::VectorXd& qa,
+                                                const Eigen::VectorXd& qb) const {
+  const Eigen::VectorXd dq = qb - qa;
+  const double rate = Rate(a, dq) + Rate(b, dq);  // bound on the pair's relative speed, m
+  if (rate <= 1e-12) return false;                // the pair does not move relative to itself
+  // Conservative advancement from both ends: at parameter t the pair is d apart, so it stays
+  // free for a parameter change below d / rate.
+  double lo = 0.0, hi = 1.0;
+  for (int step = 0; step < params.max_advance_steps; ++step) {
+    for (double* t : {&lo, &hi}) {
+      model->ComputeLinkPoses(qa + *t * dq, &poses);
+      Place(a);
+      Place(b);
+      const double d = Distance(a, b, (hi - lo) * rate);
+      if (d <= params.contact_distance) return true;
+      *t += (t == &lo ? 1.0 : -1.0) * d / rate;
+      if (lo >= hi) return false;
+    }
+  }
+  return true;  // not certified within the step budget: treated as a collision
+}
+
+bool CollisionChecker::MotionCollides(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                      const Group* group) const {
+  const Impl& m = *impl_;
+  const PairLists& lists = m.Pairs(group);
+  for (const auto& [r, w] : lists.robot_world) {
+    if (m.PairMotionCollides(m.robot[r], m.world[w], a, b)) return true;
+  }
+  for (const auto& [x, w] : lists.attached_world) {
+    if (m.PairMotionCollides(m.attached[x], m.world[w], a, b)) return true;
+  }
+  for (const auto& [i, j] : lists.self) {
+    if (m.PairMotionCollides(m.robot[i], m.robot[j], a, b)) return true;
+  }
+  for (const auto& [x, r] : lists.attached_robot) {
+    if (m.PairMotionCollides(m.attached[x], m.robot[r], a, b)) return true;
   }
   return false;
 }
@@ -287,6 +439,15 @@ std::vector<std::pair<int, int>> CollisionChecker::CollidingLinkPairs(
   return {found.begin(), found.end()};
 }
 
+bool CollisionChecker::HasClearance() const {
+  for (const auto* bodies : {&impl_->world, &impl_->attached}) {
+    for (const Body& b : *bodies) {
+      if (b.padded) return true;
+    }
+  }
+  return false;
+}
+
 bool CollisionChecker::HasGeometry(int link) const { return impl_->has_geometry.at(link); }
 
 std::uint64_t CollisionChecker::narrowphase_calls() const { return impl_->narrowphase_calls; }
@@ -310,16 +471,16 @@ Eigen::VectorXd GroupValues(const Eigen::VectorXd& state, const Group& group) {
 
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
-                       const Eigen::VectorXd& b, double resolution) {
+                       const Eigen::VectorXd& b, double resolution, bool with_clearance) {
   const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / resolution)));
   Eigen::VectorXd q = base;
   auto collides = [&](int k) {
     const Eigen::VectorXd v = a + (b - a) * (static_cast<double>(k) / steps);
     for (std::size_t i = 0; i < group.variables.size(); ++i) q[group.variables[i]] = v[i];
-    return checker.InCollision(q, &group);
+    return checker.InCollision(q, &group, with_clearance);
   };
   if (collides(steps) || collides(0)) return true;
-  // Bisection order over the interior states 1 .. steps-1.
+  // Bisection order over the interior states 1 .. steps-1: most colliding motions end here.
   std::vector<std::pair<int, int>> queue = {{1, steps - 1}};
   for (std::size_t head = 0; head < queue.size(); ++head) {
     const auto [lo, hi] = queue[head];
@@ -329,7 +490,8 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
     queue.emplace_back(lo, mid - 1);
     queue.emplace_back(mid + 1, hi);
   }
-  return false;
+  // The checked states are free; certify the motion between them.
+  return checker.MotionCollides(WithGroup(base, group, a), WithGroup(base, group, b), &group);
 }
 
 }  // namespace sati::planning

@@ -1,5 +1,6 @@
 #include "sati/planning/motion_planner.h"
 
+#include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/goals/GoalStates.h>
@@ -42,6 +43,65 @@ struct GroupContext {
   std::shared_ptr<og::RRTConnect> planner;
   Eigen::VectorXd base;  // full state: the variables outside the group during a query
   double resolution = -1.0;
+  bool clearance = false;  // check sampled states with the scene's clearance
+  unsigned seed = 1;       // seeds each new sampler
+  const CollisionChecker* checker = nullptr;
+  const Group* group = nullptr;
+  Clock::time_point deadline = Clock::time_point::max();  // motions after it are refused
+
+  Eigen::VectorXd Values(const ob::State* s) const {
+    const auto* rv = s->as<ob::RealVectorStateSpace::StateType>();
+    return Eigen::Map<const Eigen::VectorXd>(rv->values, group->variables.size());
+  }
+};
+
+/* OMPL's sampler with its own seed, so a query is repeatable. */
+class SeededSampler : public ob::RealVectorStateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, unsigned seed) : ob::RealVectorStateSampler(space) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+/* The simplifier with its own seed (its shortcuts are random). */
+class SeededSimplifier : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, const ob::GoalPtr& goal, unsigned seed)
+      : og::PathSimplifier(si, goal) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+/* Checks a motion at the context's resolution, then certifies it free in between under the
+   exact shapes: a path made of accepted motions is free, not only at its sampled states. */
+class CertifiedMotionValidator : public ob::MotionValidator {
+ public:
+  CertifiedMotionValidator(const ob::SpaceInformationPtr& si, const GroupContext* ctx)
+      : ob::MotionValidator(si), ctx_(ctx) {}
+
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    // Past the deadline every motion is refused at once: the search and the simplifier then
+    // end within one of their steps (the path they hold stays valid).
+    if (Clock::now() >= ctx_->deadline) return false;
+    const bool collides = MotionInCollision(*ctx_->checker, *ctx_->group, ctx_->base,
+                                            ctx_->Values(s1), ctx_->Values(s2), ctx_->resolution,
+                                            ctx_->clearance);
+    (collides ? invalid_ : valid_)++;
+    return !collides;
+  }
+
+  /* RRTConnect and the simplifier only use the form above; this one reports s1 as the last
+     valid state of a colliding motion (conservative). */
+  bool checkMotion(const ob::State* s1, const ob::State* s2,
+                   std::pair<ob::State*, double>& last_valid) const override {
+    if (checkMotion(s1, s2)) return true;
+    if (last_valid.first != nullptr) si_->copyState(last_valid.first, s1);
+    last_valid.second = 0.0;
+    return false;
+  }
+
+ private:
+  const GroupContext* ctx_;
 };
 
 }  // namespace
@@ -58,11 +118,13 @@ struct MotionPlanner::Impl {
   Status CheckJointGoal(const Eigen::VectorXd& start_full, const Group& group,
                         const Eigen::VectorXd& goal, std::vector<Eigen::VectorXd>& goals);
   bool TryDirect(const Eigen::VectorXd& start_full, const Group& group, std::size_t first,
-                 std::vector<Eigen::VectorXd>& goals, double resolution,
+                 std::vector<Eigen::VectorXd>& goals, double resolution, bool clearance,
                  std::vector<Eigen::VectorXd>& path);
   Status Search(GroupContext& ctx, const Eigen::VectorXd& start,
                 const std::vector<Eigen::VectorXd>& goals, const PlannerParams& params,
-                double time_left, std::vector<Eigen::VectorXd>& path);
+                Clock::time_point deadline, std::vector<Eigen::VectorXd>& path);
+  bool KeepsClearance(const Eigen::VectorXd& start_full, const Group& group,
+                      const std::vector<Eigen::VectorXd>& goals) const;
 };
 
 MotionPlanner::MotionPlanner(std::shared_ptr<const RobotModel> model,
@@ -90,6 +152,8 @@ GroupContext& MotionPlanner::Impl::Context(const Group& group, const PlannerPara
     slot->space->setBounds(bounds);
     slot->si = std::make_shared<ob::SpaceInformation>(slot->space);
     GroupContext* ctx = slot.get();
+    ctx->checker = checker;
+    ctx->group = &group;
     const CollisionChecker* cc = checker;
     const Group* g = &group;
     // Scratch state for the checker; the planner is single-threaded.
@@ -98,16 +162,17 @@ GroupContext& MotionPlanner::Impl::Context(const Group& group, const PlannerPara
       const auto* rv = s->as<ob::RealVectorStateSpace::StateType>();
       *scratch = ctx->base;
       for (int i = 0; i < n; ++i) (*scratch)[g->variables[i]] = rv->values[i];
-      return !cc->InCollision(*scratch, g);
+      return !cc->InCollision(*scratch, g, ctx->clearance);
     });
+    slot->space->setStateSamplerAllocator([ctx](const ob::StateSpace* space) {
+      return std::make_shared<SeededSampler>(space, ctx->seed);
+    });
+    slot->si->setMotionValidator(std::make_shared<CertifiedMotionValidator>(slot->si, ctx));
+    slot->si->setup();
     slot->planner = std::make_shared<og::RRTConnect>(slot->si);
   }
-  if (slot->resolution != params.motion_resolution) {
-    slot->resolution = params.motion_resolution;
-    slot->si->setStateValidityCheckingResolution(params.motion_resolution /
-                                                 slot->space->getMaximumExtent());
-    slot->si->setup();
-  }
+  slot->resolution = params.motion_resolution;
+  slot->seed = params.seed;
   if (params.range > 0) slot->planner->setRange(params.range);
   return *slot;
 }
@@ -149,7 +214,7 @@ Status MotionPlanner::Impl::CollectGoals(const PlanRequest& req, const PlannerPa
 
 Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& start,
                                    const std::vector<Eigen::VectorXd>& goals,
-                                   const PlannerParams& params, double time_left,
+                                   const PlannerParams& params, Clock::time_point deadline,
                                    std::vector<Eigen::VectorXd>& path) {
   const int n = static_cast<int>(start.size());
   auto to_state = [&](const Eigen::VectorXd& v, ob::State* s) {
@@ -166,9 +231,11 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
     goal_states->addState(gs);
   }
   pdef->setGoal(goal_states);
-  ctx.planner->clear();
+  ctx.deadline = deadline;
+  ctx.planner->clear();  // also drops the sampler: the next one starts from ctx.seed
   ctx.planner->setProblemDefinition(pdef);
-  const ob::PlannerStatus st = ctx.planner->solve(ob::timedPlannerTerminationCondition(time_left));
+  const auto ptc = ob::PlannerTerminationCondition([deadline] { return Clock::now() >= deadline; });
+  const ob::PlannerStatus st = ctx.planner->solve(ptc);
   if (st != ob::PlannerStatus::EXACT_SOLUTION) {
     std::ostringstream ss;
     ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000) << " ms ("
@@ -177,10 +244,15 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   }
   auto* geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
   if (params.simplify) {
-    og::PathSimplifier simplifier(ctx.si, goal_states);
-    simplifier.reduceVertices(*geometric);
-    simplifier.shortcutPath(*geometric);
-    simplifier.reduceVertices(*geometric);
+    // Each step is bounded (a few hundred motion checks), and none starts after the deadline:
+    // the time limit holds within one step.
+    SeededSimplifier simplifier(ctx.si, goal_states, ctx.seed);
+    const std::size_t states = geometric->getStateCount();
+    if (Clock::now() < deadline) simplifier.reduceVertices(*geometric, states);
+    for (int round = 0; round < 4 && Clock::now() < deadline; ++round) {
+      if (!simplifier.shortcutPath(*geometric, 25, 10)) break;
+    }
+    if (Clock::now() < deadline) simplifier.reduceVertices(*geometric, states);
   }
   for (std::size_t k = 0; k < geometric->getStateCount(); ++k) {
     const auto* rv = geometric->getState(k)->as<ob::RealVectorStateSpace::StateType>();
@@ -206,14 +278,24 @@ Status MotionPlanner::Impl::CheckJointGoal(const Eigen::VectorXd& start_full, co
   return Status::Ok();
 }
 
+bool MotionPlanner::Impl::KeepsClearance(const Eigen::VectorXd& start_full, const Group& group,
+                                         const std::vector<Eigen::VectorXd>& goals) const {
+  if (!checker->HasClearance() || checker->InCollision(start_full, &group, true)) return false;
+  for (const auto& g : goals) {
+    if (checker->InCollision(WithGroup(start_full, group, g), &group, true)) return false;
+  }
+  return true;
+}
+
 bool MotionPlanner::Impl::TryDirect(const Eigen::VectorXd& start_full, const Group& group,
                                     std::size_t first, std::vector<Eigen::VectorXd>& goals,
-                                    double resolution, std::vector<Eigen::VectorXd>& path) {
+                                    double resolution, bool clearance,
+                                    std::vector<Eigen::VectorXd>& path) {
   const Eigen::VectorXd start = GroupValues(start_full, group);
   std::sort(goals.begin() + first, goals.end(),
             [&](const auto& a, const auto& b) { return (a - start).norm() < (b - start).norm(); });
   for (std::size_t k = first; k < goals.size(); ++k) {
-    if (!MotionInCollision(*checker, group, start_full, start, goals[k], resolution)) {
+    if (!MotionInCollision(*checker, group, start_full, start, goals[k], resolution, clearance)) {
       path = {start, goals[k]};
       return true;
     }
@@ -236,6 +318,7 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
     return fail(StatusCode::kInvalidArgument, "the start state is outside the joint limits");
   }
   const Eigen::VectorXd start_full = model.Clamp(req.start);
+  impl_->ik->Seed(params.seed);
   if (impl_->checker->InCollision(start_full, &group)) {
     return fail(StatusCode::kStartInCollision,
                 "the start state is in collision: " +
@@ -255,24 +338,42 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   if (!s.ok()) return fail(s.code, s.message);
   const Eigen::VectorXd start = GroupValues(start_full, group);
   std::vector<Eigen::VectorXd> path;
+  const bool clearance = params.use_clearance && impl_->KeepsClearance(start_full, group, goals);
   if (params.try_direct) {
-    impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, path);
+    impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, clearance, path);
     const std::size_t tried = goals.size();
     if (path.empty() && req.pose_goal && params.goal_candidates > 1) {
       impl_->CollectGoals(clamped, params, t0, 1, goals);  // at least one goal exists already
-      impl_->TryDirect(start_full, group, tried, goals, params.motion_resolution, path);
+      impl_->TryDirect(start_full, group, tried, goals, params.motion_resolution, clearance, path);
     }
     if (!path.empty()) result.method = "direct";
+    result.clearance_applied = clearance && !path.empty();
   }
   result.goal_candidates = static_cast<int>(goals.size());
   if (path.empty()) {
     GroupContext& ctx = impl_->Context(group, params);
     ctx.base = start_full;
-    const double left = params.timeout - Since(t0);
-    if (left <= 0) return fail(StatusCode::kTimeout, "no time left after collecting IK goals");
-    const Status searched = impl_->Search(ctx, start, goals, params, left, path);
+    const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(
+                                   std::chrono::duration<double>(params.timeout));
+    if (Clock::now() >= deadline) {
+      return fail(StatusCode::kTimeout, "no time left after collecting IK goals");
+    }
+    Status searched = {StatusCode::kTimeout, ""};
+    if (clearance) {  // half the time left with clearance, then the exact shapes only
+      ctx.clearance = true;
+      searched = impl_->Search(ctx, start, goals, params,
+                               Clock::now() + (deadline - Clock::now()) / 2, path);
+      result.clearance_applied = searched.ok();
+      ctx.clearance = false;
+      if (!searched.ok() && params.try_direct &&
+          impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, false, path)) {
+        searched = Status::Ok();
+        result.method = "direct";
+      }
+    }
+    if (!searched.ok()) searched = impl_->Search(ctx, start, goals, params, deadline, path);
     if (!searched.ok()) return fail(searched.code, searched.message);
-    result.method = "rrtconnect";
+    if (result.method.empty()) result.method = "rrtconnect";
   }
   result.path = path;
   result.path_length = PathLength(path);
