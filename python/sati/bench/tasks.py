@@ -1,0 +1,112 @@
+"""Goal-directed sequences: the seeded task suite, judged by the simulator's truth, with the
+operator's interactions against the clicks of the manual path for the same actions."""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections import defaultdict
+from typing import Any
+
+#: Clicks of the manual GUI path per action (docs/gui.md): pick = object, Pick, Confirm;
+#: place = Place, drag the target, Confirm; stack = Stack, click the base, Confirm. Turning the
+#: target's yaw or choosing the stack orientation would add one more; not counted.
+MANUAL_CLICKS = {"pick": 3, "place": 3, "stack": 3}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--tasks", type=int, default=30, help="number of seeded tasks (default 30)")
+    parser.add_argument("--scene", default=None, help="scene (default: random when available, else default)")
+    parser.add_argument("--first-seed", type=int, default=0, help="seed of the first task (default 0)")
+
+
+def _scene(requested: str | None) -> str:
+    if requested:
+        return requested
+    from sati.sim import available_scenes
+
+    return "random" if "random" in available_scenes() else "default"
+
+
+def run_task(session: Any, kind: str, seed: int) -> dict[str, Any]:
+    """One task: state the goal, confirm the whole sequence (again after each repair), judge."""
+    from sati.tasks import TaskRunner, perceived
+    from sati.tasks.suite import graspable, make_goal
+    from sati.tasks.truth import match_bodies, true_layout
+
+    layout, _ = perceived(session)
+    bodies = match_bodies(session, layout)
+    goal = make_goal(kind, layout, graspable(session, layout), seed)
+    started = time.monotonic()
+    runner = TaskRunner(session, goal)
+    plan_s = time.monotonic() - started
+    first_plan = runner.plan
+    while runner.status == "awaiting_confirmation" and runner.confirmations < 4:
+        runner.confirm_all()
+    wall = time.monotonic() - started
+    truth = true_layout(session, bodies, layout)
+    executed = runner.executed
+    return {
+        "kind": kind, "seed": seed, "goal": goal.describe(layout), "completed": goal.satisfied(truth),
+        "claimed": runner.status == "done", "status": runner.status, "note": runner.note,
+        "planned_steps": len(first_plan.steps), "first_plan_reason": first_plan.reason,
+        "steps": len(executed), "verified": sum(e.verified for e in executed),
+        "unconfirmed": sum(not (1 <= e.confirmation <= runner.confirmations) for e in executed),
+        "interactions": runner.interactions,
+        "manual_clicks": sum(MANUAL_CLICKS[e.step.action] for e in executed if e.ok),
+        "repairs": runner.repairs, "wall_s": wall, "plan_s": plan_s,
+    }
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Runs the suite; one Session per seed, all on one sati-core."""
+    from sati.core import CoreProcess
+    from sati.engine import Session
+    from sati.tasks.suite import MAKERS
+
+    scene = _scene(args.scene)
+    kinds = list(MAKERS)
+    tasks = []
+    with CoreProcess() as core:
+        for i in range(args.tasks):
+            seed = args.first_seed + i
+            with Session(scene=scene, seed=seed, core=core) as s:
+                try:
+                    tasks.append(run_task(s, kinds[i % len(kinds)], seed))
+                except (ValueError, KeyError) as e:  # a scene without objects for this kind
+                    tasks.append({"kind": kinds[i % len(kinds)], "seed": seed, "completed": False,
+                                  "error": str(e), "steps": 0, "verified": 0, "unconfirmed": 0,
+                                  "interactions": 1, "manual_clicks": 0, "wall_s": 0.0, "repairs": 0})
+    return {"scene": scene, "tasks": tasks, "kinds": _per_kind(tasks), "total": _totals(tasks)}
+
+
+def _totals(tasks: list[dict[str, Any]]) -> dict[str, Any]:
+    interactions = sum(t["interactions"] for t in tasks)
+    manual = sum(t["manual_clicks"] for t in tasks)
+    steps = sum(t["steps"] for t in tasks)
+    return {"tasks": len(tasks), "completed": sum(t["completed"] for t in tasks),
+            "completed_rate": sum(t["completed"] for t in tasks) / max(len(tasks), 1),
+            "steps": steps, "verified": sum(t["verified"] for t in tasks),
+            "unconfirmed": sum(t["unconfirmed"] for t in tasks),
+            "interactions": interactions, "manual_clicks": manual,
+            "interaction_ratio": manual / max(interactions, 1),
+            "wall_median_s": statistics.median(t["wall_s"] for t in tasks) if tasks else 0.0}
+
+
+def _per_kind(tasks: list[dict[str, Any]]) -> dict[str, Any]:
+    by_kind: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for t in tasks:
+        by_kind[t["kind"]].append(t)
+    return {kind: _totals(ts) for kind, ts in by_kind.items()}
+
+
+def format(result: dict[str, Any]) -> str:
+    lines = [f"scene {result['scene']}: {result['total']['tasks']} tasks, judged by the simulator's true poses",
+             f"{'kind':15} {'done':>6} {'steps':>6} {'verified':>9} {'unconf':>7} {'interact':>9} "
+             f"{'by hand':>8} {'ratio':>6} {'wall med':>9}"]
+    for kind, k in [*result["kinds"].items(), ("total", result["total"])]:
+        lines.append(f"{kind:15} {k['completed']:>3}/{k['tasks']:<2} {k['steps']:6} {k['verified']:9} "
+                     f"{k['unconfirmed']:7} {k['interactions']:9} {k['manual_clicks']:8} "
+                     f"{k['interaction_ratio']:5.1f}x {k['wall_median_s']:8.1f}s")
+    return "\n".join(lines)

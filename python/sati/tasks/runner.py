@@ -1,0 +1,220 @@
+"""The supervised sequence runner: a goal's plan runs only as the operator confirms it.
+
+The operator states a goal (one interaction) and reviews the proposed plan; each confirmation
+(one interaction) runs either the next step or the whole sequence. Every step is an ordinary
+engine action, verified against what is perceived after it. Before each step the scene is
+perceived again; when it changed, or a step failed, or the operator stopped or undid, the plan
+is repaired from what is seen and waits for a new confirmation. Stop and Undo work at any time.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+from typing import Any
+
+from sati.tasks.checks import Checks
+from sati.tasks.goals import Goal
+from sati.tasks.layout import Layout
+from sati.tasks.plan import Plan, Step
+from sati.tasks.planner import PlannerParams, plan
+from sati.tasks.verify import VerifyParams, changes, outcome
+from sati.tasks.view import perceived
+
+#: Runner statuses: the plan waits for a confirmation, runs, is finished, or cannot be reached.
+AWAITING, RUNNING, DONE, UNREACHABLE = "awaiting_confirmation", "running", "done", "unreachable"
+
+
+@dataclass(frozen=True)
+class Executed:
+    """One executed step: what ran, on which confirmation, and whether its outcome was verified."""
+
+    step: Step
+    confirmation: int      #: the number of the confirmation that allowed it (1, 2, ...)
+    ok: bool               #: the engine reported success
+    verified: bool         #: the perceived outcome matched the step's expectation
+    message: str = ""      #: the engine's error or the mismatch, in plain words
+    arm: str | None = None
+    seconds: float = 0.0
+
+
+@dataclass
+class RunnerReport:
+    """Where the runner stands after a confirmation finished."""
+
+    status: str
+    plan: Plan
+    executed: list[Executed] = field(default_factory=list)
+    note: str = ""  #: why the plan was repaired or stopped, in plain words
+
+
+class TaskRunner:
+    """Plans a goal and executes the plan under supervision.
+
+    Args:
+        session: the engine (``sati.engine.Session``; its public API only).
+        goal: what the operator asked for (sati.tasks.goals).
+        checks: shared feasibility cache (a new one when None).
+        planner: planner settings.
+        verify: outcome tolerances.
+
+    The constructor plans at once (stating the goal: one interaction); nothing moves until
+    :meth:`confirm` (or :meth:`confirm_step` / :meth:`confirm_all`).
+    """
+
+    def __init__(self, session: Any, goal: Goal, *, checks: Checks | None = None,
+                 planner: PlannerParams | None = None, verify: VerifyParams | None = None) -> None:
+        self.session = session
+        self.goal = goal
+        self.checks = checks or Checks(session)
+        self.planner = planner or PlannerParams()
+        self.verify = verify or VerifyParams()
+        self.interactions = 1  #: the goal itself; +1 per confirmation, stop or undo
+        self.confirmations = 0
+        self.executed: list[Executed] = []
+        self.repairs = 0
+        self.note = ""
+        self._stop = threading.Event()
+        self._worker: threading.Thread | None = None
+        self._lock = threading.Lock()
+        self.plan = self._replan("")
+        self._emit()
+
+    # -- what the operator sees ----------------------------------------------------------------
+
+    @property
+    def status(self) -> str:
+        if self._worker is not None and self._worker.is_alive():
+            return RUNNING
+        if not self.plan.feasible:
+            return UNREACHABLE
+        return DONE if self.plan.done else AWAITING
+
+    def report(self) -> RunnerReport:
+        return RunnerReport(self.status, self.plan, list(self.executed), self.note)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The state for the GUI: status, the proposed plan, what ran, the interactions."""
+        layout = self.plan.start
+        return {"status": self.status, "note": self.note, "goal": self.goal.describe(layout) if self.plan.feasible
+                or not self.goal.object_ids() else self.goal.kind, "plan": self.plan.as_dict(),
+                "executed": [{"text": e.step.describe(layout), "ok": e.ok, "verified": e.verified,
+                              "message": e.message, "confirmation": e.confirmation} for e in self.executed],
+                "interactions": self.interactions, "repairs": self.repairs}
+
+    # -- the operator's commands -----------------------------------------------------------------
+
+    def confirm(self, *, all_steps: bool = False) -> threading.Thread:
+        """Runs the next step (or the whole sequence) of the shown plan on a worker thread.
+
+        Raises:
+            RuntimeError: nothing to confirm (running, done, or unreachable).
+        """
+        with self._lock:
+            if self.status != AWAITING:
+                raise RuntimeError(f"nothing to confirm: the task is {self.status.replace('_', ' ')}")
+            self.interactions += 1
+            self.confirmations += 1
+            self._stop.clear()
+            self._worker = threading.Thread(target=self._run, args=(self.confirmations, all_steps, self.plan),
+                                            daemon=True, name="sati-task")
+            self._worker.start()
+            return self._worker
+
+    def confirm_step(self) -> RunnerReport:
+        """Confirms and runs the next step; returns when it is done."""
+        self.confirm(all_steps=False).join()
+        return self.report()
+
+    def confirm_all(self) -> RunnerReport:
+        """Confirms and runs the whole sequence; returns when it ends, is stopped or needs a
+        new confirmation after a repair."""
+        self.confirm(all_steps=True).join()
+        return self.report()
+
+    def wait(self, timeout: float | None = None) -> RunnerReport:
+        """Waits for the running confirmation to end."""
+        worker = self._worker
+        if worker is not None:
+            worker.join(timeout)
+        return self.report()
+
+    def stop(self) -> RunnerReport:
+        """Stops the sequence: the running action stops (the engine reverts it) and no further
+        step starts. The plan is then repaired from what is seen and waits for confirmation."""
+        self.interactions += 1
+        self._stop.set()
+        self.session.stop()
+        return self.wait()
+
+    def undo(self) -> RunnerReport:
+        """Undoes the last action (during a step: stops it and reverts it), then re-plans from
+        what is seen; the repaired plan waits for a confirmation."""
+        self.interactions += 1
+        if self.status == RUNNING:
+            self._stop.set()
+            self.session.undo()
+            self.wait()
+            why = "undone by the operator"
+        else:
+            result = self.session.undo()
+            why = "undone by the operator" if result.ok else (result.error.message if result.error else "undo failed")
+        self.plan = self._replan(why)
+        self._emit()
+        return self.report()
+
+    # -- the worker ----------------------------------------------------------------------------
+
+    def _run(self, confirmation: int, all_steps: bool, shown: Plan) -> None:
+        seen = shown.start
+        for index, step in enumerate(shown.steps):
+            if self._stop.is_set():
+                self.plan = self._replan("stopped by the operator")
+                break
+            layout, held = self._look()
+            moved = changes(seen, layout, self.verify, ignore=(step.object_id,) if held else ())
+            if moved:
+                self.plan = self._replan(f"the scene changed ({'; '.join(moved)})")
+                break
+            done = self._execute(step, confirmation, shown.start)
+            if not (done.ok and done.verified):
+                why = "stopped by the operator" if self._stop.is_set() else f"{step.describe(shown.start)} failed: {done.message}"
+                self.plan = self._replan(why)
+                break
+            seen, _ = self._look(again=False)
+            if not all_steps and index + 1 < len(shown.steps):
+                self.plan = Plan(shown.steps[index + 1:], True, f"{len(shown.steps) - index - 1} steps", seen,
+                                 shown.layouts[index + 1:])
+                break
+        else:
+            self.plan = self._replan("")
+        self._emit()
+
+    def _execute(self, step: Step, confirmation: int, names: Layout) -> Executed:
+        result = self.session.start(step.action, **step.args).result()
+        if not result.ok:
+            message = result.error.message if result.error else "failed"
+            done = Executed(step, confirmation, False, False, message, result.arm)
+        else:
+            layout, held = self._look(again=False)
+            mismatch = outcome(step, layout, held, self.verify, names)
+            done = Executed(step, confirmation, True, mismatch is None, mismatch or "", result.arm,
+                            float(result.timings.get("total_s", 0.0)))
+        self.executed.append(done)
+        self._emit()
+        return done
+
+    def _look(self, again: bool = True) -> tuple[Layout, Any]:
+        if again:
+            self.session.perceive()
+        return perceived(self.session)
+
+    def _replan(self, why: str) -> Plan:
+        layout, held = perceived(self.session)
+        if why:
+            self.repairs += 1
+        self.note = why
+        return plan(layout, self.goal, self.checks, held=held, params=self.planner)
+
+    def _emit(self) -> None:
+        self.session.events.emit("task", **self.as_dict())
