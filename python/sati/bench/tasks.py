@@ -103,8 +103,8 @@ def _per_kind(tasks: list[dict[str, Any]]) -> dict[str, Any]:
 
 def format(result: dict[str, Any]) -> str:
     lines = [f"scene {result['scene']}: {result['total']['tasks']} tasks, judged by the simulator's true poses",
-             f"{'kind':15} {'done':>6} {'steps':>6} {'verified':>9} {'unconf':>7} {'interact':>9} "
-             f"{'by hand':>8} {'ratio':>6} {'wall med':>9}"]
+             (f"{'kind':15} {'done':>6} {'steps':>6} {'verified':>9} {'unconf':>7} {'interact':>9} "
+              f"{'by hand':>8} {'ratio':>6} {'wall med':>9}")]
     for kind, k in [*result["kinds"].items(), ("total", result["total"])]:
         lines.append(f"{kind:15} {k['completed']:>3}/{k['tasks']:<2} {k['steps']:6} {k['verified']:9} "
                      f"{k['unconfirmed']:7} {k['interactions']:9} {k['manual_clicks']:8} "

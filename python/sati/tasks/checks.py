@@ -71,14 +71,17 @@ class Checks:
         key = self._key("pick", obj.id, obj.x, obj.y, obj.z) + self._neighbours(obj, layout)
         return self._ask(key, "pick", id=obj.id)
 
-    def reach(self, obj: Placed, x: float, y: float) -> Check:
-        """Whether a hand can carry ``obj`` from where it is perceived to (x, y) on the table."""
+    def reach(self, obj: Placed, x: float, y: float, on_id: str | None = None) -> Check:
+        """Whether a hand can carry ``obj`` from where it is perceived to (x, y) on the table
+        (onto the object ``on_id`` when given)."""
         if self.session.state == State.READY:
             return self._ask(self._key("reach", obj.id, obj.x, obj.y, x, y), "push", id=obj.id, x=x, y=y)
         held = self.session.held
-        if held is not None and held.id == obj.id:
-            return self._ask(self._key("place", obj.id, x, y), "place", x=x, y=y, yaw=0.0)
-        return Check(True, None)
+        if held is None or held.id != obj.id:
+            return Check(True, None)
+        if on_id is not None:
+            return self._ask(self._key("stack", obj.id, on_id), "stack", on_id=on_id, orientation=0)
+        return self._ask(self._key("place", obj.id, x, y), "place", x=x, y=y, yaw=0.0)
 
     def forget(self) -> None:
         """Drops every cached answer (after a reset)."""

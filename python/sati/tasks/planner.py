@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
 import numpy as np
 
 from sati.engine.footprint import footprint
@@ -103,7 +104,7 @@ class _Search:
         others = [o for o in layout.above(base) if o.id != obj.id]
         if others:
             return self._park(layout, others[0], f"{others[0].name} is on {base.name}, where {obj.name} goes")
-        if not self._movable(layout, obj, base.x, base.y):
+        if not self._movable(layout, obj, base.x, base.y, on_id=base.id):
             return None
         return Move(obj.id, f"the goal: {obj.name} on {base.name}", base.x, base.y, base.yaw, on_id=base.id)
 
@@ -160,7 +161,7 @@ class _Search:
                 out.append(footprint(r.x, r.y, o.yaw if r.yaw is None else r.yaw, o.size[0], o.size[1]))
         return out
 
-    def _movable(self, layout: Layout, obj: Placed, x: float, y: float) -> bool:
+    def _movable(self, layout: Layout, obj: Placed, x: float, y: float, on_id: str | None = None) -> bool:
         """Whether the engine can grasp ``obj`` and carry it to (x, y); records why not."""
         perceived = self.start.objects.get(obj.id)
         if obj.id != self.held and perceived is not None and (perceived.x, perceived.y, perceived.z) == (obj.x, obj.y, obj.z):
@@ -169,7 +170,7 @@ class _Search:
                 self.reasons.append(grasp.reason)
                 return False
         if perceived is not None and math.dist((perceived.x, perceived.y), (obj.x, obj.y)) < 1e-6:
-            reach = self.checks.reach(obj, x, y)
+            reach = self.checks.reach(obj, x, y, on_id)
             if not reach.ok:
                 self.reasons.append(f"{obj.name} cannot be carried to ({x:.2f}, {y:.2f}): out of reach")
                 return False

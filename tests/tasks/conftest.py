@@ -1,0 +1,51 @@
+"""One engine Session (real core, real pybullet, headless) shared by the tests of a module, and
+the simulator's truth for judging what the tasks did."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+
+from sati.engine import Session, State
+from sati.tasks import Layout, perceived
+from sati.tasks.truth import match_bodies, true_layout
+
+
+@pytest.fixture(scope="module")
+def session() -> Iterator[Session]:
+    with Session(scene="default", headless=True, seed=0) as s:
+        yield s
+
+
+@pytest.fixture()
+def ready(session: Session) -> Session:
+    """The shared session, ready, with the scene as it starts."""
+    if session.state != State.READY or session.history:
+        session.reset_scene()
+    assert session.state == State.READY
+    return session
+
+
+class Judge:
+    """The simulator's true poses under the perceived ids (taken when the judge is made)."""
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self.start, _ = perceived(session)
+        self.bodies = match_bodies(session, self.start)
+
+    def truth(self) -> Layout:
+        return true_layout(self.session, self.bodies, self.start)
+
+    def body(self, name: str) -> str:
+        return self.bodies[self.id(name)]
+
+    def id(self, name: str) -> str:
+        return next(o.id for o in self.start.objects.values() if o.name == name)
+
+
+@pytest.fixture()
+def judge(ready: Session) -> Judge:
+    """A judge of the ready session's truth, matched to what is perceived now."""
+    return Judge(ready)
