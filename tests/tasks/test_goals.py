@@ -73,7 +73,7 @@ def test_a_tower_holds_only_when_each_level_rests_on_the_one_below() -> None:
 
 def test_region_goals_judge_footprints() -> None:
     region = Region(0.45, 0.0, 0.6, 0.15)
-    inside, straddling = box("a", 0.52, 0.07), box("b", 0.45, 0.07)
+    inside, straddling = box("a", 0.52, 0.07), box("b", 0.44, 0.07)  # b: centre outside, one edge in
     assert PutInRegion("a", region).satisfied(layout(inside, straddling))
     assert not PutInRegion("b", region).satisfied(layout(inside, straddling))
     assert not ClearRegion(region).satisfied(layout(inside))

@@ -19,6 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tasks", type=int, default=30, help="number of seeded tasks (default 30)")
     parser.add_argument("--scene", default=None, help="scene (default: random when available, else default)")
     parser.add_argument("--first-seed", type=int, default=0, help="seed of the first task (default 0)")
+    parser.add_argument("--kind", action="append", default=None,
+                        help="only this goal kind (repeatable; default: every kind in turn)")
 
 
 def _scene(requested: str | None) -> str:
@@ -31,12 +33,14 @@ def _scene(requested: str | None) -> str:
 
 def run_task(session: Any, kind: str, seed: int) -> dict[str, Any]:
     """One task: state the goal, confirm the whole sequence (again after each repair), judge."""
-    from sati.tasks import TaskRunner, perceived
+    from sati.tasks import Suggester, TaskRunner, perceived
     from sati.tasks.suite import graspable, make_goal
     from sati.tasks.truth import match_bodies, true_layout
 
     layout, _ = perceived(session)
     bodies = match_bodies(session, layout)
+    suggester = Suggester(session)
+    cold_s = _timed(suggester.suggest)
     goal = make_goal(kind, layout, graspable(session, layout), seed)
     started = time.monotonic()
     runner = TaskRunner(session, goal)
@@ -46,17 +50,26 @@ def run_task(session: Any, kind: str, seed: int) -> dict[str, Any]:
         runner.confirm_all()
     wall = time.monotonic() - started
     truth = true_layout(session, bodies, layout)
+    refresh_s = _timed(suggester.suggest)
     executed = runner.executed
     return {
         "kind": kind, "seed": seed, "goal": goal.describe(layout), "completed": goal.satisfied(truth),
         "claimed": runner.status == "done", "status": runner.status, "note": runner.note,
+        "final_plan_reason": runner.plan.reason,
         "planned_steps": len(first_plan.steps), "first_plan_reason": first_plan.reason,
         "steps": len(executed), "verified": sum(e.verified for e in executed),
         "unconfirmed": sum(not (1 <= e.confirmation <= runner.confirmations) for e in executed),
         "interactions": runner.interactions,
         "manual_clicks": sum(MANUAL_CLICKS[e.step.action] for e in executed if e.ok),
-        "repairs": runner.repairs, "wall_s": wall, "plan_s": plan_s,
+        "repairs": runner.repairs, "wall_s": wall, "plan_s": plan_s, "objects": len(layout.objects),
+        "suggest_cold_s": cold_s, "suggest_refresh_s": refresh_s,
     }
+
+
+def _timed(call: Any) -> float:
+    started = time.monotonic()
+    call()
+    return time.monotonic() - started
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
@@ -66,7 +79,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     from sati.tasks.suite import MAKERS
 
     scene = _scene(args.scene)
-    kinds = list(MAKERS)
+    kinds = args.kind or list(MAKERS)
+    unknown = [k for k in kinds if k not in MAKERS]
+    if unknown:
+        raise SystemExit(f"unknown goal kind {', '.join(unknown)}; one of {', '.join(MAKERS)}")
     tasks = []
     with CoreProcess() as core:
         for i in range(args.tasks):
@@ -91,7 +107,9 @@ def _totals(tasks: list[dict[str, Any]]) -> dict[str, Any]:
             "unconfirmed": sum(t["unconfirmed"] for t in tasks),
             "interactions": interactions, "manual_clicks": manual,
             "interaction_ratio": manual / max(interactions, 1),
-            "wall_median_s": statistics.median(t["wall_s"] for t in tasks) if tasks else 0.0}
+            "wall_median_s": statistics.median(t["wall_s"] for t in tasks) if tasks else 0.0,
+            **{f"{key}_median_s": statistics.median(v) if (v := [t[key] for t in tasks if key in t]) else None
+               for key in ("plan_s", "suggest_cold_s", "suggest_refresh_s")}}
 
 
 def _per_kind(tasks: list[dict[str, Any]]) -> dict[str, Any]:
@@ -109,4 +127,11 @@ def format(result: dict[str, Any]) -> str:
         lines.append(f"{kind:15} {k['completed']:>3}/{k['tasks']:<2} {k['steps']:6} {k['verified']:9} "
                      f"{k['unconfirmed']:7} {k['interactions']:9} {k['manual_clicks']:8} "
                      f"{k['interaction_ratio']:5.1f}x {k['wall_median_s']:8.1f}s")
+    t = result["total"]
+    lines.append(f"planning median {_ms(t['plan_s_median_s'])}; suggestions: first (no cache) median "
+                 f"{_ms(t['suggest_cold_s_median_s'])}, refresh after the task (cache) median {_ms(t['suggest_refresh_s_median_s'])}")
     return "\n".join(lines)
+
+
+def _ms(seconds: float | None) -> str:
+    return "-" if seconds is None else f"{seconds * 1000:.0f} ms"

@@ -7,6 +7,7 @@ and the suggestions after every action reuse what did not change.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -15,9 +16,9 @@ from sati.tasks.layout import Layout, Placed
 
 #: Targets closer than this (m) share one cached answer.
 CACHE_GRID = 0.01
-#: Objects within this distance (m) of the one asked about are part of the cache key: a grasp
-#: stays feasible while its neighbourhood does not change.
-NEIGHBOURHOOD = 0.15
+#: Objects whose centre lies within this distance (m) of the one asked about are part of the
+#: cache key: a grasp stays feasible while its neighbourhood (where the fingers go) is unchanged.
+NEIGHBOURHOOD = 0.12
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ class Checks:
 
     def _neighbours(self, obj: Placed, layout: Layout) -> tuple[Any, ...]:
         near = sorted(o.id for o in layout.objects.values()
-                      if o.id != obj.id and abs(o.x - obj.x) + abs(o.y - obj.y) < 2 * NEIGHBOURHOOD)
+                      if o.id != obj.id and math.dist((o.x, o.y), (obj.x, obj.y)) < NEIGHBOURHOOD)
         return tuple(self._key(i, layout[i].x, layout[i].y, layout[i].z) for i in near)
 
     def pick(self, obj: Placed, layout: Layout) -> Check:

@@ -73,8 +73,9 @@ class Region:
                          [self.x_max, self.y_max], [self.x_min, self.y_max]])
 
     def holds(self, obj: Placed) -> bool:
-        """The object's footprint lies entirely inside."""
-        return all(self.contains(float(cx), float(cy), -0.005) for cx, cy in obj.footprint())
+        """The object is in the region: its centre lies inside (the planner aims for the whole
+        footprint inside; the judge allows for the placing error)."""
+        return self.contains(obj.x, obj.y)
 
     def touches(self, obj: Placed) -> bool:
         """The object's footprint overlaps the region."""

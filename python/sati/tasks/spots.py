@@ -20,6 +20,8 @@ class SpotParams:
     Attributes:
         grid: spacing of the candidate grid (m).
         clearance: smallest gap from a spot's footprint to another object's (m).
+        region_clearance: the same gap inside a region the object is put into (m): regions are
+            filled more tightly than the table.
         table_margin: smallest distance from a spot's footprint to the table edge (m).
         region_margin: smallest distance from a spot's footprint to a region's edge, inside (m).
         reach_tries: candidates checked for reach before giving up (each costs a planning call).
@@ -27,8 +29,9 @@ class SpotParams:
 
     grid: float = 0.035
     clearance: float = 0.025
+    region_clearance: float = 0.012
     table_margin: float = 0.04
-    region_margin: float = 0.005
+    region_margin: float = 0.01
     reach_tries: int = 4
 
 
@@ -58,7 +61,7 @@ def free_spots(layout: Layout, obj: Placed, *, params: SpotParams, inside: Regio
                 continue
             if inside is not None and not all(inside.contains(float(cx), float(cy), params.region_margin) for cx, cy in fp):
                 continue
-            if layout.overlapping(fp, params.clearance, ignore=(obj.id,)):
+            if layout.overlapping(fp, params.region_clearance if inside else params.clearance, ignore=(obj.id,)):
                 continue
             if any(separation(fp, zone) < params.clearance for zone in (*keep_clear, *extra)):
                 continue

@@ -83,7 +83,7 @@ class Suggester:
         out: list[Suggestion] = []
         if goal is not None:
             out += self._for_goal(layout, held, goal)
-        out += self._holding(layout, held) if held is not None else self._ready(layout)
+        out += self._holding(layout, held) if held is not None else self._ready(layout, k)
         out.sort(key=lambda s: (not s.feasible, -s.score))
         unique: list[Suggestion] = []
         for s in out:
@@ -102,10 +102,14 @@ class Suggester:
         return [Suggestion(step.action, dict(step.args), step.arm, f"for the goal: {step.reason}", True, 10.0,
                            step.object_id, step.describe(start))]
 
-    def _ready(self, layout: Layout) -> list[Suggestion]:
-        out = []
-        for obj in layout.objects.values():
-            score, reason = self._why_pick(layout, obj)
+    def _ready(self, layout: Layout, k: int) -> list[Suggestion]:
+        """Picks, ranked by why they help; checked by planning in rank order until ``k`` are
+        feasible (the rest are not worth a planning call)."""
+        ranked = sorted(((*self._why_pick(layout, o), o) for o in layout.objects.values()), key=lambda r: -r[0])
+        out: list[Suggestion] = []
+        for score, reason, obj in ranked:
+            if sum(s.feasible for s in out) >= k:
+                break
             check = self.checks.pick(obj, layout)
             arm = f"the {check.arm} arm" if check.arm else "an arm"
             out.append(Suggestion("pick", {"id": obj.id}, check.arm,

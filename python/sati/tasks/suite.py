@@ -77,8 +77,8 @@ def _sort(layout: Layout, objs: list[Placed], rng: np.random.Generator) -> Goal:
     cool = [o for o in _compact(objs) if o.colour in COOL]
     chosen = _rng_choice(rng, warm, min(1, len(warm))) + _rng_choice(rng, cool, min(2, len(cool)))
     x = float(rng.uniform(0.50, 0.56))
-    regions = (Region(x - 0.08, 0.12, x + 0.08, 0.26, "the left tray"),
-               Region(x - 0.08, -0.26, x + 0.08, -0.12, "the right tray"))
+    regions = (Region(x - 0.09, 0.10, x + 0.09, 0.28, "the left tray"),
+               Region(x - 0.09, -0.28, x + 0.09, -0.10, "the right tray"))
     return SortByColour(regions, (WARM, COOL), tuple(o.id for o in chosen))
 
 
