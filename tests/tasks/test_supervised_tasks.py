@@ -4,6 +4,7 @@ move first, nothing moves before a confirmation, a displaced object repairs the 
 from __future__ import annotations
 
 import math
+import threading
 
 from sati.engine import Session, State
 from sati.tasks import ObjectPose, TargetPoses, TaskRunner, stack, suggest
@@ -79,3 +80,31 @@ def test_suggestions_are_ranked_concrete_and_checked(ready: Session, judge) -> N
     first = suggest(ready, goal=goal, k=2)[0]
     assert (first.action, first.args, first.feasible) == ("pick", {"id": judge.id("red cube")}, True)
     assert "red cube on blue box" in first.reason
+
+
+def test_stop_mid_sequence_then_undo_each_leave_a_plan_waiting_for_confirmation(ready: Session, judge) -> None:
+    red, blue = judge.id("red cube"), judge.id("blue box")
+    start = judge.truth()[red]
+    runner = TaskRunner(ready, stack(red, blue))
+    moving = threading.Event()
+    unsubscribe = ready.subscribe(lambda e: moving.set() if e.kind == "progress" and e.data["fraction"] > 0.1 else None)
+    try:
+        runner.confirm(all_steps=True)
+        assert moving.wait(60), "the first step never started moving"
+        report = runner.stop()
+    finally:
+        unsubscribe()
+    assert report.status == "awaiting_confirmation" and "stopped by the operator" in report.note
+    assert [(e.step.action, e.ok) for e in report.executed] == [("pick", False)]
+    assert ready.state == State.READY
+    assert math.dist((judge.truth()[red].x, judge.truth()[red].y), (start.x, start.y)) < TOLERANCE
+    assert [s.action for s in runner.plan.steps] == ["pick", "stack"]
+
+    report = runner.confirm_step()
+    assert ready.state == State.TOOLED and report.executed[-1].verified
+    report = runner.undo()
+    assert ready.state == State.READY and report.status == "awaiting_confirmation"
+    assert "undone" in report.note and [s.action for s in runner.plan.steps] == ["pick", "stack"]
+    back = judge.truth()[red]
+    assert math.dist((back.x, back.y), (start.x, start.y)) < TOLERANCE and judge.truth().on_table(back)
+    assert runner.interactions == 5  # goal, confirm, stop, confirm, undo
