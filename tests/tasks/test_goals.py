@@ -112,3 +112,21 @@ def test_free_spots_keep_clear_of_objects_regions_and_the_edge() -> None:
         assert x - 0.025 > 0.55 + 0.02, "a spot inside the kept-clear region"
         assert math.dist((x, y), (0.6, 0.0)) > 0.05, "a spot on the other object"
         assert 0.35 + 0.04 < x < 0.9 - 0.04 and -0.5 + 0.04 < y < 0.5 - 0.04, "a spot at the table edge"
+
+
+def test_goal_specs_round_trip_and_bad_specs_say_what_is_wrong() -> None:
+    from sati.tasks.goal_spec import goal_from_spec, goal_to_spec
+
+    goals = [Tower(("a", "b", "c")), PutInRegion("a", Region(0.4, 0.0, 0.5, 0.1, "the region")),
+             ClearRegion(Region(0.4, 0.0, 0.5, 0.1, "the region to clear")), LineUp(("a", "b"), edge="left"),
+             SortByColour((Region(0.4, 0.1, 0.6, 0.3, "the first region"), Region(0.4, -0.3, 0.6, -0.1, "the second region")),
+                          ids=("a", "b")),
+             TargetPoses((ObjectPose("a", 0.5, 0.1, 0.3), ObjectPose("b", 0.6, -0.1)))]
+    for goal in goals:
+        assert goal_from_spec(goal_to_spec(goal)) == goal
+    for spec, message in [([], "a map"), ({"kind": "fly"}, "unknown goal kind"), ({"kind": "tower"}, "needs 'ids'"),
+                          ({"kind": "tower", "ids": "ab"}, "list"), ({"kind": "clear_region", "region": [0, 0, "x", 1]}, "x_min, y_min, x_max, y_max"),
+                          ({"kind": "target_poses", "poses": [{"id": "a", "x": 0.5}]}, "needs 'y'"),
+                          ({"kind": "put_in_region", "object_id": "a", "region": [0.4, 0.1, 0.4, 0.5]}, "2 cm")]:
+        with pytest.raises(ValueError, match=message):
+            goal_from_spec(spec)

@@ -96,8 +96,11 @@ class TaskRunner:
     def as_dict(self) -> dict[str, Any]:
         """The state for the GUI: status, the proposed plan, what ran, the interactions."""
         layout = self.plan.start
-        return {"status": self.status, "note": self.note, "goal": self.goal.describe(layout) if self.plan.feasible
-                or not self.goal.object_ids() else self.goal.kind, "plan": self.plan.as_dict(),
+        try:
+            goal = self.goal.describe(layout)
+        except KeyError:  # the goal names an object that is not seen
+            goal = self.goal.kind.replace("_", " ")
+        return {"status": self.status, "note": self.note, "goal": goal, "plan": self.plan.as_dict(),
                 "executed": [{"text": e.step.describe(layout), "ok": e.ok, "verified": e.verified,
                               "message": e.message, "confirmation": e.confirmation} for e in self.executed],
                 "interactions": self.interactions, "repairs": self.repairs}
