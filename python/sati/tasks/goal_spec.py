@@ -57,7 +57,7 @@ def _region(value: Any, name: str) -> Region:
 
 def _pose(value: Any) -> ObjectPose:
     if not isinstance(value, dict) or not isinstance(value.get("id"), str):
-        raise ValueError("each target pose needs an object 'id' and 'x', 'y' (and 'yaw')")
+        raise ValueError("each target pose needs an object 'id' and 'x', 'y' (and 'yaw')")  # noqa: TRY004 -- bad input, not a bug
     try:
         return ObjectPose(value["id"], value["x"], value["y"], value.get("yaw", 0.0))
     except KeyError as e:
@@ -72,7 +72,7 @@ def goal_from_spec(spec: Any) -> Goal:
             says which, in plain words).
     """
     if not isinstance(spec, dict):
-        raise ValueError("a goal must be a map with a 'kind'")
+        raise ValueError("a goal must be a map with a 'kind'")  # noqa: TRY004 -- bad input, not a bug
     kind = spec.get("kind")
     if kind not in GOAL_KINDS:
         raise ValueError(f"unknown goal kind {str(kind)[:40]!r}; one of {', '.join(GOAL_KINDS)}")
