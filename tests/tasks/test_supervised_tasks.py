@@ -67,7 +67,7 @@ def test_a_displaced_object_repairs_the_plan_which_waits_for_confirmation(ready:
 
 
 def test_suggestions_are_ranked_concrete_and_checked(ready: Session, judge) -> None:
-    suggestions = suggest(ready, k=3)
+    suggestions = ready.suggest(k=3)
     assert 1 <= len(suggestions) <= 3
     assert [s.feasible for s in suggestions] == sorted((s.feasible for s in suggestions), reverse=True)
     for s in suggestions:

@@ -470,6 +470,12 @@ class Session:
         with self._lock:
             return dispatch.feasibility(self, action, args)
 
+    def suggest(self, goal: Any = None, k: int = 5) -> list[Any]:
+        """Up to ``k`` ranked suggestions of the next action (see sati.tasks.suggest)."""
+        from sati.tasks import suggest
+
+        return suggest(self, goal=goal, k=k)
+
     def preview(self, action: str, **args: Any) -> list[Any]:
         """The first planned motion of an action (for the GUI's ghost arm), without executing it.
 
