@@ -84,12 +84,8 @@ class TaskPanel:
         return self.runner
 
     def view(self) -> dict[str, Any]:
-        """The task as the panel shows it, with a ghost (expected pose) per placing step."""
-        runner = self._current()
-        ghosts = [{"step": i, "object_id": s.object_id, "x": s.expect.x, "y": s.expect.y, "z": s.expect.z,
-                   "yaw": s.expect.yaw, "size": list(s.expect.size)}
-                  for i, s in enumerate(runner.plan.steps) if s.expect is not None]
-        return {"type": "task", **runner.as_dict(), "ghosts": ghosts}
+        """The task as the panel shows it (with the ghosts of the intermediate states)."""
+        return {"type": "task", **self._current().as_dict()}
 
 
 def _error(message: str) -> dict[str, Any]:

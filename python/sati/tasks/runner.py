@@ -103,7 +103,14 @@ class TaskRunner:
         return {"status": self.status, "note": self.note, "goal": goal, "plan": self.plan.as_dict(),
                 "executed": [{"text": e.step.describe(layout), "ok": e.ok, "verified": e.verified,
                               "message": e.message, "confirmation": e.confirmation} for e in self.executed],
-                "interactions": self.interactions, "repairs": self.repairs}
+                "interactions": self.interactions, "repairs": self.repairs, "ghosts": self.ghosts()}
+
+    def ghosts(self) -> list[dict[str, Any]]:
+        """Where each placing step of the shown plan leaves its object (the GUI's ghosts of the
+        intermediate states): step index, object id, pose (world frame) and box size (m)."""
+        return [{"step": i, "object_id": s.object_id, "x": s.expect.x, "y": s.expect.y, "z": s.expect.z,
+                 "yaw": s.expect.yaw, "size": list(s.expect.size)}
+                for i, s in enumerate(self.plan.steps) if s.expect is not None]
 
     # -- the operator's commands -----------------------------------------------------------------
 
