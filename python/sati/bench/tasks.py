@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from collections import defaultdict
 from typing import Any
@@ -90,6 +91,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             with Session(scene=scene, seed=seed, core=core) as s:
                 try:
                     tasks.append(run_task(s, kinds[i % len(kinds)], seed))
+                    t = tasks[-1]
+                    print(f"task {i + 1}/{args.tasks} {t['kind']} seed {seed}: completed {t['completed']}, "
+                          f"{t['steps']} steps, {t['wall_s']:.0f} s", file=sys.stderr, flush=True)
                 except (ValueError, KeyError) as e:  # a scene without objects for this kind
                     tasks.append({"kind": kinds[i % len(kinds)], "seed": seed, "completed": False,
                                   "error": str(e), "steps": 0, "verified": 0, "unconfirmed": 0,
