@@ -27,22 +27,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _scene(requested: str | None) -> str:
     if requested:
         return requested
-    from sati.sim import available_scenes
+    try:
+        from sati.sim.scene_generator import RANDOM_SCENE
+    except ModuleNotFoundError:
+        return "default"
+    return RANDOM_SCENE
 
-    return "random" if "random" in available_scenes() else "default"
 
-
-def run_task(session: Any, kind: str, seed: int) -> dict[str, Any]:
+def run_task(session: Any, kinds: list[str], first: int, seed: int) -> dict[str, Any]:
     """One task: state the goal, confirm the whole sequence (again after each repair), judge."""
     from sati.tasks import Suggester, TaskRunner, perceived
-    from sati.tasks.suite import graspable, make_goal
+    from sati.tasks.suite import goal_for, graspable
     from sati.tasks.truth import match_bodies, true_layout
 
     layout, _ = perceived(session)
     bodies = match_bodies(session, layout)
     suggester = Suggester(session)
     cold_s = _timed(suggester.suggest)
-    goal = make_goal(kind, layout, graspable(session, layout), seed)
+    goal = goal_for(kinds, first, layout, graspable(session, layout), seed)
     started = time.monotonic()
     runner = TaskRunner(session, goal)
     plan_s = time.monotonic() - started
@@ -54,7 +56,7 @@ def run_task(session: Any, kind: str, seed: int) -> dict[str, Any]:
     refresh_s = _timed(suggester.suggest)
     executed = runner.executed
     return {
-        "kind": kind, "seed": seed, "goal": goal.describe(layout), "completed": goal.satisfied(truth),
+        "kind": goal.kind, "seed": seed, "goal": goal.describe(layout), "completed": goal.satisfied(truth),
         "claimed": runner.status == "done", "status": runner.status, "note": runner.note,
         "final_plan_reason": runner.plan.reason,
         "planned_steps": len(first_plan.steps), "first_plan_reason": first_plan.reason,
@@ -90,11 +92,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             seed = args.first_seed + i
             with Session(scene=scene, seed=seed, core=core) as s:
                 try:
-                    tasks.append(run_task(s, kinds[i % len(kinds)], seed))
+                    tasks.append(run_task(s, kinds, i % len(kinds), seed))
                     t = tasks[-1]
                     print(f"task {i + 1}/{args.tasks} {t['kind']} seed {seed}: completed {t['completed']}, "
                           f"{t['steps']} steps, {t['wall_s']:.0f} s", file=sys.stderr, flush=True)
-                except (ValueError, KeyError) as e:  # a scene without objects for this kind
+                except ValueError as e:  # a scene without objects for any goal
                     tasks.append({"kind": kinds[i % len(kinds)], "seed": seed, "completed": False,
                                   "error": str(e), "steps": 0, "verified": 0, "unconfirmed": 0,
                                   "interactions": 1, "manual_clicks": 0, "wall_s": 0.0, "repairs": 0})

@@ -75,7 +75,9 @@ def _line_up(layout: Layout, objs: list[Placed], rng: np.random.Generator) -> Go
 def _sort(layout: Layout, objs: list[Placed], rng: np.random.Generator) -> Goal:
     warm = [o for o in _compact(objs) if o.colour in WARM]
     cool = [o for o in _compact(objs) if o.colour in COOL]
-    chosen = _rng_choice(rng, warm, min(1, len(warm))) + _rng_choice(rng, cool, min(2, len(cool)))
+    chosen = _rng_choice(rng, warm, 1) + _rng_choice(rng, cool, 1)
+    rest = [o for o in warm + cool if o not in chosen]
+    chosen += _rng_choice(rng, rest, min(1, len(rest)))
     x = float(rng.uniform(0.50, 0.56))
     regions = (Region(x - 0.09, 0.10, x + 0.09, 0.28, "the left tray"),
                Region(x - 0.09, -0.28, x + 0.09, -0.10, "the right tray"))
@@ -104,8 +106,26 @@ def make_goal(kind: str, layout: Layout, graspable: list[Placed], seed: int) -> 
 
     Raises:
         KeyError: unknown kind.
+        ValueError: the scene has too few suitable objects for this kind of goal.
     """
-    return MAKERS[kind](layout, graspable, np.random.default_rng(seed))
+    try:
+        return MAKERS[kind](layout, graspable, np.random.default_rng(seed))
+    except (ValueError, IndexError):
+        raise ValueError(f"the scene has too few suitable objects for a {kind.replace('_', ' ')} goal") from None
+
+
+def goal_for(kinds: list[str], first: int, layout: Layout, graspable: list[Placed], seed: int) -> Goal:
+    """The goal of ``kinds[first]`` if the scene allows it, else of the next kind that it allows.
+
+    Raises:
+        ValueError: the scene allows none of the kinds.
+    """
+    for k in range(len(kinds)):
+        try:
+            return make_goal(kinds[(first + k) % len(kinds)], layout, graspable, seed)
+        except ValueError:
+            continue
+    raise ValueError("the scene has too few suitable objects for any goal")
 
 
 def graspable(session: Any, layout: Layout) -> list[Placed]:
