@@ -4,6 +4,7 @@ operator's interactions against the clicks of the manual path for the same actio
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 import time
@@ -76,7 +77,8 @@ def _timed(call: Any) -> float:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    """Runs the suite; one Session per seed, all on one sati-core."""
+    """Runs the suite; one Session per seed, all on one sati-core. The goal kind of seed s is
+    the (s mod 6)-th, or the next one the scene can host."""
     from sati.core import CoreProcess
     from sati.engine import Session
     from sati.tasks.suite import MAKERS
@@ -92,12 +94,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             seed = args.first_seed + i
             with Session(scene=scene, seed=seed, core=core) as s:
                 try:
-                    tasks.append(run_task(s, kinds, i % len(kinds), seed))
-                    t = tasks[-1]
-                    print(f"task {i + 1}/{args.tasks} {t['kind']} seed {seed}: completed {t['completed']}, "
-                          f"{t['steps']} steps, {t['wall_s']:.0f} s", file=sys.stderr, flush=True)
+                    tasks.append(run_task(s, kinds, seed % len(kinds), seed))
+                    # one JSON line per task as it ends: a long run that is cut short keeps its figures
+                    print("task " + json.dumps(tasks[-1]), file=sys.stderr, flush=True)
                 except ValueError as e:  # a scene without objects for any goal
-                    tasks.append({"kind": kinds[i % len(kinds)], "seed": seed, "completed": False,
+                    tasks.append({"kind": kinds[seed % len(kinds)], "seed": seed, "completed": False,
                                   "error": str(e), "steps": 0, "verified": 0, "unconfirmed": 0,
                                   "interactions": 1, "manual_clicks": 0, "wall_s": 0.0, "repairs": 0})
     return {"scene": scene, "tasks": tasks, "kinds": _per_kind(tasks), "total": _totals(tasks)}
