@@ -10,7 +10,7 @@ VENV_STAMP := $(VENV)/.sati-test-installed
 BENCH_STAMP := $(VENV)/.sati-bench-installed
 CORE := $(BUILD)/cpp/sati-core
 
-.PHONY: setup apt venv build test test-cpp test-python run bench lint docs clean
+.PHONY: setup apt venv build test test-cpp test-python test-docker run bench lint docs clean
 
 setup: apt venv build
 
@@ -39,6 +39,16 @@ test-cpp: setup
 
 test-python: setup
 	$(VENV)/bin/python -m pytest
+
+# The docker compose stack for real (docs/docker.md): starts a Docker engine when none answers,
+# builds both images, brings the stack up, checks it as a user would, takes it down.
+# DOCKER_SKIP_OK=1 (as .ci/run sets it) turns "no Docker engine can run here" (exit 3) into a
+# printed skip; any build, start or check failure still fails.
+DOCKER_SKIP_OK ?=
+test-docker: venv
+	@status=0; PYTHON=$(VENV)/bin/python SATI_BUILD_JOBS=$(JOBS) scripts/docker/test-docker.sh || status=$$?; \
+	if [ $$status -eq 3 ] && [ -n "$(DOCKER_SKIP_OK)" ]; then echo "test-docker: skipped"; exit 0; fi; \
+	exit $$status
 
 run: setup
 	$(VENV)/bin/sati run

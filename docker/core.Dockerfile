@@ -1,45 +1,63 @@
-# syntax=docker/dockerfile:1
 # The SATI core image: sati-core built on Debian 12 against Debian's PCL, OMPL and FCL, serving
 # the protocol on TCP inside the compose network. The build context is the repository root:
 #   docker build -f docker/core.Dockerfile -t sati-core .
-# (docker compose does this; see docs/docker.md.)
+# (docker compose does this; see docs/docker.md. BuildKit is required: RUN --mount.)
+# Optional build inputs: the secret `extra_ca` (a CA bundle for a TLS-intercepting proxy, see
+# docker/with-build-ca.sh), the proxy variables (HTTP_PROXY, ... are predefined build args),
+# JOBS (parallel compile jobs, default nproc) and DEBIAN_IMAGE (the base image).
 
 ARG DEBIAN_IMAGE=debian:bookworm-slim
 
 # --- build: the C++ toolchain and -dev packages, then the sati-core target only ------------
 FROM ${DEBIAN_IMAGE} AS build
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]
-# Packages of scripts/apt-packages.txt that the C++ build does not use: the Python venv and the
-# browser that the Python tests drive. Everything else in that list is installed, by the same
-# script `make setup` uses, so the list exists once.
-ARG SATI_APT_NOT_FOR_CORE="python3-venv python3-dev chromium"
-COPY scripts/apt-packages.txt scripts/install_apt.sh /tmp/sati/
+# Packages of scripts/apt-packages.txt that building sati-core alone does not use: the Python
+# venv, the browser the Python tests drive, GoogleTest and git. Everything else in that list is
+# installed, by the same script `make setup` uses, so the list exists once.
+ARG SATI_APT_NOT_FOR_CORE="python3-venv python3-dev chromium libgtest-dev git"
+COPY scripts/apt-packages.txt scripts/install_apt.sh docker/with-build-ca.sh /tmp/sati/
 RUN sed -e 's/#.*//' -e 's/[[:space:]]//g' /tmp/sati/apt-packages.txt | grep -v '^$' \
       | grep -vxF -f <(tr ' ' '\n' <<<"$SATI_APT_NOT_FOR_CORE") > /tmp/sati/core-build-packages.txt
-RUN /tmp/sati/install_apt.sh /tmp/sati/core-build-packages.txt && rm -rf /var/lib/apt/lists/*
+RUN --mount=type=secret,id=extra_ca \
+    /tmp/sati/with-build-ca.sh /tmp/sati/install_apt.sh /tmp/sati/core-build-packages.txt \
+ && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /src
 COPY CMakeLists.txt ./
 COPY cpp cpp
 # The protocol schema is embedded into the binary at build time.
 COPY python/sati/protocol python/sati/protocol
+# --as-needed drops the PCL libraries sati-core names but never calls (io, which links VTK);
+# PCL_NO_PRECOMPILE compiles PCL's templates (ConvexHull among them) into sati-core instead of
+# taking them from libpcl_surface, which links VTK too. The runtime stage then needs no VTK.
 ARG JOBS=
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSATI_BUILD_TESTS=OFF \
- && cmake --build build --target sati-core -j"${JOBS:-$(nproc)}"
+      -DCMAKE_CXX_FLAGS=-DPCL_NO_PRECOMPILE -DCMAKE_EXE_LINKER_FLAGS=-Wl,--as-needed \
+ && cmake --build build --target sati-core -j"${JOBS:-$(nproc)}" \
+ && strip --strip-unneeded build/cpp/sati-core
 COPY docker/runtime-packages.sh /tmp/sati/
 RUN /tmp/sati/runtime-packages.sh build/cpp/sati-core > /tmp/sati/runtime-packages.txt \
- && cat /tmp/sati/runtime-packages.txt
+ && cat /tmp/sati/runtime-packages.txt \
+ && if grep -E '^lib(vtk|gl|llvm|qt)' /tmp/sati/runtime-packages.txt; then \
+      echo "sati-core links a library it must not ship" >&2; exit 1; fi
 
 # --- runtime: the shared libraries sati-core loads, nothing else ----------------------------
 FROM ${DEBIAN_IMAGE} AS runtime
+ARG DEBIAN_FRONTEND=noninteractive
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]
-COPY --from=build /tmp/sati/runtime-packages.txt /tmp/runtime-packages.txt
-RUN apt-get update -qq \
- && xargs -a /tmp/runtime-packages.txt apt-get install -y -qq --no-install-recommends \
- && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt
-RUN useradd --system --uid 10001 --user-group --create-home --home-dir /home/sati \
+COPY --from=build /tmp/sati/runtime-packages.txt /tmp/sati/with-build-ca.sh /tmp/
+RUN --mount=type=secret,id=extra_ca \
+    /tmp/with-build-ca.sh apt-get update -qq \
+ && xargs -a /tmp/runtime-packages.txt /tmp/with-build-ca.sh \
+      apt-get install -y -qq --no-install-recommends \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/* /var/log/apt /var/log/dpkg.log \
+      /tmp/runtime-packages.txt /tmp/with-build-ca.sh
+# A regular (non-system) user and group with the same id, 10001, so that files it writes on a
+# mounted volume have a stable owner; its cache directory is its own (the core-cache volume).
+RUN groupadd --gid 10001 sati \
+ && useradd --uid 10001 --gid sati --no-log-init --create-home --home-dir /home/sati \
       --shell /usr/sbin/nologin sati \
- && install -d -o sati -g sati /home/sati/.cache/sati
+ && install -d -o sati -g sati -m 0755 /home/sati/.cache /home/sati/.cache/sati
 COPY --from=build /src/build/cpp/sati-core /usr/local/bin/sati-core
 COPY docker/core-healthcheck.sh /usr/local/bin/sati-core-healthcheck
 # Op load_robot reads the URDF, SRDF and meshes by path: the robot files sit at the path they

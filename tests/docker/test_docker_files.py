@@ -1,22 +1,25 @@
-"""Static checks of docker/ (no Docker engine runs here), plus its helper scripts run for real.
+"""What the real run (`make test-docker`, tests/docker/check_stack.py) cannot see: static
+checks of docker/ and its helper scripts run for real, with no Docker engine.
 
-The compose files must parse; the services, ports, commands and environment must match the
-code's own defaults (read from the code, not copied here); each Dockerfile's apt packages must
-come from scripts/apt-packages.txt; the images must run as a non-root user with health checks;
-only the GUI's port may be published. The health-check scripts run against a real sati-core and
-a real HTTP server.
+`make test-docker` builds both images, brings the stack up and uses it as a person would, so
+that the files parse, the commands work and the health checks pass is proven there. Checked
+here: the security properties a working stack would not reveal (only the GUI's port published,
+on loopback; the core only on an internal network; non-root users with their own group; the
+token passed through, never written), that the package lists exist once, that the build
+contexts leave out build/, .venv/ and .git/, and that the health checks *fail* when they should
+(a stopped core, a non-ZeroMQ listener, a GUI that refuses the token, no GUI at all).
 """
 
 from __future__ import annotations
 
 import argparse
-import http.server
 import json
 import os
 import re
 import shlex
 import socket
 import subprocess
+import sys
 import threading
 import urllib.parse
 from dataclasses import dataclass, field
@@ -133,16 +136,9 @@ def copies(stage: Stage) -> list[tuple[dict[str, str], list[str], str]]:
     return out
 
 
-def healthcheck_command(stage: Stage) -> list[str]:
-    instruction = stage.last("HEALTHCHECK")
-    assert instruction is not None, f"stage {stage.name} has no HEALTHCHECK"
-    _, cmd, command = instruction.text.partition("CMD ")
-    assert cmd, f"HEALTHCHECK of stage {stage.name} has no CMD (NONE disables it): {instruction.text}"
-    return Instruction("CMD", command).words()
-
-
 def apt_get_installs(stage: Stage) -> list[str]:
-    """Package names given literally to `apt-get install` in a stage's RUN instructions."""
+    """Package names given literally to `apt-get install` in a stage's RUN instructions (also
+    through docker/with-build-ca.sh)."""
     names = []
     for instruction in stage.all("RUN"):
         lexer = shlex.shlex(instruction.text, posix=True, punctuation_chars=";&|<>()")
@@ -152,6 +148,8 @@ def apt_get_installs(stage: Stage) -> list[str]:
             if token not in ("&&", "||", ";", "|"):
                 command.append(token)
                 continue
+            while command and (command[0].startswith("--mount=") or command[0].endswith("/with-build-ca.sh")):
+                command = command[1:]  # RUN's mount flag and the CA wrapper run apt-get unchanged
             if command[:1] == ["apt-get"] and "install" in command:
                 after = command[command.index("install") + 1:]
                 names += [w for w in after if not w.startswith("-")]
@@ -192,9 +190,6 @@ def dockerfile_of(name: str) -> Path:
     return (COMPOSE.parent / build["context"] / build["dockerfile"]).resolve()
 
 
-def final_stage(name: str) -> Stage:
-    return read_dockerfile(dockerfile_of(name))[-1]
-
 
 def run_parser() -> argparse.ArgumentParser:
     """The `sati run` subparser, or a skip while that command is not part of the tree."""
@@ -233,23 +228,6 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-# --- the compose files -------------------------------------------------------------------------
-
-def test_compose_files_parse_and_the_root_one_includes_docker_compose():
-    root = yaml.safe_load(ROOT_COMPOSE.read_text())
-    included = [entry if isinstance(entry, str) else entry["path"] for entry in root["include"]]
-    assert included == ["docker/compose.yaml"]
-    assert root["name"] == compose()["name"] == "sati"
-    assert set(compose()["services"]) == {"core", "app"}
-
-
-def test_builds_use_the_repository_root_as_context_and_dockerfiles_exist():
-    for name in ("core", "app"):
-        assert (COMPOSE.parent / service(name)["build"]["context"]).resolve() == REPO
-        assert dockerfile_of(name).is_file()
-        assert dockerfile_of(name).parent == DOCKER
-
-
 def test_only_the_gui_port_is_published_and_on_loopback_by_default():
     port = run_default("port")
     assert "ports" not in service("core"), "the core's port must stay on the compose network"
@@ -266,38 +244,6 @@ def test_the_core_is_only_on_an_internal_network_shared_with_the_app():
     assert networks["core"]["internal"] is True
     assert "core" in service("app")["networks"]
     assert service("core")["expose"] == [str(CORE_PORT)]
-
-
-def test_the_core_command_matches_the_core_defaults():
-    command = service("core")["command"]
-    stage = final_stage("core")
-    assert command == stage.last("CMD").words(), "compose and the image must run the same command"
-    assert stage.last("ENTRYPOINT").words() == ["sati-core"]
-    main_cc = (REPO / "cpp" / "apps" / "sati_core_main.cc").read_text()
-    known = set(re.findall(r'arg == "(--[a-z-]+)"', main_cc))
-    assert {w for w in command if w.startswith("--")} <= known, f"sati-core knows only {sorted(known)}"
-    endpoint = urllib.parse.urlsplit(command[command.index("--endpoint") + 1])
-    assert endpoint.scheme == "tcp" and endpoint.hostname == "0.0.0.0"
-    assert endpoint.port == CORE_PORT, f"the core must listen on the port of {core_cmd.DEFAULT_ENDPOINT}"
-    assert "--allow-remote" in command, "sati-core refuses a non-loopback endpoint without it"
-    assert [i.text for i in stage.all("EXPOSE")] == [str(CORE_PORT)]
-
-
-def test_the_app_command_parses_with_sati_run_and_matches_its_defaults():
-    run_parser()  # skips while `sati run` is not in the tree
-    command = service("app")["command"]
-    stage = final_stage("app")
-    assert command == stage.last("CMD").words(), "compose and the image must run the same command"
-    assert stage.last("ENTRYPOINT").words() == ["sati"]
-    args = build_parser().parse_args(command)
-    assert args.command == "run"
-    assert args.port == run_default("port")
-    assert args.host == "0.0.0.0" and run_default("host") == "127.0.0.1"
-    assert args.no_browser is True
-    core = urllib.parse.urlsplit(args.core)
-    assert (core.scheme, core.hostname, core.port) == ("tcp", "core", CORE_PORT)
-    assert core.hostname in compose()["services"]
-    assert [i.text for i in stage.all("EXPOSE")] == [str(args.port)]
 
 
 def test_the_app_gets_the_access_token_from_sati_token():
@@ -337,20 +283,13 @@ def test_images_are_debian_12_and_run_as_a_non_root_user(name):
     assert created and re.search(rf"useradd\b.*\b{user}\b", created[0]), f"{user} is never created"
     uid = re.search(r"--uid (\d+)", created[0])
     assert uid and int(uid.group(1)) >= 1000
+    # A regular user (not --system: its uid is above SYS_UID_MAX) whose group has the same id.
+    assert "--system" not in created[0]
+    assert re.search(rf"groupadd --gid {uid.group(1)} {user}\b", created[0]), "the group must have the uid"
+    assert re.search(rf"install -d -o {user} -g {user}\b.* /home/{user}/\.cache\b", created[0]), \
+        f"/home/{user}/.cache must be owned by {user}"
     after_user = final.instructions[final.instructions.index(final.last("USER")):]
     assert [i.keyword for i in after_user].count("USER") == 1, "a second USER could switch back"
-
-
-@pytest.mark.parametrize("name", ["core", "app"])
-def test_images_have_health_checks_on_the_service_ports(name):
-    command = healthcheck_command(final_stage(name))
-    port = CORE_PORT if name == "core" else run_default("port")
-    assert command[-1] == str(port)
-    assert "healthcheck" not in service(name) or not service(name)["healthcheck"].get("disable")
-    copied = {dest: srcs for _, srcs, dest in copies(final_stage(name))}
-    program = command[1] if command[0] == "python3" else f"/usr/local/bin/{command[0]}"
-    assert program in copied, f"the health-check script {program} is never copied into the image"
-    assert all((REPO / src).is_file() and os.access(REPO / src, os.X_OK) for src in copied[program])
 
 
 def test_the_core_build_installs_the_apt_list_less_the_non_cpp_packages(tmp_path):
@@ -383,19 +322,11 @@ def test_literal_apt_packages_are_all_in_the_apt_list():
     assert "python3-venv" in apt_get_installs(app[-1])
 
 
-def test_the_core_runtime_stage_installs_what_the_binary_loads():
-    build, runtime = read_dockerfile(dockerfile_of("core"))
-    assert any("runtime-packages.sh build/cpp/sati-core > /tmp/sati/runtime-packages.txt" in i.text
-               for i in build.all("RUN"))
-    assert ({"from": "build"}, ["/tmp/sati/runtime-packages.txt"], "/tmp/runtime-packages.txt") in copies(runtime)
-    assert any("xargs -a /tmp/runtime-packages.txt apt-get install" in i.text for i in runtime.all("RUN"))
-    assert apt_get_installs(runtime) == []
-
-
 def test_the_core_build_command_builds_only_sati_core_without_tests():
     build, runtime = read_dockerfile(dockerfile_of("core"))
     [cmake] = [i.text for i in build.all("RUN") if "cmake -S" in i.text]
     assert "cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSATI_BUILD_TESTS=OFF" in cmake
+    assert "-Wl,--as-needed" in cmake, "without it sati-core keeps PCL io (and VTK) as a dependency"
     assert "cmake --build build --target sati-core" in cmake
     top = (REPO / "CMakeLists.txt").read_text()
     assert re.search(r"option\(SATI_BUILD_TESTS\b", top)
@@ -431,18 +362,6 @@ def test_copied_sources_exist_and_are_in_the_build_context(name):
                 assert (REPO / source).exists(), f"{name}: COPY {source}: no such path in the repository"
                 assert not excluded(source), f"{name}: COPY {source} is excluded by {path.name}.dockerignore"
     assert excluded("build/cpp/sati-core") and excluded(".venv/bin/python") and excluded(".git/HEAD")
-
-
-def test_the_robot_files_sit_at_the_same_path_in_both_images():
-    from sati.sim.robot import ROBOTS_DIR  # load_robot sends paths under this directory
-
-    robots = ROBOTS_DIR.relative_to(REPO).as_posix()
-    app_build = read_dockerfile(dockerfile_of("app"))[0]
-    root = app_build.last("WORKDIR").text
-    assert any(srcs == ["python"] and dest == "python" for _, srcs, dest in copies(app_build))
-    assert any(f"pip install --no-deps -e {root}" in i.text for i in app_build.all("RUN"))
-    core_runtime = read_dockerfile(dockerfile_of("core"))[-1]
-    assert ({}, [robots], f"{root}/{robots}") in copies(core_runtime)
 
 
 # --- the helper scripts, run for real ------------------------------------------------------------
@@ -494,43 +413,18 @@ def test_the_core_health_check_fails_on_a_listener_that_is_not_zeromq():
     assert result.returncode != 0 and "no ZMTP 3 greeting" in result.stderr
 
 
-class _TokenHandler(http.server.BaseHTTPRequestHandler):
-    def do_GET(self) -> None:
-        query = urllib.parse.parse_qs(urllib.parse.urlsplit(self.path).query)
-        self.send_response(200 if query.get("token") == ["s3cret"] else 403)
-        self.end_headers()
+def test_the_app_health_check_passes_on_the_real_gui_and_fails_on_a_wrong_token():
+    from gui.gui_support import engine_session, gui_server
 
-    def log_message(self, *args) -> None:
-        pass
-
-
-def test_the_app_health_check_against_a_real_http_server():
     script = str(DOCKER / "app-healthcheck.py")
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _TokenHandler)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    port = str(server.server_address[1])
-    try:
-        assert _healthcheck("python3", script, port, env={"SATI_TOKEN": "s3cret"}).returncode == 0
-        assert _healthcheck("python3", script, port, env={"SATI_TOKEN": "wrong"}).returncode == 1
-        # Without SATI_TOKEN the GUI made up its own token: a 403 still shows the server is up.
-        assert _healthcheck("python3", script, port, env={"SATI_TOKEN": ""}).returncode == 0
-    finally:
-        server.shutdown()
-        server.server_close()
-    assert _healthcheck("python3", script, port).returncode == 1
-
-
-def test_runtime_packages_of_the_real_core_are_runtime_libraries():
-    from sati.core import find_core_binary
-    from sati.errors import CoreUnavailable
-
-    try:
-        binary = find_core_binary()
-    except CoreUnavailable as e:
-        pytest.skip(str(e))
-    result = subprocess.run([str(DOCKER / "runtime-packages.sh"), str(binary)],
-                            capture_output=True, text=True, check=True, timeout=60)
-    packages = result.stdout.split()
-    assert "libzmq5" in packages and "libc6" in packages
-    assert not [p for p in packages if p.endswith("-dev")], packages
+    with engine_session() as session, gui_server(session, token="s3cret-token") as server:
+        port = str(server.policy.port)
+        ok = _healthcheck(sys.executable, script, port, env={"SATI_TOKEN": "s3cret-token"})
+        assert ok.returncode == 0 and "SATI_TOKEN accepted" in ok.stdout, ok.stderr
+        wrong = _healthcheck(sys.executable, script, port, env={"SATI_TOKEN": "another-token"})
+        assert wrong.returncode == 1 and "was refused: HTTP 403" in wrong.stderr
+        # Without SATI_TOKEN the check cannot know the GUI's token, and says so.
+        unset = _healthcheck(sys.executable, script, port, env={"SATI_TOKEN": ""})
+        assert unset.returncode == 0 and "SATI_TOKEN unset" in unset.stdout, unset.stderr
+    down = _healthcheck(sys.executable, script, port, env={"SATI_TOKEN": "s3cret-token"})
+    assert down.returncode == 1 and "no answer from the GUI" in down.stderr

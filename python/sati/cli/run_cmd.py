@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import socket
 import sys
 import threading
 import webbrowser
@@ -43,8 +42,11 @@ def _run(args: argparse.Namespace) -> int:
         try:
             url = server.url
             print(f"sati: the GUI is at {url}", flush=True)
-            if server.policy.token is not None and args.host in ("0.0.0.0", "::"):
-                print(f"sati: from another machine: {server.policy.url(socket.gethostname())}", flush=True)
+            if args.host in ("0.0.0.0", "::"):
+                # One URL only: a hostname seen from here (a container's, say) may mean nothing
+                # to the browser's machine, which knows best how it reaches this one.
+                print("sati: listening on every address: from another machine, open that URL with "
+                      "this machine's address in place of 127.0.0.1", flush=True)
             if not args.no_browser:
                 webbrowser.open(url, new=2)
             print("sati: press Ctrl-C to stop", flush=True)
