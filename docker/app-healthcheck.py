@@ -22,8 +22,8 @@ import urllib.request
 from websockets.exceptions import InvalidStatus, WebSocketException
 from websockets.sync.client import connect
 
-#: Seconds for each step; the image's HEALTHCHECK allows 5 s in all.
-STEP_TIMEOUT_S = 1.5
+#: Seconds for each step; the image's HEALTHCHECK allows 10 s in all.
+STEP_TIMEOUT_S = 3.0
 #: The UI channel's version (sati.gui.messages.PROTOCOL_VERSION; this file runs without sati).
 PROTOCOL_VERSION = 1
 WRONG_TOKEN = "not-the-token"

@@ -13,6 +13,9 @@ ARG DEBIAN_IMAGE=debian:bookworm-slim
 FROM ${DEBIAN_IMAGE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+# dpkg need not fsync each file it unpacks in a build stage, which is thrown away when the
+# build fails anyway (the runtime stage keeps dpkg's default).
+RUN echo force-unsafe-io > /etc/dpkg/dpkg.cfg.d/sati-build-stage
 COPY docker/with-build-ca.sh /tmp/sati/
 RUN --mount=type=secret,id=extra_ca \
     /tmp/sati/with-build-ca.sh apt-get update -qq \
@@ -41,7 +44,9 @@ RUN site=$(/opt/sati/venv/bin/python -c 'import sysconfig; print(sysconfig.get_p
 COPY python python
 # Editable, so the package stays at /opt/sati/python/sati: the core image holds the robot files
 # at that same path, because op load_robot takes the URDF's path and the core reads it itself.
-RUN /opt/sati/venv/bin/pip install -q --no-deps -e /opt/sati \
+# (pip fetches the build backend, setuptools, from the index: through the CA wrapper too.)
+RUN --mount=type=secret,id=extra_ca \
+    /tmp/sati/with-build-ca.sh /opt/sati/venv/bin/pip install -q --no-deps -e /opt/sati \
  && /opt/sati/venv/bin/python -c 'import sati.cli.main'
 
 # --- runtime: python3 and the virtualenv ----------------------------------------------------
@@ -65,7 +70,7 @@ RUN sati --version
 USER sati
 WORKDIR /home/sati
 EXPOSE 7000
-HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
+HEALTHCHECK --interval=10s --timeout=10s --start-period=90s --retries=3 \
   CMD ["python3", "/usr/local/bin/sati-app-healthcheck", "7000"]
 ENTRYPOINT ["sati"]
 # Binding 0.0.0.0 makes the GUI require an access token: SATI_TOKEN when set, else one it makes

@@ -15,6 +15,11 @@ SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 # venv, the browser the Python tests drive, GoogleTest and git. Everything else in that list is
 # installed, by the same script `make setup` uses, so the list exists once.
 ARG SATI_APT_NOT_FOR_CORE="python3-venv python3-dev chromium libgtest-dev git"
+# dpkg need not fsync each file it unpacks in a build stage, which is thrown away when the
+# build fails anyway (the runtime stage keeps dpkg's default). The JDK that libvtk9-dev pulls
+# in registers its man pages with update-alternatives, which fails where a slim image has no
+# /usr/share/man/man1.
+RUN echo force-unsafe-io > /etc/dpkg/dpkg.cfg.d/sati-build-stage && mkdir -p /usr/share/man/man1
 COPY scripts/apt-packages.txt scripts/install_apt.sh docker/with-build-ca.sh /tmp/sati/
 RUN sed -e 's/#.*//' -e 's/[[:space:]]//g' /tmp/sati/apt-packages.txt | grep -v '^$' \
       | grep -vxF -f <(tr ' ' '\n' <<<"$SATI_APT_NOT_FOR_CORE") > /tmp/sati/core-build-packages.txt

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Checks a running `docker compose` stack of SATI as a user would (run by `make test-docker`).
 
-Waits (polling, with a deadline) until both containers are healthy, then: the GUI page loads
+Waits (polling, with a deadline) until both containers are healthy, then: the app's log shows
+one URL to open, on 127.0.0.1 with the token (the README's grep); the GUI page loads
 with the token; a websocket without the token, or with a wrong one, is refused; `sati core ping`
 from the app container reaches the core; one pick through the websocket, as the browser sends
 it, runs until the state is "tooled". Prints one line per check and exits non-zero on the first
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import time
@@ -27,7 +29,7 @@ from websockets.sync.client import connect
 
 REPO = Path(__file__).resolve().parents[2]
 SERVICES = ("core", "app")
-#: Seconds until both containers must be healthy (the app's start period is 60 s).
+#: Seconds until both containers must be healthy (the app's start period is 90 s).
 HEALTHY_TIMEOUT_S = 240.0
 #: Seconds one pick may take, realtime simulation included.
 PICK_TIMEOUT_S = 180.0
@@ -51,7 +53,7 @@ class Stack:
 
     def health(self, service: str) -> str:
         """The container's health status ("starting", "healthy", ...) or why there is none."""
-        ids = self.run("ps", "-q", service).stdout.split()
+        ids = self.run("ps", "-a", "-q", service).stdout.split()
         if not ids:
             return "no container"
         out = subprocess.run(
@@ -88,6 +90,18 @@ def check_page(base: str, token: str) -> None:
 def ws_url(base: str, token: str | None) -> str:
     query = f"?{urllib.parse.urlencode({'token': token})}" if token is not None else ""
     return base.replace("http://", "ws://") + "/ws" + query
+
+
+def check_printed_url(stack: Stack, token: str) -> str:
+    """The README's `docker compose logs app | grep -o 'http://[^ ]*token=[^ ]*'` finds one URL,
+    on 127.0.0.1 (where compose publishes the port) and with the token."""
+    urls = re.findall(r"http://[^ ]*token=[^ ]*", stack.run("logs", "--no-color", "app").stdout)
+    if len(set(urls)) != 1:
+        raise CheckFailed(f"the app's log shows {len(set(urls))} URLs, not one: {sorted(set(urls))}")
+    parts = urllib.parse.urlsplit(urls[0])
+    if parts.hostname != "127.0.0.1" or urllib.parse.parse_qs(parts.query).get("token") != [token]:
+        raise CheckFailed(f"the printed URL {urls[0]} is not http://127.0.0.1:...?token=<SATI_TOKEN>")
+    return urls[0].replace(token, "<token>")
 
 
 def check_refused(base: str, token: str | None) -> int:
@@ -166,6 +180,7 @@ def main(argv: list[str]) -> int:
     base = f"http://127.0.0.1:{args.port}"
     steps = [
         ("both containers healthy", lambda: f"after {wait_healthy(stack):.0f} s"),
+        ("one URL printed, usable from the host", lambda: check_printed_url(stack, args.token)),
         ("GUI page with the token", lambda: check_page(base, args.token) or "HTTP 200"),
         ("websocket without a token refused", lambda: f"HTTP {check_refused(base, None)}"),
         ("websocket with a wrong token refused", lambda: f"HTTP {check_refused(base, 'wrong-' + args.token)}"),
