@@ -45,7 +45,6 @@ def _slow_down(page) -> None:
     """Sets the speed slider as an operator would, once per module (the server keeps it)."""
     if page.get_by_test_id("speed").input_value() != str(SPEED_PERCENT):
         page.get_by_test_id("speed").fill(str(SPEED_PERCENT))
-        page.get_by_test_id("speed").dispatch_event("change")
         page.wait_for_selector(f"[data-testid=speed-value]:has-text('{SPEED_PERCENT}%')")
         _wait_log(page, f"Speed set to {SPEED_PERCENT} %")
 

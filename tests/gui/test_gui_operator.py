@@ -305,12 +305,10 @@ def test_plan_preview_pauses_and_scrubs(page, session) -> None:
 
 def test_speed_control_sets_the_arm_speed(page, session) -> None:
     page.get_by_test_id("speed").fill("50")
-    page.get_by_test_id("speed").dispatch_event("change")
     page.wait_for_function("() => [...document.querySelectorAll('[data-testid=log-entry]')]"
                            ".some((e) => e.textContent.includes('Speed set to 50 %'))")
     assert session.motion.speed_scaling == pytest.approx(0.5)
     page.get_by_test_id("speed").fill("100")
-    page.get_by_test_id("speed").dispatch_event("change")
     page.wait_for_function("() => [...document.querySelectorAll('[data-testid=log-entry]')]"
                            ".some((e) => e.textContent.includes('Speed set to 100 %'))")
     assert session.motion.speed_scaling == pytest.approx(1.0)
