@@ -75,18 +75,19 @@ def test_labels_never_cover_an_object_and_the_scene_fills_the_view(page, session
     for i, a in enumerate(boxes):
         for b in boxes[i + 1:]:
             assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], ("labels overlap", a, b)
-    # the table fills most of the free area (left of the side panel)
+    # every object is in the free area (left of the side panel)
     xs = [p["x"] for p in layout["points"]]
     assert min(xs) >= 0 and max(xs) <= layout["side"]
     span = page.evaluate("""() => {
-        const pts = window.sati.tableCorners();
+        const pts = window.sati.framedPoints();
         const s = pts.map((p) => window.sati.worldToScreen(p));
         return {w: Math.max(...s.map((q) => q.x)) - Math.min(...s.map((q) => q.x)),
                 h: Math.max(...s.map((q) => q.y)) - Math.min(...s.map((q) => q.y)),
                 visible: s.every((q) => q.visible)};
     }""")
     assert span["visible"], span
-    assert span["w"] > 0.6 * layout["side"] or span["h"] > 0.6 * layout["height"], span
+    # what a preset frames (the table, its objects, the robot's shoulders) fills the free area
+    assert span["w"] > 0.75 * layout["side"] or span["h"] > 0.75 * (layout["height"] - 44), span
     screenshot(page, "01b-scene-framed")
 
 

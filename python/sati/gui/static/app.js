@@ -607,7 +607,7 @@ window.sati = {
   camera: () => ({ ...view.getCamera(), view: cameras.current }),
   highlighted: () => (view.tinted || []).map(([mesh]) => mesh.uuid).length,
   canUndo: () => app.canUndo,
-  tableCorners: () => framedPoints().slice(2, 6),
+  framedPoints: () => framedPoints(),
   view, marker, player,
 };
 
