@@ -88,3 +88,28 @@ def test_left_arm_serves_the_left_and_right_arm_the_right(ready: Session) -> Non
     result = ready.pick(right.id)
     assert result.ok and result.arm == "right", result
     assert ready.undo().ok
+
+
+def test_a_cylinder_placed_stands_upright(ready: Session) -> None:
+    cylinder = perceived(ready, "green_cylinder")
+    assert ready.pick(cylinder.id).ok
+    result = ready.place(0.50, 0.36, 0.0)
+    assert result.ok, result.error
+    (x, y, _), (qx, qy, _, _) = ready.sim.object_pose("green_cylinder")
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (qx * qx + qy * qy)))))
+    assert tilt < 10, f"the cylinder is tilted {tilt:.0f}° (it swivelled in the grasp)"
+    assert math.dist((x, y), (0.50, 0.36)) <= 0.02
+
+
+def test_undo_of_use_as_tool_returns_the_target_within_2_cm(ready: Session) -> None:
+    stick = perceived(ready, "orange_stick")
+    target = perceived(ready, "purple_box")
+    start = true_xy_yaw(ready, "purple_box")[:2]
+    assert ready.pick(stick.id).ok
+    result = ready.use_as_tool(target.id, start[0] + 0.12, start[1])
+    assert result.ok, result.error
+    result = ready.undo()
+    assert result.ok, result.error
+    end = true_xy_yaw(ready, "purple_box")[:2]
+    assert math.dist(end, start) <= 0.02, f"the target is {math.dist(end, start) * 100:.1f} cm from its start"
+    assert ready.state == State.TOOLED

@@ -32,10 +32,11 @@ def test_the_state_table_the_gui_and_the_handshake_derive_from_the_registry() ->
     for name, action in REGISTRY.items():
         assert ACTION_ARGS[name] == {f.name: (f.kind, f.required) for f in action.fields}
     assert {s: [n for n, _ in items] for s, items in MENU_CHECKS.items()} == \
-        {s.value: list(n) for s, n in ACTIONS_BY_STATE.items()}
+        {"ready": ["pick", "push"], "tooled": ["place", "stack", "use_as_tool"], "executing": ["stop", "undo"]}
     stack_question = dict(MENU_CHECKS["tooled"])["stack"]
     assert stack_question is not None and stack_question("obj-3") == {"on_id": "obj-3", "orientation": 0}
     told = describe()
     assert told["by_state"] == {s.value: list(n) for s, n in ACTIONS_BY_STATE.items()}
+    assert told["menus"] == {s: [n for n, _ in items] for s, items in MENU_CHECKS.items()}
     assert [a["label"] for a in told["actions"]] == ["Pick", "Push", "Place", "Stack", "Use as a tool", "Undo"]
     assert [reversible(n) for n in REGISTRY] == [True, True, True, True, True, False]

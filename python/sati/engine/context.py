@@ -116,10 +116,12 @@ class ActionContext:
                 raise CoreDied("sati-core died during the motion; the robot stopped")
             raise Interrupted()
         if result.status == "not_settled" and contact:
-            self.log("info", f"the arm stopped {result.max_tracking_error * 1000:.0f} mrad short while pushing")
+            self.log("debug", f"the arm stopped {result.max_tracking_error * 1000:.0f} mrad short while pushing")
             return
         if not result.ok:
-            raise ActionFailed("execution_failed", f"the robot could not follow the planned motion ({result.status})")
+            self.log("debug", f"execution ended {result.status}, tracking error {result.max_tracking_error:.4f} rad")
+            raise ActionFailed("execution_failed", "the arm could not follow the planned motion: something "
+                                                   "held it back")
 
     def _timed_plan(self, fn: Callable[[], Any]) -> Any:
         import time
@@ -296,14 +298,17 @@ class ActionContext:
         return result.status == "holding"
 
     def open_gripper(self, side: str) -> None:
-        """Opens the fingers fully, and waits until they are: a release must be finished before
-        the hand moves away, or the object is carried off between half-open fingers.
+        """Opens the fingers, and waits until they are open: a release must be finished before
+        the hand moves away, or the object is carried off between half-open fingers. Open
+        means fully open, or (when a neighbour stops a finger) at least ``release_gap`` wider
+        than what the fingers held.
 
         Raises:
-            ActionFailed("gripper_not_open"): the fingers did not open fully after
-                ``OPEN_ATTEMPTS`` tries (the hand does not move).
+            ActionFailed("gripper_not_open"): the fingers did not open after ``OPEN_ATTEMPTS``
+                tries (the hand does not move).
         """
-        wanted = self.robot.open_width() - self.params.verify.gripper_open
+        v = self.params.verify
+        wanted = min(self.robot.open_width() - v.gripper_open, self.robot.gripper_width(side) + v.release_gap)
         for _ in range(OPEN_ATTEMPTS):
             self.check_stop()
             if self.robot.open_gripper(side, stop_event=self.stop).status == "interrupted":

@@ -428,7 +428,7 @@ class Session:
             self._recover(ctx, before)
         except CoreError as e:
             _log.debug("core error %s: %s", e.code, e.message)
-            error = ActionError(e.code, f"the {words} failed in the planning service: {e.message}")
+            error = ActionError(e.code, f"the {words} failed: the planning service could not answer a request")
             self._recover(ctx, before)
         except Exception as e:  # noqa: BLE001 -- a bug must not leave the engine wedged in "executing"
             _log.exception("%s failed unexpectedly", name)

@@ -35,7 +35,8 @@ class VerifyParams:
         push_fraction: a pushed object moved at least this share of the requested distance ...
         push_target: ... and ends within this of the target.
         undo_position: after an undo, every object it touched within this of where it was.
-        gripper_open: after a release the fingers are at least the open width less this.
+        gripper_open: after a release the fingers are at least the open width less this ...
+        release_gap: ... or, when a neighbour stops a finger, this much wider than what they held.
         unheld_radius: after a pick, no object like the picked one may be seen within this of
             where it was (it would still be on the table).
     """
@@ -49,6 +50,7 @@ class VerifyParams:
     push_target: float = 0.03
     undo_position: float = 0.02
     gripper_open: float = 0.004
+    release_gap: float = 0.015
     unheld_radius: float = 0.02
 
 

@@ -20,7 +20,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from sati.engine.actions.registry import REGISTRY, actions_by_state, describe
+from sati.engine.actions.registry import REGISTRY, describe, menus
 from sati.engine.types import State
 from sati.gui import scene_commands as sc
 from sati.gui.messages import Message
@@ -39,7 +39,7 @@ def _menu_checks() -> dict[str, tuple[tuple[str, Callable[[str], dict] | None], 
     from the engine's action registry. The question's arguments are built from the clicked
     object's id."""
     table: dict[str, tuple[tuple[str, Callable[[str], dict] | None], ...]] = {}
-    for state, names in actions_by_state().items():
+    for state, names in menus().items():
         items: list[tuple[str, Callable[[str], dict] | None]] = []
         for name in names:
             action = REGISTRY.get(name)

@@ -121,6 +121,7 @@ class Action:
     Args: ClassVar[type]
     reversible: ClassVar[bool] = True    #: undo can reverse it
     needs_object: ClassVar[str | None] = None  #: the field a clicked object fills in, if any
+    in_menu: ClassVar[bool] = True       #: offered in an object's context menu (else the toolbar only)
     #: the argument a menu entry needs filled to ask about feasibility (besides the object)
     menu_args: ClassVar[dict[str, Any]] = {}
 
@@ -178,7 +179,7 @@ class Action:
     def describe(self) -> dict[str, Any]:
         """The action as the browser's handshake carries it."""
         return {"name": self.name, "label": self.label, "states": [s.value for s in self.states],
-                "reversible": self.reversible, "needs_object": self.needs_object,
+                "reversible": self.reversible, "needs_object": self.needs_object, "in_menu": self.in_menu,
                 "menu_args": dict(self.menu_args),
                 "args": [{"name": f.name, "kind": f.kind, "required": f.required, "doc": f.doc}
                          for f in self.fields]}

@@ -30,6 +30,13 @@ def actions_by_state() -> dict[State, tuple[str, ...]]:
     return table
 
 
+def menus() -> dict[State, tuple[str, ...]]:
+    """What an object's context menu offers in each state: the state's actions that are in
+    menus (undo is on the toolbar); while executing, the controls."""
+    return {state: names if state == State.EXECUTING else tuple(n for n in names if REGISTRY[n].in_menu)
+            for state, names in actions_by_state().items()}
+
+
 def reversible(name: str) -> bool:
     """Whether undo can reverse an action of this name."""
     action = REGISTRY.get(name)
@@ -39,4 +46,5 @@ def reversible(name: str) -> bool:
 def describe() -> dict[str, Any]:
     """The registry as the browser's handshake carries it."""
     return {"actions": [a.describe() for a in REGISTRY.values()],
-            "by_state": {s.value: list(names) for s, names in actions_by_state().items()}}
+            "by_state": {s.value: list(names) for s, names in actions_by_state().items()},
+            "menus": {s.value: list(names) for s, names in menus().items()}}

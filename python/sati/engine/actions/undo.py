@@ -40,6 +40,7 @@ class Undo(Action):
     states = (State.READY, State.TOOLED)
     Args = UndoArgs
     reversible = False
+    in_menu = False  # the toolbar's Undo button, in every state the table allows
 
     def __init__(self, actions: Mapping[str, Action]) -> None:
         self._actions = actions

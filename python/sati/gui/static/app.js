@@ -8,8 +8,10 @@ const PROTOCOL = 1;
 const RECONNECT_MS = 2000;       // after a lost connection, try again this often
 const CLICK_SLOP_PX = 5;          // a press that moves further is a camera drag, not a click
 const $ = (id) => document.getElementById(id);
-// The actions valid in each state come from the engine's registry, in the welcome message.
+// The actions valid in each state, and what an object's menu offers, come from the engine's
+// action registry in the welcome message.
 let ACTIONS_BY_STATE = {};
+let MENUS = {};
 
 const app = {
   ws: null, clientId: null, control: false, holder: null,
@@ -66,6 +68,7 @@ const HANDLERS = {
     document.body.dataset.clientId = String(m.client_id);
     if (m.table) { app.tableZ = m.table.top_z; marker.tableZ = m.table.top_z; }
     ACTIONS_BY_STATE = m.actions.by_state;
+    MENUS = m.actions.menus;
     P.setActionLabels(m.actions.actions);
     setState(m.state, m.held);
     view.setObjects(m.objects);
@@ -171,7 +174,7 @@ function openMenu(id, x, y) {
   header.className = "header";
   header.textContent = obj ? obj.name : id;
   menu.appendChild(header);
-  for (const action of ACTIONS_BY_STATE[app.state] || []) {
+  for (const action of MENUS[app.state] || []) {
     const li = document.createElement("li");
     li.dataset.testid = `menu-${action}`;
     li.dataset.action = action;
