@@ -95,7 +95,10 @@ def pick(ctx: ActionContext, obj: PerceivedObject) -> tuple[str, Pose]:
             planned = end_state(ctx.joint_state(), approach)
             grasp = aligned(grasp, ctx.planned_hand_pose(side, planned))
             if not ctx.line_is_free(side, planned, [grasp]):
-                failures.append((side, ActionFailed("blocked", f"the descent to {obj.name} is blocked")))
+                hits = ctx.blocking_names(side, grasp)
+                why = f"the {side} hand would hit {' and '.join(hits)} on the way down to {obj.name}" if hits \
+                    else f"the way down to {obj.name} is blocked"
+                failures.append((side, ActionFailed("blocked", why)))
                 continue
             ctx.motion.sync_scene(ctx.world)
             ctx.open_gripper(side)

@@ -17,6 +17,7 @@ from sati.engine.errors import ActionFailed
 from sati.engine.footprint import half_extent_along
 from sati.engine.motion import PlanningFailed
 from sati.engine.poses import Pose
+from sati.engine.recovery import return_to_ready
 from sati.engine.types import PerceivedObject, State
 from sati.engine.verification import Pushed, seen_as
 
@@ -142,7 +143,9 @@ def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, f
             ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))
             feasible = ctx.line_is_free(side, end_state(ctx.joint_state(), approach), [c, f])
         if not feasible:
-            failures.append(ActionFailed("blocked", f"the push of {obj.name} is blocked"))
+            hits = [n for n in ctx.blocking_names(side, f) if n != obj.name]
+            failures.append(ActionFailed("blocked", f"the {side} hand would hit {' and '.join(hits)} pushing {obj.name}"
+                                         if hits else f"the push of {obj.name} is blocked"))
             continue
         ctx.motion.sync_scene(ctx.world)
         if close_fingers:
@@ -185,8 +188,10 @@ def _moved(obj: PerceivedObject, x: float, y: float, yaw: float | None) -> Perce
 
 #: An object that moved less than this during an interrupted push is left where it is (m).
 MOVED = 0.01
-#: Corrective pushes an undo makes when the first one left the object short of where it was.
-UNDO_CORRECTIONS = 2
+#: Corrective pushes after a push when the camera sees the object short of the target ...
+CORRECTIONS = 2
+#: ... by more than this share of the tolerance.
+SETTLE_SHARE = 0.6
 
 
 def reachable(ws: Workspace, sides: tuple[str, ...], poses: list[Pose], refusal: str) -> tuple[bool, str]:
@@ -205,16 +210,31 @@ def reachable(ws: Workspace, sides: tuple[str, ...], poses: list[Pose], refusal:
 
 def push_back(ws: Workspace, ctx: ActionContext, action: str, was: PerceivedObject, tolerance: float,
               known: set[str]) -> None:
-    """Closed loop for undo: while the object is seen farther than ``tolerance`` from where it
-    was, push it again from where it is seen (at most UNDO_CORRECTIONS times)."""
-    for _ in range(UNDO_CORRECTIONS):
+    """Closed loop for undo: the object pushed on until it is seen within ``tolerance`` of
+    where it was (see :func:`settle`)."""
+    settle(ws, ctx, action, was, (was.position[0], was.position[1]), tolerance, known)
+
+
+def settle(ws: Workspace, ctx: ActionContext, action: str, obj: PerceivedObject, goal: tuple[float, float],
+           tolerance: float, known: set[str]) -> None:
+    """Closed loop after a push: while the object is seen farther than most of ``tolerance``
+    from ``goal``, push it again from where it is seen (at most CORRECTIONS times). A push
+    with friction ends a little short or aside; the camera says by how much."""
+    for _ in range(CORRECTIONS):
         ws.perceive(ctx)
-        seen = seen_as(ws, was, known)
-        if seen is None or math.dist(seen.position[:2], was.position[:2]) <= tolerance * 0.6:
+        seen = seen_as(ws, obj, known)
+        if seen is None:
             return
-        ctx.log("info", f"{seen.name} is {math.dist(seen.position[:2], was.position[:2]) * 100:.0f} cm from "
-                        "where it was; pushing it the rest of the way")
-        push_again(ws, ctx, action, seen, was.position[0], was.position[1])
+        off = math.dist(seen.position[:2], goal)
+        if off <= tolerance * SETTLE_SHARE or off < 0.006:
+            return
+        ctx.log("info", f"{seen.name} is {off * 100:.0f} cm from the target; pushing it the rest of the way")
+        try:
+            push_again(ws, ctx, action, seen, goal[0], goal[1])
+        except ActionFailed as e:
+            ctx.log("debug", f"the corrective push of {seen.id} failed: {e.code}: {e.message}")
+            return_to_ready(ws, ctx)
+            return  # what was achieved is verified as it is
 
 
 def push_again(ws: Workspace, ctx: ActionContext, action: str, obj: PerceivedObject, x: float, y: float) -> None:
@@ -267,6 +287,7 @@ class Push(Action):
         obj = ws.object(args.id)
         side, _ = push(ctx, obj, args.x, args.y, args.yaw)
         others = frozenset(o.id for o in before.objects if o.id != obj.id)
+        settle(ws, ctx, "push", obj, (args.x, args.y), ws.params.verify.push_target, set(others))
         return Outcome(State.READY, side, obj, Pushed(obj, args.x, args.y, others))
 
     def inverse(self, entry: HistoryEntry) -> tuple[str, dict[str, Any]] | None:
@@ -337,6 +358,7 @@ class UseAsTool(Action):
         target = ws.object(args.target_id)
         use_as_tool(ctx, side, held, t_hand_obj, target, args.x, args.y)
         others = frozenset(o.id for o in before.objects if o.id != target.id)
+        settle(ws, ctx, "use_as_tool", target, (args.x, args.y), ws.params.verify.push_target, set(others))
         return Outcome(State.TOOLED, side, target, Pushed(target, args.x, args.y, others), t_hand_obj)
 
     def inverse(self, entry: HistoryEntry) -> tuple[str, dict[str, Any]] | None:
