@@ -203,11 +203,9 @@ class Held(Expectation):
     others: frozenset[str] = frozenset()
 
     def check(self, ws: Workspace) -> None:
-        width = ws.robot.gripper_width(self.side)
+        # A wide object is held with the fingers nearly open: only "closed on nothing" is told here.
         if not ws.gripper_holds(self.side):
             raise mismatch(f"{self.obj.name} is not in the {self.side} hand: the fingers closed on nothing")
-        if width > ws.robot.open_width() - ws.params.verify.gripper_open:
-            raise mismatch(f"{self.obj.name} is not in the {self.side} hand: the fingers are open")
         for o in ws.world.objects():
             if o.id in self.others:
                 continue
