@@ -35,7 +35,8 @@ class VerifyParams:
         push_fraction: a pushed object moved at least this share of the requested distance ...
         push_target: ... and ends within this of the target.
         undo_position: after an undo, every object it touched within this of where it was.
-        gripper_open: after a release the fingers are at least the open width less this.
+        gripper_open: after a release the fingers are at least the open width less this ...
+        release_gap: ... or, when a neighbour stops a finger, this much wider than what they held.
         unheld_radius: after a pick, no object like the picked one may be seen within this of
             where it was (it would still be on the table).
     """
@@ -49,6 +50,7 @@ class VerifyParams:
     push_target: float = 0.03
     undo_position: float = 0.02
     gripper_open: float = 0.004
+    release_gap: float = 0.015
     unheld_radius: float = 0.02
 
 
@@ -201,11 +203,9 @@ class Held(Expectation):
     others: frozenset[str] = frozenset()
 
     def check(self, ws: Workspace) -> None:
-        width = ws.robot.gripper_width(self.side)
+        # A wide object is held with the fingers nearly open: only "closed on nothing" is told here.
         if not ws.gripper_holds(self.side):
             raise mismatch(f"{self.obj.name} is not in the {self.side} hand: the fingers closed on nothing")
-        if width > ws.robot.open_width() - ws.params.verify.gripper_open:
-            raise mismatch(f"{self.obj.name} is not in the {self.side} hand: the fingers are open")
         for o in ws.world.objects():
             if o.id in self.others:
                 continue

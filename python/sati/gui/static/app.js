@@ -11,7 +11,8 @@ const PROTOCOL = 1;
 const RECONNECT_MS = 2000;       // after a lost connection, try again this often
 const CLICK_SLOP_PX = 5;          // a press that moves further is a camera drag, not a click
 const $ = (id) => document.getElementById(id);
-// The actions valid in each state come from the engine's registry, in the welcome message.
+// The actions valid in each state, and what an object's menu offers, come from the engine's
+// action registry in the welcome message.
 let ACTIONS_BY_STATE = {};
 const STACK_COLORS = [0x33aaff, 0xff44aa];   // orientation A (aligned), B (turned 90°)
 const NOTICE_MS = 6000;                        // how long a hand-off notice stays up
@@ -23,6 +24,7 @@ const DIALOG_HELP = {
   stack: "Choose how the held object should sit (A or B), then Confirm.",
   pick: "Confirm or Cancel.",
 };
+let MENUS = {};
 
 const app = {
   ws: null, clientId: null, control: false, holder: null,
@@ -117,6 +119,7 @@ const HANDLERS = {
     app.canUndo = !!m.can_undo;
     if (m.speed) HANDLERS.speed({ scaling: m.speed });
     ACTIONS_BY_STATE = m.actions.by_state;
+    MENUS = m.actions.menus;
     P.setActionLabels(m.actions.actions);
     view.setObjects(m.objects);
     setState(m.state, m.held);
@@ -287,7 +290,7 @@ function openMenu(id, x, y) {
   header.className = "header";
   header.textContent = obj ? obj.name : id;
   menu.appendChild(header);
-  for (const action of ACTIONS_BY_STATE[app.state] || []) {
+  for (const action of MENUS[app.state] || ACTIONS_BY_STATE[app.state] || []) {
     if (action === "undo" && !app.canUndo && app.state !== "executing") continue;  // nothing to undo
     const li = document.createElement("li");
     li.dataset.testid = `menu-${action}`;
