@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import contextlib
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Self
 
@@ -13,13 +12,14 @@ import numpy as np
 import pybullet
 
 from sati.sim.camera import OrganizedCloud, render_labels, render_rgbd
-from sati.sim.execution import TrajectoryRun
+from sati.sim.execution import ProgressCallback, TrajectoryRun
 from sati.sim.gripper import Attachments, GripperResult
 from sati.sim.params import SimParams
 from sati.sim.placement import place_objects
 from sati.sim.robot import DUAL_PANDA_URDF, SIDES, RobotModel, check_side
 from sati.sim.scene import SceneSpec, load_scene
 from sati.sim.scene_generator import RANDOM_SCENE, generate_scene
+from sati.sim.stepper import ContinueCallback, Stepper
 from sati.sim.trajectory import (
     ExecutionResult,
     JointTrajectory,
@@ -29,16 +29,15 @@ from sati.sim.trajectory import (
 from sati.sim.world import ObjectInfo, World
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
-ProgressCallback = Callable[[float], None]
-ContinueCallback = Callable[[], bool]
 
 
 class Simulation:
     """A pybullet world: the dual-arm robot, a table and a scene's objects, physics on.
 
-    Every call is serialised by an internal lock, so one thread may execute a trajectory
+    Every call is serialised by the stepper's lock, so one thread may execute a trajectory
     while another captures images or reads joint states (they interleave step by step).
-    The pybullet client id lives in this object; several simulations can coexist.
+    The pybullet client id, the lock and the clock live in :attr:`stepper`
+    (:class:`~sati.sim.stepper.Stepper`); several simulations can coexist.
 
     Example::
 
@@ -76,22 +75,15 @@ class Simulation:
         self.scene = self._scene_for(scene, seed)
         self.params = params or SimParams()
         self.headless = headless
-        self._lock = threading.RLock()
-        self._interrupt = threading.Event()
-        self._moving = False
-        self._client = pybullet.connect(pybullet.DIRECT if headless else pybullet.GUI)
-        if self._client < 0:
-            raise RuntimeError("pybullet could not connect (no display for the GUI?)")
-        self._realtime = self.params.realtime or (None if headless else 1.0)
-        self._time = 0.0
-        self._targets: dict[str, float] = {}
+        self.stepper = Stepper(self.params, headless=headless)
+        self._lock = self.stepper.lock
         self.seed = seed
         try:
-            self._configure_physics()
             if not headless:
                 self._configure_gui()
-            self.robot = RobotModel(self._client, urdf, self_collision=self.params.self_collision)
-            self.world = World(self._client, self.scene)
+            self.robot = RobotModel(self.client, urdf, self_collision=self.params.self_collision)
+            self.stepper.drive(self.robot)
+            self.world = World(self.client, self.scene)
             self._attachments = Attachments(self.robot, self.params.gripper)
             self.reset(seed)
         except BaseException:
@@ -103,19 +95,16 @@ class Simulation:
     @property
     def client(self) -> int:
         """The pybullet physics client id (for tests that call pybullet directly)."""
-        return self._client
+        return self.stepper.client
 
     @property
     def time(self) -> float:
         """Simulated seconds since construction."""
-        return self._time
+        return self.stepper.time
 
     def close(self) -> None:
         """Disconnects pybullet; the object is unusable afterwards. Idempotent."""
-        with self._lock:
-            if self._client >= 0:
-                pybullet.disconnect(physicsClientId=self._client)
-                self._client = -1
+        self.stepper.close()
 
     def __enter__(self) -> Self:
         return self
@@ -137,7 +126,7 @@ class Simulation:
             RuntimeError: a trajectory or gripper motion is running.
         """
         with self._lock:
-            if self._moving:
+            if self.stepper.moving:
                 raise RuntimeError("cannot reset while a trajectory or gripper motion runs")
             if seed is not None and seed != self.seed and self._generated:
                 self._attachments.detach_all()
@@ -153,9 +142,9 @@ class Simulation:
                 half = self.params.gripper.open_width / 2
                 start.update(dict.fromkeys(self.robot.finger_joints(side), half))
             self.robot.reset_positions(start)
-            self._targets = {j: float(v) for j, v in zip(self.joint_names, self.joint_positions())}
-            self._targets.update(start)
-            self._run(self.params.settle_time)
+            self.stepper.hold_measured(self.joint_names)
+            self.stepper.command(start)
+            self.stepper.run(self.params.settle_time)
 
     @staticmethod
     def _scene_for(scene: str | Path | SceneSpec, seed: int) -> SceneSpec:
@@ -196,7 +185,7 @@ class Simulation:
             for name in values:
                 self.robot.limits(name)  # raises KeyError for unknown or fixed joints
             self.robot.reset_positions(dict(values))
-            self._targets.update({k: float(v) for k, v in values.items()})
+            self.stepper.command(values)
 
     def link_pose(self, link: str) -> Pose:
         """World pose of a robot link's frame (e.g. ``"left_hand"``, ``"head_camera"``)."""
@@ -213,85 +202,20 @@ class Simulation:
         """Advances the physics ``n`` steps, holding every joint at its last command."""
         with self._lock:
             for _ in range(n):
-                self._step()
+                self.stepper.step()
 
     def interrupt(self) -> None:
         """Stops the trajectory or gripper motion running now (from any thread); it
         returns status ``"interrupted"``. No effect on motions started later."""
-        self._interrupt.set()
+        self.stepper.interrupt()
 
     def _configure_gui(self) -> None:
-        c = self._client
+        c = self.client
         pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0, physicsClientId=c)
         pybullet.resetDebugVisualizerCamera(
             cameraDistance=2.2, cameraYaw=50.0, cameraPitch=-30.0,
             cameraTargetPosition=(0.4, 0.0, 0.85), physicsClientId=c,
         )  # fmt: skip
-
-    @contextlib.contextmanager
-    def _motion(self) -> Iterator[None]:
-        """Marks a trajectory or gripper motion as running; refuses a second one."""
-        with self._lock:
-            if self._moving:
-                raise RuntimeError("another trajectory or gripper motion is running")
-            self._moving = True
-            self._interrupt.clear()
-        try:
-            yield
-        finally:
-            self._moving = False
-
-    def _configure_physics(self) -> None:
-        c, p = self._client, self.params
-        pybullet.setGravity(0, 0, -p.gravity, physicsClientId=c)
-        pybullet.setTimeStep(p.time_step, physicsClientId=c)
-        pybullet.setPhysicsEngineParameter(
-            numSolverIterations=p.solver_iterations,
-            solverResidualThreshold=p.solver_residual,
-            physicsClientId=c,
-        )
-
-    def _command(self, velocities: Mapping[str, float] | None = None) -> None:
-        names = list(self._targets)
-        forces, vel = [], []
-        for n in names:
-            lim = self.robot.limits(n)
-            is_finger = "finger" in n
-            forces.append(self.params.gripper.force if is_finger else lim.effort)
-            vel.append((velocities or {}).get(n, 0.0))
-        ctl = self.params.control
-        pybullet.setJointMotorControlArray(
-            self.robot.body_id,
-            [self.robot.joint_index(n) for n in names],
-            pybullet.POSITION_CONTROL,
-            targetPositions=[self._targets[n] for n in names],
-            targetVelocities=vel,
-            forces=forces,
-            positionGains=[ctl.position_gain] * len(names),
-            velocityGains=[ctl.velocity_gain] * len(names),
-            physicsClientId=self._client,
-        )
-
-    def _step(self, velocities: Mapping[str, float] | None = None) -> None:
-        self._command(velocities)
-        pybullet.stepSimulation(physicsClientId=self._client)
-        self._time += self.params.time_step
-
-    def _run(self, duration: float) -> None:
-        for _ in range(max(0, round(duration / self.params.time_step))):
-            self._step()
-
-    def _pace(self, wall_start: float, sim_start: float) -> None:
-        if self._realtime:
-            ahead = (self._time - sim_start) / self._realtime - (time.monotonic() - wall_start)
-            if ahead > 0:
-                time.sleep(ahead)
-
-    @staticmethod
-    def _stopped(stop_event: threading.Event | None, should_continue, interrupt) -> bool:
-        if interrupt.is_set() or (stop_event is not None and stop_event.is_set()):
-            return True
-        return should_continue is not None and not should_continue()
 
     # -- trajectories ----------------------------------------------------------------------
 
@@ -337,9 +261,11 @@ class Simulation:
                 raise ValueError(str(err.args[0])) from None
             limits[name] = (lim.lower, lim.upper)
         check_within_limits(traj, limits)
-        with self._motion():
+        with self.stepper.motion():
             self._check_start(traj)
-            return TrajectoryRun(self, traj, stop_event, should_continue, on_progress).run()
+            run = TrajectoryRun(self.stepper, self.robot, traj, stop_event=stop_event,
+                                should_continue=should_continue, on_progress=on_progress)  # fmt: skip
+            return run.run()
 
     def _check_start(self, traj: JointTrajectory) -> None:
         with self._lock:
@@ -391,7 +317,7 @@ class Simulation:
         check_side(side)
         with self._lock:
             self._attachments.detach(side)
-        with self._motion():
+        with self.stepper.motion():
             status = self._move_fingers(side, 0.0, stop_event)
         with self._lock:
             touching = self._attachments.touching(side, self.world.bodies)
@@ -419,7 +345,7 @@ class Simulation:
             raise ValueError(f"gripper width must be within 0 .. 0.08 m, got {width}")
         with self._lock:
             self._attachments.detach(side)
-        with self._motion():
+        with self.stepper.motion():
             status = self._move_fingers(side, width / 2, stop_event)
         with self._lock:
             touching = self._attachments.touching(side, self.world.bodies)
@@ -452,29 +378,27 @@ class Simulation:
     def _move_fingers(self, side: str, target: float, stop_event) -> str:
         gp, dt = self.params.gripper, self.params.time_step
         joints = self.robot.finger_joints(side)
-        wall0, sim0 = time.monotonic(), self._time
+        wall0, sim0 = time.monotonic(), self.time
         elapsed, still = 0.0, 0
         while elapsed < gp.timeout:
-            if self._stopped(stop_event, None, self._interrupt):
-                with self._lock:
-                    self._targets.update(zip(joints, self.robot.positions(joints).tolist()))
+            if self.stepper.should_stop(stop_event):
+                self.stepper.hold_measured(joints)
                 return "interrupted"
             with self._lock:
                 pos = self.robot.positions(joints)
                 # Ramp the command at the finger speed so the fingers move, not jump.
                 cmd = np.clip(target, pos - gp.speed * dt * 4, pos + gp.speed * dt * 4)
-                self._targets.update(zip(joints, cmd.tolist()))
-                self._step()
+                self.stepper.command(dict(zip(joints, cmd.tolist())))
+                self.stepper.step()
                 vel = np.abs(self.robot.velocities(joints))
             elapsed += dt
             done = np.all(np.abs(pos - target) < 1e-4)
             still = still + 1 if np.all(vel < gp.stall_velocity) and elapsed > 0.05 else 0
             if done or still >= 10:
                 break
-            self._pace(wall0, sim0)
-        with self._lock:
-            # Keep squeezing (or holding open) at the final target.
-            self._targets.update(dict.fromkeys(joints, target))
+            self.stepper.pace(wall0, sim0)
+        # Keep squeezing (or holding open) at the final target.
+        self.stepper.command(dict.fromkeys(joints, target))
         return "done"
 
     # -- camera ----------------------------------------------------------------------------
@@ -484,8 +408,8 @@ class Simulation:
         camera-to-world pose (see :class:`~sati.sim.camera.OrganizedCloud`)."""
         with self._lock:
             pos, orn = self.camera_pose()
-            return render_rgbd(self._client, pos, orn, self.params.camera, self._rng,
-                               stamp=self._time)  # fmt: skip
+            return render_rgbd(self.client, pos, orn, self.params.camera, self._rng,
+                               stamp=self.time)  # fmt: skip
 
     # -- ground truth (tests and renderer only) --------------------------------------------
 
@@ -494,7 +418,7 @@ class Simulation:
         :func:`~sati.sim.camera.render_labels`. Object bodies: ``world.bodies``."""
         with self._lock:
             pos, orn = self.camera_pose()
-            return render_labels(self._client, pos, orn, self.params.camera)
+            return render_labels(self.client, pos, orn, self.params.camera)
 
     def object_names(self) -> list[str]:
         """Names of the scene's objects, in file order."""
