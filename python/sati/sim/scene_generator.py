@@ -35,10 +35,10 @@ KINDS = ("cube", "box", "stick", "cylinder")
 #: Distinct colours with the words a person (and the engine's namer) uses for them.
 PALETTE: tuple[tuple[str, tuple[float, float, float, float]], ...] = (
     ("red", (0.85, 0.12, 0.10, 1.0)), ("green", (0.15, 0.70, 0.20, 1.0)),
-    ("blue", (0.12, 0.30, 0.85, 1.0)), ("yellow", (0.95, 0.85, 0.10, 1.0)),
+    ("blue", (0.10, 0.20, 0.85, 1.0)), ("yellow", (0.95, 0.85, 0.10, 1.0)),
     ("orange", (0.95, 0.50, 0.05, 1.0)), ("purple", (0.55, 0.20, 0.70, 1.0)),
     ("cyan", (0.10, 0.80, 0.85, 1.0)), ("pink", (0.95, 0.35, 0.65, 1.0)),
-    ("white", (0.92, 0.92, 0.92, 1.0)), ("black", (0.12, 0.12, 0.12, 1.0)),
+    ("grey", (0.62, 0.62, 0.62, 1.0)), ("black", (0.12, 0.12, 0.12, 1.0)),
 )  # fmt: skip
 #: Candidate positions drawn per object before the whole scene is drawn again.
 ATTEMPTS_PER_OBJECT = 300
