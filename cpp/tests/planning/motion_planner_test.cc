@@ -155,9 +155,14 @@ TEST_F(MotionPlannerTest, SameSeedSamePath) {
   PlanRequest req;
   req.group = &left;
   req.start = r.model->DefaultState();
-  req.pose_goal = PoseGoal{left.tip_link, Pose(0.55, 0.0, 0.95, Down()), {}};
+  IkResult goal =
+      ik.Solve(req.start, left, left.tip_link, Pose(0.55, 0.0, 0.95, Down()), {}, r.checker.get());
+  ASSERT_TRUE(goal.status.ok()) << goal.status.message;
+  req.joint_goal = GroupValues(goal.state, left);  // pose goals also depend on IK's time limit
   PlannerParams params;
   params.seed = 42;
+  params.timeout = 20.0;  // a search cut short by the time limit is not repeatable
+  params.use_clearance = false;
   const PlanResult first = dut.Plan(req, params);
   ASSERT_TRUE(first.status.ok()) << first.status.message;
   ASSERT_EQ(first.method, "rrtconnect");
@@ -195,7 +200,8 @@ TEST_F(MotionPlannerTest, TimeoutIsHonouredWithinTenMilliseconds) {
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_TRUE(res.status.ok() || res.status.code == StatusCode::kTimeout) << res.status.message;
     timeouts += res.status.code == StatusCode::kTimeout;
-    EXPECT_LE(took, timeout + 0.010) << "timeout " << timeout;
+    EXPECT_LE(took, timeout + 0.010) << "timeout " << timeout << ": " << res.status.message
+                                     << " (" << res.method << ", " << res.planning_time << " s)";
   }
   EXPECT_GT(timeouts, 0);  // at least the shortest limit cut a query short
 }

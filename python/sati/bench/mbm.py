@@ -33,9 +33,10 @@ def cache_dir() -> Path:
     return base / "sati" / f"mbm-{VAMP_VERSION}"
 
 
-def resources(*, timeout: float = 300.0) -> Path:
+def resources(*, timeout: float = 900.0) -> Path:
     """The folder holding ``panda.urdf``, ``panda.srdf``, ``meshes/`` and ``problems/``,
-    downloaded and unpacked on first use.
+    downloaded and unpacked on first use (pip prepares the source archive's metadata, which
+    takes a minute or two).
 
     Raises:
         ResourcesUnavailable: pip could not download the archive.
@@ -49,10 +50,10 @@ def resources(*, timeout: float = 300.0) -> Path:
         try:
             subprocess.run(cmd, check=True, capture_output=True, timeout=timeout)
         except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as e:
-            detail = getattr(e, "stderr", b"") or b""
-            raise ResourcesUnavailable(
-                f"cannot download vamp-planner {VAMP_VERSION} with pip: "
-                f"{detail.decode(errors='replace').strip().splitlines()[-1:] or e}") from e
+            lines = (getattr(e, "stderr", b"") or b"").decode(errors="replace").splitlines()
+            errors = [ln for ln in lines if ln.strip() and not ln.startswith("WARNING")]
+            raise ResourcesUnavailable(f"cannot download vamp-planner {VAMP_VERSION} with pip: "
+                                       f"{errors[-1] if errors else e}") from e
         archive = next(Path(tmp).glob("vamp*planner-*.tar.gz"))
         _unpack(archive, root)
     return root

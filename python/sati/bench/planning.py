@@ -183,13 +183,13 @@ def _clean_urdf_for_mplib(workdir: Path) -> Path:
     meshes = workdir / "meshes" / "franka_panda" / "collision"
     meshes.mkdir(parents=True, exist_ok=True)
     for obj in (ROBOTS / "meshes" / "franka_panda" / "collision").glob("*.obj"):
-        lines = [ln for ln in obj.read_text().splitlines() if not ln.startswith("l ")]
-        (meshes / obj.name).write_text("\n".join(lines) + "\n")
-    text = URDF.read_text()
+        lines = [ln for ln in obj.readtext_of().splitlines() if not ln.startswith("l ")]
+        (meshes / obj.name).writetext_of("\n".join(lines) + "\n")
+    text = URDF.readtext_of()
     visual = ROBOTS / "meshes" / "franka_panda" / "visual"
     text = text.replace("meshes/franka_panda/visual/", f"{visual}/")
-    (workdir / "dual_panda.urdf").write_text(text)
-    (workdir / "dual_panda.srdf").write_text(SRDF.read_text())
+    (workdir / "dual_panda.urdf").writetext_of(text)
+    (workdir / "dual_panda.srdf").writetext_of(SRDF.readtext_of())
     return workdir / "dual_panda.urdf"
 
 
@@ -237,7 +237,7 @@ class MplibPlanner:
         return Outcome(ok, seconds, np.asarray(res["position"])[:, : len(idx)], error="" if ok else "over time")
 
 
-def _text(name: str | bytes) -> str:
+def text_of(name: str | bytes) -> str:
     return name.decode() if isinstance(name, bytes) else name
 
 
@@ -260,14 +260,14 @@ class PybulletPlanningPlanner:
             raise RuntimeError("pybullet-planning needs the first pybullet client of the process")
         self.robot = pp.load_pybullet(str(URDF), fixed_base=True)
         self.ready = ready
-        self.names = {_text(pp.get_joint_name(self.robot, j)): j for j in pp.get_joints(self.robot)}
+        self.names = {text_of(pp.get_joint_name(self.robot, j)): j for j in pp.get_joints(self.robot)}
         for name, value in ready.items():
             if name in self.names:
                 pp.set_joint_position(self.robot, self.names[name], value)
         import xml.etree.ElementTree as ET
 
-        links = {_text(pp.get_link_name(self.robot, link)): link for link in pp.get_links(self.robot)}
-        links[_text(pp.get_link_name(self.robot, pp.BASE_LINK))] = pp.BASE_LINK
+        links = {text_of(pp.get_link_name(self.robot, link)): link for link in pp.get_links(self.robot)}
+        links[text_of(pp.get_link_name(self.robot, pp.BASE_LINK))] = pp.BASE_LINK
         self.disabled = {(links[e.get("link1")], links[e.get("link2")])
                          for e in ET.parse(SRDF).getroot().iter("disable_collisions")
                          if e.get("link1") in links and e.get("link2") in links}

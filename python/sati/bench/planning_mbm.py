@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from sati.bench import mbm
-from sati.bench.planning import Outcome
+from sati.bench.planning import Outcome, _text
 from sati.bench.stats import summarize
 
 #: VAMP (Thomason et al., ICRA 2024), Panda on the MBM set, as the issue quotes it for this
@@ -105,10 +105,10 @@ class PybulletPlanningMbm:
         if pp.connect(use_gui=False) != 0:
             raise RuntimeError("pybullet-planning needs the first pybullet client of the process")
         self.robot = pp.load_pybullet(str(root / "panda.urdf"), fixed_base=True)
-        names = {pp.get_joint_name(self.robot, j): j for j in pp.get_joints(self.robot)}
+        names = {text_of(pp.get_joint_name(self.robot, j)): j for j in pp.get_joints(self.robot)}
         self.joints = [names[n] for n in ARM]
-        links = {pp.get_link_name(self.robot, link): link for link in pp.get_links(self.robot)}
-        links[pp.get_link_name(self.robot, pp.BASE_LINK)] = pp.BASE_LINK
+        links = {text_of(pp.get_link_name(self.robot, link)): link for link in pp.get_links(self.robot)}
+        links[text_of(pp.get_link_name(self.robot, pp.BASE_LINK))] = pp.BASE_LINK
         self.disabled = {(links[e.get("link1")], links[e.get("link2")])
                          for e in ET.parse(root / "panda.srdf").getroot().iter("disable_collisions")
                          if e.get("link1") in links and e.get("link2") in links}

@@ -112,9 +112,12 @@ namespace sati::planning {
 /// \param[in] a,b the group's variables at both ends.
 /// \param[in] with_clearance the sampled states are checked with the scene's clearance (the
 ///   certification always uses the exact shapes).
+/// \param[in] certify false skips the certification: only the sampled states are checked
+///   (a planner's lazy first pass, whose result must be certified afterwards).
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
-                       const Eigen::VectorXd& b, double resolution, bool with_clearance = false);
+                       const Eigen::VectorXd& b, double resolution, bool with_clearance = false,
+                       bool certify = true);
 
 /// The full state: base with the group's variables replaced by values.
 Eigen::VectorXd WithGroup(const Eigen::VectorXd& base, const Group& group,

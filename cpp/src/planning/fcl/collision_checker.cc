@@ -471,7 +471,8 @@ Eigen::VectorXd GroupValues(const Eigen::VectorXd& state, const Group& group) {
 
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
-                       const Eigen::VectorXd& b, double resolution, bool with_clearance) {
+                       const Eigen::VectorXd& b, double resolution, bool with_clearance,
+                       bool certify) {
   const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / resolution)));
   Eigen::VectorXd q = base;
   auto collides = [&](int k) {
@@ -491,7 +492,7 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
     queue.emplace_back(mid + 1, hi);
   }
   // The checked states are free; certify the motion between them.
-  return checker.MotionCollides(WithGroup(base, group, a), WithGroup(base, group, b), &group);
+  return certify && checker.MotionCollides(WithGroup(base, group, a), WithGroup(base, group, b), &group);
 }
 
 }  // namespace sati::planning

@@ -1,6 +1,7 @@
 #include "sati/planning/motion_planner.h"
 
 #include <ompl/base/MotionValidator.h>
+#include <ompl/datastructures/NearestNeighborsSqrtApprox.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/goals/GoalStates.h>
@@ -36,14 +37,22 @@ std::string DescribePairs(const std::vector<NamedPair>& pairs) {
   return pairs.empty() ? "unknown bodies" : ss.str();
 }
 
+/* RRTConnect with its own generator reseeded per query. */
+class SeededRrtConnect : public og::RRTConnect {
+ public:
+  using og::RRTConnect::RRTConnect;
+  void Seed(unsigned seed) { rng_.setLocalSeed(seed); }
+};
+
 /* OMPL objects for one group, built once and reused by every query of that group. */
 struct GroupContext {
   std::shared_ptr<ob::RealVectorStateSpace> space;
   ob::SpaceInformationPtr si;
-  std::shared_ptr<og::RRTConnect> planner;
+  std::shared_ptr<SeededRrtConnect> planner;
   Eigen::VectorXd base;  // full state: the variables outside the group during a query
   double resolution = -1.0;
   bool clearance = false;  // check sampled states with the scene's clearance
+  bool certify = true;     // certify motions between the sampled states
   unsigned seed = 1;       // seeds each new sampler
   const CollisionChecker* checker = nullptr;
   const Group* group = nullptr;
@@ -85,7 +94,7 @@ class CertifiedMotionValidator : public ob::MotionValidator {
     if (Clock::now() >= ctx_->deadline) return false;
     const bool collides = MotionInCollision(*ctx_->checker, *ctx_->group, ctx_->base,
                                             ctx_->Values(s1), ctx_->Values(s2), ctx_->resolution,
-                                            ctx_->clearance);
+                                            ctx_->clearance, ctx_->certify);
     (collides ? invalid_ : valid_)++;
     return !collides;
   }
@@ -169,7 +178,10 @@ GroupContext& MotionPlanner::Impl::Context(const Group& group, const PlannerPara
     });
     slot->si->setMotionValidator(std::make_shared<CertifiedMotionValidator>(slot->si, ctx));
     slot->si->setup();
-    slot->planner = std::make_shared<og::RRTConnect>(slot->si);
+    slot->planner = std::make_shared<SeededRrtConnect>(slot->si);
+    // GNAT, OMPL's default, picks its pivots with a generator no seed reaches (GreedyKCenters);
+    // the square-root approximation is deterministic, so a seed repeats a plan.
+    slot->planner->setNearestNeighbors<ompl::NearestNeighborsSqrtApprox>();
   }
   slot->resolution = params.motion_resolution;
   slot->seed = params.seed;
@@ -232,10 +244,29 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   }
   pdef->setGoal(goal_states);
   ctx.deadline = deadline;
-  ctx.planner->clear();  // also drops the sampler: the next one starts from ctx.seed
-  ctx.planner->setProblemDefinition(pdef);
-  const auto ptc = ob::PlannerTerminationCondition([deadline] { return Clock::now() >= deadline; });
-  const ob::PlannerStatus st = ctx.planner->solve(ptc);
+  // Lazy first: the search checks sampled states only; its path is then certified edge by
+  // edge. Only if an edge fails (rare: it must slip between states 0.02 rad apart) does the
+  // search run again with every motion certified.
+  ob::PlannerStatus st;
+  for (bool certify : {false, true}) {
+    ctx.certify = certify;
+    ctx.planner->clear();  // also drops the sampler: the next one starts from ctx.seed
+    ctx.planner->Seed(ctx.seed);
+    pdef->clearSolutionPaths();
+    ctx.planner->setProblemDefinition(pdef);
+    const auto ptc =
+        ob::PlannerTerminationCondition([deadline] { return Clock::now() >= deadline; });
+    st = ctx.planner->solve(ptc);
+    if (st != ob::PlannerStatus::EXACT_SOLUTION || certify) break;
+    ctx.certify = true;
+    const auto* raw = pdef->getSolutionPath()->as<og::PathGeometric>();
+    bool certified = true;
+    for (std::size_t k = 1; certified && k < raw->getStateCount(); ++k) {
+      certified = ctx.si->checkMotion(raw->getState(k - 1), raw->getState(k));
+    }
+    if (certified) break;
+  }
+  ctx.certify = true;  // the simplifier's shortcuts are certified
   if (st != ob::PlannerStatus::EXACT_SOLUTION) {
     std::ostringstream ss;
     ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000) << " ms ("
