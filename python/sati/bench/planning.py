@@ -183,13 +183,13 @@ def _clean_urdf_for_mplib(workdir: Path) -> Path:
     meshes = workdir / "meshes" / "franka_panda" / "collision"
     meshes.mkdir(parents=True, exist_ok=True)
     for obj in (ROBOTS / "meshes" / "franka_panda" / "collision").glob("*.obj"):
-        lines = [ln for ln in obj.readtext_of().splitlines() if not ln.startswith("l ")]
-        (meshes / obj.name).writetext_of("\n".join(lines) + "\n")
-    text = URDF.readtext_of()
+        lines = [ln for ln in obj.read_text().splitlines() if not ln.startswith("l ")]
+        (meshes / obj.name).write_text("\n".join(lines) + "\n")
+    text = URDF.read_text()
     visual = ROBOTS / "meshes" / "franka_panda" / "visual"
     text = text.replace("meshes/franka_panda/visual/", f"{visual}/")
-    (workdir / "dual_panda.urdf").writetext_of(text)
-    (workdir / "dual_panda.srdf").writetext_of(SRDF.readtext_of())
+    (workdir / "dual_panda.urdf").write_text(text)
+    (workdir / "dual_panda.srdf").write_text(SRDF.read_text())
     return workdir / "dual_panda.urdf"
 
 
