@@ -9,6 +9,7 @@ published figures are quoted, not run.
 
 from __future__ import annotations
 
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -48,17 +49,34 @@ class SatiMbm:
         return Outcome(ok, res.planning_time, res.path, "" if ok else "over time")
 
 
+def _clean_for_mplib(root: Path, workdir: Path) -> Path:
+    """A copy of the robowflex Panda whose OBJ meshes lack the line elements (``l`` and
+    two-vertex ``f``) that mplib's loader refuses; the geometry is unchanged."""
+    import shutil
+
+    for obj in (root / "meshes").rglob("*.obj"):
+        out = workdir / obj.relative_to(root)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        keep = [ln for ln in obj.read_text().splitlines()
+                if not ln.startswith("l ") and not (ln.startswith("f ") and len(ln.split()) < 4)]
+        out.write_text("\n".join(keep) + "\n")
+    for name in ("panda.urdf", "panda.srdf"):
+        shutil.copy(root / name, workdir / name)
+    return workdir / "panda.urdf"
+
+
 class MplibMbm:
     """mplib (OMPL RRTConnect + FCL from Python) on the same URDF and shapes."""
 
     name = "mplib"
 
-    def __init__(self, root: Path, timeout: float) -> None:
+    def __init__(self, root: Path, workdir: Path, timeout: float) -> None:
         import mplib
         from mplib.collision_detection import fcl
 
         self.mplib, self.fcl, self.timeout = mplib, fcl, timeout
-        self.planner = mplib.Planner(urdf=str(root / "panda.urdf"), srdf=str(root / "panda.srdf"),
+        urdf = _clean_for_mplib(root, workdir)
+        self.planner = mplib.Planner(urdf=str(urdf), srdf=str(urdf.with_suffix(".srdf")),
                                      move_group="panda_link8")
         self.names = list(self.planner.user_joint_names)
 
@@ -177,10 +195,10 @@ def run_mbm(*, per_scenario: int, timeout: float, peers: list[str], judge_step: 
             pass
     judge = PybulletJudge(root / "panda.urdf", root / "panda.srdf")
     results: dict[str, Any] = {}
-    with CoreProcess() as core:
+    with CoreProcess() as core, tempfile.TemporaryDirectory() as tmp:
         planners.insert(0, SatiMbm(core, root, timeout, seed))
         if "mplib" in peers:
-            planners.insert(1, MplibMbm(root, timeout))
+            planners.insert(1, MplibMbm(root, Path(tmp), timeout))
         for planner in planners:
             per: dict[str, tuple[list[Outcome], list[bool]]] = {}
             for prob in problems:
