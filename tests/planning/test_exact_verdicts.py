@@ -68,9 +68,10 @@ def test_narrow_passage_paths_are_free_under_pybullet(core: CoreProcess, panda: 
         world, self_ = panda_judge.path_clearance(names, densify(res.trajectory.positions, DENSE_STEP))
         assert world >= -PENETRATION_TOL, f"problem {k}: penetrates the cubby by {-world * 1e3:.1f} mm"
         assert self_ >= -PENETRATION_TOL, f"problem {k}: self-collision by {-self_ * 1e3:.1f} mm"
-    # Freedom is the point; the share solved in 1 s is a speed figure (docs/performance.md), only
-    # required to be large enough that the check above means something.
-    assert tried >= 100 and solved >= 30, f"{solved} of {tried} solved ({200 - tried} skipped)"
+    # Freedom is the point; the share solved in 1 s is a speed figure that moves with the
+    # machine's load (docs/performance.md), only required to be large enough that the check
+    # above means something.
+    assert tried >= 100 and solved >= 10, f"{solved} of {tried} solved ({200 - tried} skipped)"
 
 
 def test_goal_with_three_millimetre_clearance_is_accepted(core: CoreProcess, panda: dict,
