@@ -130,3 +130,16 @@ def test_goal_specs_round_trip_and_bad_specs_say_what_is_wrong() -> None:
                           ({"kind": "put_in_region", "object_id": "a", "region": [0.4, 0.1, 0.4, 0.5]}, "2 cm")]:
         with pytest.raises(ValueError, match=message):
             goal_from_spec(spec)
+
+
+def test_objects_perception_renumbered_are_found_again_and_the_goal_follows() -> None:
+    from sati.tasks.identity import reidentify, renamed
+
+    seen = layout(box("obj-1", 0.5, 0.1), box("obj-2", 0.6, -0.1, colour="blue"), box("obj-3", 0.7, 0.2))
+    now = layout(box("obj-11", 0.505, 0.1), box("obj-12", 0.6, -0.09, colour="blue"),
+                 box("obj-13", 0.78, 0.2), box("obj-14", 0.5, 0.3, colour="green"))
+    mapping = reidentify(seen, now)
+    assert mapping == {"obj-1": "obj-11", "obj-2": "obj-12"}, "obj-3 moved 8 cm: not the same object for sure"
+    assert renamed(stack("obj-1", "obj-2"), mapping) == stack("obj-11", "obj-12")
+    line = LineUp(("obj-2", "obj-1"), edge="left")
+    assert renamed(line, mapping) == LineUp(("obj-12", "obj-11"), edge="left")

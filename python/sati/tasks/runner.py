@@ -15,6 +15,7 @@ from typing import Any
 
 from sati.tasks.checks import Checks
 from sati.tasks.goals import Goal
+from sati.tasks.identity import reidentify, renamed
 from sati.tasks.layout import Layout
 from sati.tasks.plan import Plan, Step
 from sati.tasks.planner import PlannerParams, plan
@@ -77,6 +78,7 @@ class TaskRunner:
         self._stop = threading.Event()
         self._worker: threading.Thread | None = None
         self._lock = threading.Lock()
+        self._seen: Layout | None = None  #: the last layout planned from (to re-find lost objects)
         self.plan = self._replan("")
         self._emit()
 
@@ -182,6 +184,9 @@ class TaskRunner:
                 self.plan = self._replan("stopped by the operator")
                 break
             layout, held = self._look()
+            if reidentify(seen, layout):
+                self.plan = self._replan("perception lost some objects and found them again under new ids")
+                break
             moved = changes(seen, layout, self.verify, ignore=(step.object_id,) if held else ())
             if moved:
                 self.plan = self._replan(f"the scene changed ({'; '.join(moved)})")
@@ -215,15 +220,29 @@ class TaskRunner:
         return done
 
     def _look(self, again: bool = True) -> tuple[Layout, Any]:
+        """The perceived layout (perceived anew when ``again``); a perception that misses most
+        of the objects seen before is taken once more before it is believed."""
         if again:
-            self.session.perceive()
+            before = len(self.session.objects())
+            if len(self.session.perceive()) < before / 2:
+                self.session.perceive()
         return perceived(self.session)
 
     def _replan(self, why: str) -> Plan:
         layout, held = perceived(self.session)
+        if self._seen is not None:
+            known = dict(self._seen.objects)
+            if held is not None:
+                known.pop(held.id, None)
+            if len(layout.objects) < len(known) / 2:
+                layout, held = self._look()
+            mapping = reidentify(Layout(known, self._seen.table), layout)
+            if mapping:
+                self.goal = renamed(self.goal, mapping)
         if why:
             self.repairs += 1
         self.note = why
+        self._seen = layout if held is None else layout.with_object(held)
         return plan(layout, self.goal, self.checks, held=held, params=self.planner)
 
     def _emit(self) -> None:
