@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from sati.engine.actions.registry import REGISTRY
+from sati.tasks.panel import COMMANDS as TASK_COMMANDS
 
 #: Version of the UI channel; a browser that says another is refused with a clear message.
 PROTOCOL_VERSION = 1
@@ -50,10 +51,11 @@ SCHEMAS: dict[str, dict[str, tuple[str, bool]]] = {
     "reset_scene": {},
     "ping": {"t": ("timestamp", False)},
     "speed": {"scaling": ("fraction", True)},
+    "task": {"command": ("task_command", True), "goal": ("goal", False), "request_id": ("int", False)},
 }
 
 #: Message types that need the control token (the others any viewer may send).
-CONTROL_TYPES = frozenset({"action", "perceive", "reset_scene", "speed"})
+CONTROL_TYPES = frozenset({"action", "perceive", "reset_scene", "speed", "task"})
 
 #: The slowest speed setting the operator may choose (fraction of full speed).
 MIN_SPEED_SCALING = 0.05
@@ -141,6 +143,10 @@ def _check_value(value: Any, kind: str) -> str | None:
         return None if value in (0, 1) and not isinstance(value, bool) else "must be 0 or 1"
     if kind == "action":
         return None if isinstance(value, str) and value in ACTION_ARGS else "must be one of " + ", ".join(ACTION_ARGS)
+    if kind == "task_command":  # the task panel (sati.tasks.panel) checks the goal itself
+        return None if value in TASK_COMMANDS else "must be one of " + ", ".join(TASK_COMMANDS)
+    if kind == "goal":
+        return None if isinstance(value, dict) else "must be an object"
     if kind == "args":
         return None if isinstance(value, dict) else "must be an object"
     raise AssertionError(f"unknown field kind {kind}")  # a broken schema, not bad input

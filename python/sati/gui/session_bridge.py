@@ -28,6 +28,7 @@ from sati.gui.collision_parts import collision_parts
 from sati.gui.messages import Message
 from sati.gui.snapshot import object_dict, to_plain
 from sati.gui.urdf_model import UrdfModel
+from sati.tasks.panel import TaskPanel
 
 log = logging.getLogger("sati.gui")
 
@@ -118,6 +119,7 @@ class SessionBridge:
         self._held_frames: list[bytes] = []
         self._progress_floor = 0.0
         self.speed_scaling = 1.0
+        self.tasks = TaskPanel(session)  # goals, suggestions, supervised sequences (sati.tasks)
         self.story = ActionStory(self._name_of, lambda: (self._held() or {}).get("name"), self._last_done)
 
     # ----------------------------------------------------------------- life cycle
@@ -178,6 +180,8 @@ class SessionBridge:
             reply({"type": "preview", "request_id": rid, **await self._preview(msg.get("action"), msg.get("args"))})
         elif msg.type == "action":
             await self._action(msg.get("action"), msg.get("args"), rid)
+        elif msg.type == "task":
+            reply({**await self._call(self.tasks.handle, msg.get("command"), msg.get("goal")), "request_id": rid})
         elif msg.type == "speed":
             self._set_speed(float(msg.get("scaling")))
         elif msg.type == "perceive":

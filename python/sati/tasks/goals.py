@@ -22,6 +22,8 @@ COOL = ("green", "cyan", "blue", "purple")
 #: Edges of the table a line can run along: "near" (towards the robot, smallest x), "far",
 #: "left" (+y) and "right" (-y).
 EDGES = ("near", "far", "left", "right")
+#: Least room (m) between a lined-up object's footprint and the table edge it lines up along.
+LINE_EDGE_ROOM = 0.06
 
 
 def _finite(*values: float) -> None:
@@ -270,7 +272,11 @@ class LineUp(_Goal):
         out: list[Requirement] = []
         for object_id, length in zip(self.ids, lengths):
             centre = pos + length / 2
-            x, y = (fixed, centre) if along_y else (centre, fixed)
+            depth = layout[object_id].size[0] if along_y else layout[object_id].size[1]
+            inward = 1.0 if self.edge in ("near", "right") else -1.0
+            edge_line = {"near": x0, "far": x1, "left": y1, "right": y0}[self.edge]
+            across = edge_line + inward * max(abs(fixed - edge_line), depth / 2 + LINE_EDGE_ROOM)
+            x, y = (across, centre) if along_y else (centre, across)
             out.append(AtPose(object_id, x, y, 0.0))
             pos += length + self.gap
         return out

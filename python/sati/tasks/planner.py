@@ -20,7 +20,7 @@ from sati.tasks.checks import Checks
 from sati.tasks.goals import AtPose, Goal, InRegion, OnTop, OutOfRegion, Requirement
 from sati.tasks.layout import Layout, Placed
 from sati.tasks.plan import Plan, Step
-from sati.tasks.spots import SpotParams, first_reachable, free_spots
+from sati.tasks.spots import SpotParams, first_reachable, free_spots, on_table
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,9 @@ class _Search:
     def _to_pose(self, layout: Layout, obj: Placed, req: AtPose) -> Move | None:
         yaw = obj.yaw if req.yaw is None else req.yaw
         fp = footprint(req.x, req.y, yaw, obj.size[0], obj.size[1])
+        if not on_table(layout, fp, self.params.spots.table_margin):
+            self.reasons.append(f"the target of {obj.name} at ({req.x:.2f}, {req.y:.2f}) is too close to the table edge")
+            return None
         blockers = layout.overlapping(fp, self.params.target_clearance, ignore=(obj.id,))
         if blockers:
             return self._park(layout, blockers[0], f"{blockers[0].name} stands where {obj.name} should go")

@@ -57,7 +57,7 @@ def free_spots(layout: Layout, obj: Placed, *, params: SpotParams, inside: Regio
     for x in xs:
         for y in ys:
             fp = footprint(float(x), float(y), 0.0, obj.size[0], obj.size[1])
-            if not layout.table.contains(float(x), float(y), params.table_margin + half_diagonal):
+            if not on_table(layout, fp, params.table_margin, inner=(x, y, half_diagonal)):
                 continue
             if inside is not None and not all(inside.contains(float(cx), float(cy), params.region_margin) for cx, cy in fp):
                 continue
@@ -68,6 +68,15 @@ def free_spots(layout: Layout, obj: Placed, *, params: SpotParams, inside: Regio
             spots.append((float(x), float(y)))
     spots.sort(key=lambda p: math.dist(p, near))
     return spots
+
+
+def on_table(layout: Layout, fp: np.ndarray, margin: float,
+             inner: tuple[float, float, float] | None = None) -> bool:
+    """Whether every corner of the footprint ``fp`` lies on the table, ``margin`` (m) from its
+    edge. ``inner`` = (x, y, radius): a centre far enough inside settles it without the corners."""
+    if inner is not None and layout.table.contains(float(inner[0]), float(inner[1]), margin + inner[2]):
+        return True
+    return all(layout.table.contains(float(cx), float(cy), margin) for cx, cy in fp)
 
 
 def first_reachable(spots: list[tuple[float, float]], reachable: Callable[[float, float], bool],

@@ -6,6 +6,7 @@ import { CameraViews } from "./camera_views.js";
 import { ObjectList } from "./object_list.js";
 import { PreviewPlayer } from "./preview_player.js";
 import * as P from "./panels.js";
+import { TaskPanel } from "./task_panel.js";
 
 const PROTOCOL = 1;
 const RECONNECT_MS = 2000;       // after a lost connection, try again this often
@@ -40,6 +41,7 @@ const cameras = new CameraViews(view, freeArea);
 const objectList = new ObjectList($("object-list"), (id, x, y) => onObjectChosen(id, x, y, performance.now()));
 const player = new PreviewPlayer(view, { box: $("preview-controls"), play: $("preview-play"),
                                          scrub: $("preview-scrub"), time: $("preview-time") });
+const tasks = new TaskPanel($("side"), view, (msg) => send(msg), (a, args, id) => reviewSuggestion(a, args, id));
 
 // The part of the window not covered by the toolbar and the side panel (CSS px).
 function freeArea() {
@@ -119,6 +121,7 @@ const HANDLERS = {
     ACTIONS_BY_STATE = m.actions.by_state;
     P.setActionLabels(m.actions.actions);
     view.setObjects(m.objects);
+    tasks.setObjects(m.objects);
     setState(m.state, m.held);
     for (const l of m.log) P.addLog(l.time, l.level, l.message, l.replaces);
   },
@@ -138,6 +141,7 @@ const HANDLERS = {
     updateButtons();
     updateHint();
     if (m.you) offerNextStep();
+    if (m.you) tasks.refresh();
   },
   transforms(m) {
     const now = performance.now();
@@ -147,7 +151,7 @@ const HANDLERS = {
     if (s.confirmAt !== null && s.motionAt === null && now > s.confirmAt) s.motionAt = now;
     view.applyTransforms(m.paths, m.matrices);
   },
-  objects(m) { view.setObjects(m.objects); renderObjectList(); },
+  objects(m) { view.setObjects(m.objects); renderObjectList(); tasks.setObjects(m.objects); if (app.control) tasks.refresh(); },
   state(m) { if (m.can_undo !== undefined) app.canUndo = m.can_undo; setState(m.state, m.held); },
   log(m) { P.addLog(m.time, m.level, m.message, m.replaces); },
   error(m) { showError(m.message); },
@@ -169,7 +173,10 @@ const HANDLERS = {
   feasibility(m) { showFeasibility(m); },
   preview(m) { playPreview(m); },
   pong(m) { const r = app.pongs.get(m.t); if (r) { app.pongs.delete(m.t); r(performance.now() - m.t); } },
-  event() {},
+  event(m) { if (m.kind === "task") tasks.setTask(m.data); },
+  task(m) { tasks.setTask(m); },
+  suggestions(m) { tasks.setSuggestions(m.items); },
+  task_error(m) { tasks.showError(m.message); },
 };
 
 // ------------------------------------------------------------------ state
@@ -418,6 +425,13 @@ function startPose(action, obj) {
   return { x: 0.6, y: 0, yaw: 0 };
 }
 
+// A suggestion reviewed in the usual dialog: one click here, one more (Confirm) runs it.
+function reviewSuggestion(action, args, objectId) {
+  if (action === "stack") { openDialog("stack", args.on_id); return; }
+  openDialog(action, objectId);
+  if (args.x !== undefined) marker.set({ x: args.x, y: args.y, yaw: args.yaw || 0 });
+}
+
 function closeDialog() {
   $("target-dialog").hidden = true;
   marker.hide();
@@ -608,7 +622,7 @@ window.sati = {
   highlighted: () => (view.tinted || []).map(([mesh]) => mesh.uuid).length,
   canUndo: () => app.canUndo,
   tableCorners: () => framedPoints().slice(2, 6),
-  view, marker, player,
+  view, marker, player, tasks,
 };
 
 connect();
