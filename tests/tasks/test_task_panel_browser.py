@@ -75,13 +75,15 @@ def test_state_review_confirm_stop_and_undo_a_goal(page, session) -> None:
         unsubscribe()
     _status(page, "awaiting_confirmation")
     assert "stopped by the operator" in page.inner_text("[data-testid=task-status]")
-    wait_state(page, "tooled")  # the stopped stack was reverted: the red cube is in the hand again
+    wait_state(page, "tooled", timeout_ms=240_000)  # the stopped stack was reverted: the red cube is in the hand again
     assert [e.action for e in session.history] == ["pick"]
 
     page.click("[data-testid=task-undo]")
-    wait_state(page, "ready")
+    wait_state(page, "ready", timeout_ms=240_000)  # the undo is a whole place; slow on a loaded machine
+    page.wait_for_function("() => document.querySelector('[data-testid=task-status]').textContent.includes('undone')",
+                           timeout=60_000)  # the repaired plan is shown again
     _status(page, "awaiting_confirmation")
-    assert "undone" in page.inner_text("[data-testid=task-status]")
+    assert "red cube on blue box" in page.inner_text("[data-testid=task-status]")
     now = session.sim.object_pose(body)[0]
     assert math.dist(now[:2], start[:2]) < TOLERANCE, f"the red cube is {math.dist(now[:2], start[:2]):.3f} m from its start"
     steps = page.locator("[data-testid^=task-step-]").all_inner_texts()

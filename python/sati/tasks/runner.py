@@ -97,7 +97,7 @@ class TaskRunner:
 
     def as_dict(self) -> dict[str, Any]:
         """The state for the GUI: status, the proposed plan, what ran, the interactions."""
-        layout = self.plan.start
+        layout = self._seen or self.plan.start  # with the held object: every name known
         try:
             goal = self.goal.describe(layout)
         except KeyError:  # the goal names an object that is not seen
