@@ -88,20 +88,21 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     unknown = [k for k in kinds if k not in MAKERS]
     if unknown:
         raise SystemExit(f"unknown goal kind {', '.join(unknown)}; one of {', '.join(MAKERS)}")
-    tasks = []
+    tasks: list[dict[str, Any]] = []
+    skipped: list[dict[str, Any]] = []
     with CoreProcess() as core:
         for i in range(args.tasks):
             seed = args.first_seed + i
             with Session(scene=scene, seed=seed, core=core) as s:
                 try:
                     tasks.append(run_task(s, kinds, seed % len(kinds), seed))
-                    # one JSON line per task as it ends: a long run that is cut short keeps its figures
-                    print("task " + json.dumps(tasks[-1]), file=sys.stderr, flush=True)
-                except ValueError as e:  # a scene without objects for any goal
-                    tasks.append({"kind": kinds[seed % len(kinds)], "seed": seed, "completed": False,
-                                  "error": str(e), "steps": 0, "verified": 0, "unconfirmed": 0,
-                                  "interactions": 1, "manual_clicks": 0, "wall_s": 0.0, "repairs": 0})
-    return {"scene": scene, "tasks": tasks, "kinds": _per_kind(tasks), "total": _totals(tasks)}
+                except ValueError as e:  # a scene without the objects any goal needs: no task
+                    skipped.append({"seed": seed, "reason": str(e)})
+                    continue
+            # one JSON line per task as it ends: a long run that is cut short keeps its figures
+            print("task " + json.dumps(tasks[-1]), file=sys.stderr, flush=True)
+    return {"scene": scene, "tasks": tasks, "skipped_seeds": skipped, "kinds": _per_kind(tasks),
+            "total": _totals(tasks)}
 
 
 def _totals(tasks: list[dict[str, Any]]) -> dict[str, Any]:
