@@ -46,7 +46,7 @@ test-python: setup
 # printed skip; any build, start or check failure still fails.
 DOCKER_SKIP_OK ?=
 test-docker: venv
-	@status=0; PYTHON=$(VENV)/bin/python SATI_BUILD_JOBS=$(JOBS) scripts/docker/test-docker.sh || status=$$?; \
+	@status=0; PYTHON=$(VENV)/bin/python scripts/docker/test-docker.sh || status=$$?; \
 	if [ $$status -eq 3 ] && [ -n "$(DOCKER_SKIP_OK)" ]; then echo "test-docker: skipped"; exit 0; fi; \
 	exit $$status
 

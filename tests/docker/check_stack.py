@@ -95,7 +95,8 @@ def ws_url(base: str, token: str | None) -> str:
 def check_printed_url(stack: Stack, token: str) -> str:
     """The README's `docker compose logs app | grep -o 'http://[^ ]*token=[^ ]*'` finds one URL,
     on 127.0.0.1 (where compose publishes the port) and with the token."""
-    urls = re.findall(r"http://[^ ]*token=[^ ]*", stack.run("logs", "--no-color", "app").stdout)
+    log = stack.run("logs", "--no-color", "app").stdout
+    urls = [u for line in log.splitlines() for u in re.findall(r"http://[^ ]*token=[^ ]*", line)]
     if len(set(urls)) != 1:
         raise CheckFailed(f"the app's log shows {len(set(urls))} URLs, not one: {sorted(set(urls))}")
     parts = urllib.parse.urlsplit(urls[0])
