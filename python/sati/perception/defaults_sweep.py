@@ -31,15 +31,16 @@ SHARED_DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
 REAL = ("table_scene_mug_stereo_textured.pcd", "frame_20121214T142256.068683.pcd", "frame_20121214T142256.332395.pcd")
 #: The candidates: name -> params (the defaults are the empty map).
 CANDIDATES: dict[str, dict[str, Any]] = {
-    "defaults": {},
-    "average_3d_gradient, smoothing 10": {"normal_smoothing_size": 10.0},
-    "average_3d_gradient, smoothing 30": {"normal_smoothing_size": 30.0},
+    "average_3d_gradient, smoothing 20 (default)": {},
+    "average_3d_gradient, smoothing 10": {"normal_method": "average_3d_gradient", "normal_smoothing_size": 10.0},
+    "average_3d_gradient, smoothing 30": {"normal_method": "average_3d_gradient", "normal_smoothing_size": 30.0},
     "covariance_matrix, smoothing 20": {"normal_method": "covariance_matrix"},
     "covariance_matrix, smoothing 30": {"normal_method": "covariance_matrix", "normal_smoothing_size": 30.0},
     "average_depth_change": {"normal_method": "average_depth_change"},
-    "angular 0.1, curvature 0.02": {"plane_angular_threshold": 0.1, "plane_max_curvature": 0.02},
-    "angular 0.05": {"plane_angular_threshold": 0.05},
-    "decimation 2": {"plane_decimation": 2},
+    "average_3d_gradient, angular 0.1, curvature 0.02": {"normal_method": "average_3d_gradient",
+                                                          "plane_angular_threshold": 0.1, "plane_max_curvature": 0.02},
+    "average_3d_gradient, angular 0.05": {"normal_method": "average_3d_gradient", "plane_angular_threshold": 0.05},
+    "average_3d_gradient, decimation 2": {"normal_method": "average_3d_gradient", "plane_decimation": 2},
 }
 
 
@@ -87,8 +88,12 @@ def _synthetic(core: CoreProcess, params: dict[str, Any]) -> dict[str, Any]:
     worst_size, worst_centre, unmatched = 0.0, 0.0, 0
     for n in (1, 5, 20):
         rendered = render(tabletop(n, seed=n))
-        seg = core.segment(rendered.xyz, rendered.rgb, params=params, sensor_position=rendered.position,
-                           sensor_orientation=rendered.orientation)
+        try:
+            seg = core.segment(rendered.xyz, rendered.rgb, params=params, sensor_position=rendered.position,
+                               sensor_orientation=rendered.orientation)
+        except CoreError:
+            unmatched += n  # no table: every box missed
+            continue
         found = [box_from_axes(o.centroid, quaternion_to_matrix(o.orientation), o.size) for o in seg.objects]
         e = box_errors(rendered.scene.boxes, found)
         worst_size, worst_centre = max(worst_size, e.size_max), max(worst_centre, e.centroid_max)
