@@ -13,9 +13,16 @@ BENCHMARKS = ("bridge", "perception", "planning", "actions", "gui", "tasks")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Adds ``sati bench NAME``. Only the named benchmark's module is imported (the others pull
+    in the engine and pybullet, whose import prints to the terminal of every other command)."""
     bench = subparsers.add_parser("bench", help="run a benchmark (see docs/performance.md)")
     sub = bench.add_subparsers(dest="bench_name", metavar="NAME", required=True)
+    argv = sys.argv[1:]
+    wanted = argv[1] if len(argv) > 1 and argv[0] == "bench" else None
     for name in BENCHMARKS:
+        if name != wanted:
+            sub.add_parser(name, help=f"the {name} benchmark (sati bench {name} --help)")
+            continue
         try:
             module = importlib.import_module(f"sati.bench.{name}")
         except ModuleNotFoundError as e:
