@@ -1,24 +1,3 @@
 """One engine Session (real core, real pybullet, headless) shared by the tests of a module."""
 
-from __future__ import annotations
-
-from collections.abc import Iterator
-
-import pytest
-
-from sati.engine import Session, State
-
-
-@pytest.fixture(scope="module")
-def session() -> Iterator[Session]:
-    with Session(scene="default", headless=True, seed=0) as s:
-        yield s
-
-
-@pytest.fixture()
-def ready(session: Session) -> Session:
-    """The shared session, in the ready state with the scene as it starts."""
-    if session.state != State.READY or session.history:
-        session.reset_scene()
-    assert session.state == State.READY
-    return session
+from session_fixtures import ready, session  # noqa: F401 - fixtures offered to this folder's tests

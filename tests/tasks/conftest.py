@@ -3,28 +3,13 @@ the simulator's truth for judging what the tasks did."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 
 import pytest
 
-from sati.engine import Session, State
+from sati.engine import Session
 from sati.tasks import Layout, perceived
 from sati.tasks.truth import match_bodies, true_layout
-
-
-@pytest.fixture(scope="module")
-def session() -> Iterator[Session]:
-    with Session(scene="default", headless=True, seed=0) as s:
-        yield s
-
-
-@pytest.fixture()
-def ready(session: Session) -> Session:
-    """The shared session, ready, with the scene as it starts."""
-    if session.state != State.READY or session.history:
-        session.reset_scene()
-    assert session.state == State.READY
-    return session
+from session_fixtures import ready, session  # noqa: F401 - fixtures offered to this folder's tests
 
 
 class Judge:
