@@ -28,6 +28,8 @@ PLANNING_CODES = ("unreachable", "start_in_collision", "goal_in_collision", "tim
 #: Fraction of the URDF velocity limits, and the acceleration limit (rad/s^2), while carrying.
 CARRY_VELOCITY_SCALING = 0.5
 CARRY_MAX_ACCELERATION = 1.5
+#: The point-cloud obstacle's id in the core's scene (``engine/clutter.py``).
+CLUTTER_ID = "clutter"
 #: Thickness of the table slab in the planning scene, below the perceived plane (m).
 TABLE_THICKNESS = 0.05
 
@@ -51,8 +53,10 @@ class _Attached:
 class MotionPlanner:
     """Plans for the robot through the core; see the module docstring."""
 
-    def __init__(self, core: Any, urdf: Path, srdf: Path | None = None, *, padding: float = 0.01) -> None:
+    def __init__(self, core: Any, urdf: Path, srdf: Path | None = None, *, padding: float = 0.01,
+                 clutter_voxel: float = 0.02) -> None:
         self.core = core
+        self.clutter_voxel = clutter_voxel
         self.urdf = Path(urdf)
         self.srdf = Path(srdf) if srdf is not None else self.urdf.with_suffix(".srdf")
         self.padding = padding
@@ -63,6 +67,7 @@ class MotionPlanner:
         self._generation: int | None = None
         self._scene: dict[str, tuple] = {}
         self._attached: dict[str, _Attached] = {}
+        self._clutter: np.ndarray = np.zeros((0, 3))
 
     # -- robot and scene -------------------------------------------------------------------------
 
@@ -80,6 +85,8 @@ class MotionPlanner:
                                         "objects": [_box(i, *box) for i, box in self._scene.items()]})
         for a in attached.values():
             self.attach(a.side, a.obj, a.t_hand_obj)
+        if len(self._clutter):
+            self.core.request("set_scene", {"objects": [_points(CLUTTER_ID, self._clutter, self.clutter_voxel)]})
 
     def sync_scene(self, world: WorldModel, ignore: tuple[str, ...] = ()) -> None:
         """Makes the core's scene the world model's table and objects, less ``ignore``.
@@ -103,6 +110,34 @@ class MotionPlanner:
             "objects": [_box(i, *wanted[i]) for i in changed],
         })
         self._scene = wanted
+
+    def set_clutter(self, points: np.ndarray) -> None:
+        """Makes the point-cloud obstacle (``engine/clutter.py``) these points; none removes it."""
+        self.ensure_robot()
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        if len(points):
+            self._request("set_scene", {"objects": [_points(CLUTTER_ID, points, self.clutter_voxel)]})
+        elif len(self._clutter):
+            self._request("set_scene", {"remove": [CLUTTER_ID]})
+        self._clutter = points
+
+    @property
+    def clutter(self) -> np.ndarray:
+        """The point-cloud obstacle's points the core has, (K, 3) (world frame)."""
+        return self._clutter.copy()
+
+    def link_segments(self, joint_state: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The robot at ``joint_state`` as segments joining the origins of adjacent links (the
+        pairs the robot description's collision matrix calls Adjacent), world frame."""
+        self.ensure_robot()
+        adjacent = [(p["link1"], p["link2"]) for p in self.robot.get("disabled_pair_list", [])
+                    if p.get("reason") == "Adjacent"]
+        links = sorted({name for pair in adjacent for name in pair})
+        if not links:
+            return []
+        poses = self._request("fk", {"state": self._state(joint_state), "links": links})["poses"]
+        origin = {name: np.asarray(pose["position"], dtype=float) for name, pose in poses.items()}
+        return [(origin[a], origin[b]) for a, b in adjacent if a in origin and b in origin]
 
     @contextlib.contextmanager
     def padding_of(self, padding: float) -> Iterator[None]:
@@ -249,6 +284,12 @@ class MotionPlanner:
 
 def _pose(p: Pose) -> dict[str, Any]:
     return {"frame": "world", "position": list(p.position), "orientation": list(p.orientation)}
+
+
+def _points(points_id: str, points: np.ndarray, resolution: float) -> dict[str, Any]:
+    return {"id": points_id, "shape": "points", "resolution": float(resolution),
+            "points": [float(v) for v in np.asarray(points, dtype=float).reshape(-1)],
+            "pose": {"frame": "world", "position": [0.0, 0.0, 0.0], "orientation": [0.0, 0.0, 0.0, 1.0]}}
 
 
 def _box(box_id: str, size: tuple, position: tuple, orientation: tuple) -> dict[str, Any]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from sati.engine.clutter import ClutterParams
 from sati.engine.offsets import MotionParams
 from sati.engine.verification import VerifyParams
 from sati.engine.world_model import AssociationParams
@@ -33,6 +34,7 @@ class EngineParams:
         retry: disturbance retries when planning fails.
         association: matching of detections to known objects.
         verify: tolerances of the outcome checks after every action.
+        clutter: the point-cloud obstacle built from what perception did not segment.
         plan_timeout: time limit of one joint-space plan (s).
         min_cartesian_fraction: a straight-line motion that achieves less than this fraction
             of its path counts as failed.
@@ -45,6 +47,7 @@ class EngineParams:
     retry: RetryParams = field(default_factory=RetryParams)
     association: AssociationParams = field(default_factory=AssociationParams)
     verify: VerifyParams = field(default_factory=VerifyParams)
+    clutter: ClutterParams = field(default_factory=ClutterParams)
     plan_timeout: float = 2.0
     min_cartesian_fraction: float = 0.97
     place_margin: float = 0.01

@@ -11,7 +11,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any, Self
 
@@ -20,6 +20,7 @@ import numpy as np
 from sati.engine.actions.base import Action, Outcome, show
 from sati.engine.actions.registry import ACTIONS, REGISTRY, actions_by_state
 from sati.engine.actions.undo import Undo, UndoOutcome
+from sati.engine.clutter import clutter_points
 from sati.engine.context import ActionContext
 from sati.engine.core_watch import CoreWatch
 from sati.engine.errors import ActionFailed, Interrupted
@@ -110,7 +111,8 @@ class Session:
         self.robot = SimRobot(self.sim)
         self.camera = SimCamera(self.sim)
         self.ground_truth = self.sim
-        self.motion = MotionPlanner(self.core, self.robot_urdf, padding=self.params.padding)
+        self.motion = MotionPlanner(self.core, self.robot_urdf, padding=self.params.padding,
+                                    clutter_voxel=self.params.clutter.voxel)
         self.events = EventBus()
         self.ws = Workspace(self.robot, self.motion, WorldModel(self.params.association), self.params,
                             self.events, self._perceive)
@@ -209,8 +211,22 @@ class Session:
         objects = self.world.update(result, rounds)
         valid = np.isfinite(world_points[..., 2])
         self._cloud = (world_points[valid].astype(np.float32), cloud.rgb[valid])
+        self._update_clutter()
         self.events.emit("objects", objects=[asdict(o) for o in objects])
         return objects
+
+    def _update_clutter(self) -> None:
+        """Sends the point-cloud obstacle: what is on the table but in no object (engine/clutter.py)."""
+        assert self._cloud is not None
+        state = self.robot.joint_state()
+        seen = list(self.world.objects())
+        holding = self.motion.holding()
+        if holding is not None:  # the held object where the hand has it now
+            side, obj, t_hand_obj = holding
+            at = self.motion.tool_pose(side, state) * t_hand_obj
+            seen.append(replace(obj, position=at.position, orientation=at.orientation))
+        robot = self.motion.link_segments(state)
+        self.motion.set_clutter(clutter_points(self._cloud[0], self.world.table, seen, robot, self.params.clutter))
 
     # -- actions: blocking -----------------------------------------------------------------------
 
