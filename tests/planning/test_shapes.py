@@ -20,7 +20,20 @@ SHAPES = {
     "cylinder": lambda rng: {"radius": float(rng.uniform(0.01, 0.1)), "length": float(rng.uniform(0.02, 0.3))},
     "sphere": lambda rng: {"radius": float(rng.uniform(0.01, 0.12))},
     "capsule": lambda rng: {"radius": float(rng.uniform(0.01, 0.08)), "length": float(rng.uniform(0.02, 0.3))},
+    "convex_mesh": lambda rng: {"vertices": rng.uniform(-0.1, 0.1, size=(12, 3)).tolist()},
+    "mesh": lambda rng: _open_box(rng.uniform(0.04, 0.25, size=3)),
 }
+
+
+def _open_box(size: np.ndarray) -> dict:
+    """A box without its top (a tray): concave, its inside is free."""
+    hx, hy, hz = size / 2
+    v = [(-hx, -hy, -hz), (hx, -hy, -hz), (hx, hy, -hz), (-hx, hy, -hz),
+         (-hx, -hy, hz), (hx, -hy, hz), (hx, hy, hz), (-hx, hy, hz)]
+    faces = [(0, 2, 1), (0, 3, 2),                      # bottom
+             (0, 1, 5), (0, 5, 4), (1, 2, 6), (1, 6, 5),  # sides
+             (2, 3, 7), (2, 7, 6), (3, 0, 4), (3, 4, 7)]
+    return {"vertices": v, "triangles": faces}
 
 
 
@@ -66,3 +79,46 @@ def test_unknown_shape_and_bad_radius_are_refused(core: CoreProcess, panda: dict
     with pytest.raises(CoreError) as e:  # the core's own check: a box needs its size
         core.set_scene(objects=[{"id": "x", "position": (1, 0, 0)}])
     assert e.value.code == "invalid_argument" and "size" in e.value.message
+
+
+def test_a_mesh_file_gives_the_verdicts_of_its_inline_vertices(core: CoreProcess, panda: dict, tmp_path) -> None:
+    """A tray as an OBJ file read by the core and scaled gives, at every placement, the verdict
+    of the same tray sent inline at that scale; both occur, hits and misses."""
+    rng = np.random.default_rng(11)
+    tray = _open_box(np.array([0.3, 0.3, 0.2]))
+    path = tmp_path / "tray.obj"
+    path.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in tray["vertices"])
+                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in tray["triangles"]))
+    inline = {"shape": "mesh", "vertices": (np.asarray(tray["vertices"]) * 0.8).tolist(),
+              "triangles": tray["triangles"]}
+    from_file = {"shape": "mesh", "file": str(path), "scale": (0.8, 0.8, 0.8)}
+    joints = panda["joints"][:7]
+    names = [j["name"] for j in joints]
+    verdicts = []
+    for _ in range(30):
+        state = dict(zip(names, (float(rng.uniform(j["lower"], j["upper"])) for j in joints)))
+        hand = core.fk(state, links=["panda_hand"])["panda_hand"][0]
+        where = {"position": (hand + rng.uniform(-0.4, 0.4, size=3)).tolist(),
+                 "orientation": _random_quaternion(rng)}
+        pair = []
+        for shape in (inline, from_file):
+            core.set_scene(clear=True, objects=[{"id": "tray", **shape, **where}])
+            pair.append(any("tray" in c["a"] + c["b"] for c in core.check_state(state)["collisions"]))
+        assert pair[0] == pair[1], f"inline says {pair[0]}, the file says {pair[1]}"
+        verdicts.append(pair[0])
+    assert 3 <= sum(verdicts) <= len(verdicts) - 3
+
+
+def test_bad_meshes_are_refused_with_a_clear_message(core: CoreProcess, panda: dict, tmp_path) -> None:
+    cases = [
+        ({"shape": "mesh", "vertices": [0, 0, 0, 1, 0, 0, 0, 1, 0], "triangles": [0, 1, 7]}, "triangle index"),
+        ({"shape": "mesh", "vertices": [0, 0, 0, 1, 0], "triangles": [0, 1, 2]}, "x, y, z per vertex"),
+        ({"shape": "mesh", "vertices": [0, 0, 0, 1, 0, 0, 0, 1, 0]}, "no triangles"),
+        ({"shape": "convex_mesh", "file": str(tmp_path / "missing.stl")}, "mesh 'x'"),
+    ]
+    for obj, words in cases:
+        with pytest.raises(CoreError) as e:
+            core.set_scene(objects=[{"id": "x", "position": (1, 0, 0), **obj}])
+        assert e.value.code == "invalid_argument" and words in e.value.message, e.value.message
+        assert "\n" not in e.value.message
+    assert core.ping() is not None  # still serving

@@ -1,6 +1,9 @@
 #include "sati/planning/scene.h"
 
+#include "fcl/mesh_loader.h"
+
 #include <cmath>
+#include <exception>
 #include <stdexcept>
 
 namespace sati::planning {
@@ -14,9 +17,42 @@ void CheckSize(const Eigen::Vector3d& size, const std::string& id) {
   }
 }
 
+/* A mesh shape's vertices and triangles: from its file when it names one, then checked. */
+void ResolveMesh(SceneBox& box) {
+  if (!box.mesh_file.empty()) {
+    internal::TriangleMesh mesh;
+    try {
+      mesh = internal::LoadTriangleMesh(box.mesh_file, box.mesh_scale);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("mesh '" + box.id + "': " + e.what());
+    }
+    box.vertices = std::move(mesh.vertices);
+    box.triangles = std::move(mesh.triangles);
+  }
+  const bool convex = box.shape == ShapeType::kConvexMesh;
+  if (box.vertices.size() < (convex ? 1u : 3u)) {
+    throw std::invalid_argument("mesh '" + box.id + "' has too few vertices");
+  }
+  if (!convex && box.triangles.empty()) {
+    throw std::invalid_argument("mesh '" + box.id + "' has no triangles");
+  }
+  for (const auto& v : box.vertices) {
+    if (!v.allFinite()) throw std::invalid_argument("mesh '" + box.id + "' has a non-finite vertex");
+  }
+  const int n = static_cast<int>(box.vertices.size());
+  for (const auto& t : box.triangles) {
+    if ((t.array() < 0).any() || (t.array() >= n).any()) {
+      throw std::invalid_argument("mesh '" + box.id + "' has a triangle index outside its " +
+                                  std::to_string(n) + " vertices");
+    }
+  }
+}
+
 }  // namespace
 
-void Scene::Upsert(const SceneBox& box) {
+void Scene::Upsert(const SceneBox& given) {
+  SceneBox box = given;
+  if (box.shape == ShapeType::kConvexMesh || box.shape == ShapeType::kMesh) ResolveMesh(box);
   CheckSize(box.size, box.id);
   CheckSize(Eigen::Vector3d(box.radius, box.length, 0.0), box.id);
   if (box.shape == ShapeType::kPoints) {

@@ -335,6 +335,30 @@ pl::SceneBox PlanningService::ReadObject(const View& o) {
                                       std::to_string(xyz.size()) + " values)");
     for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) obj.points.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2]);
     obj.resolution = o.get_or("resolution", obj.resolution);
+  } else if (shape == "convex_mesh" || shape == "mesh") {
+    obj.shape = shape == "mesh" ? pl::ShapeType::kMesh : pl::ShapeType::kConvexMesh;
+    if (auto file = o.find("file")) {
+      obj.mesh_file = std::string(file->as_str());
+      if (auto scale = o.find("scale")) {
+        const auto k = scale->as_fixed<3>();
+        obj.mesh_scale = Eigen::Vector3d(k[0], k[1], k[2]);
+      }
+    } else {
+      const auto xyz = o["vertices"].as_doubles();
+      if (xyz.size() % 3 != 0)
+        throw protocol::InvalidArgument("field '" + o.path() + ".vertices' needs x, y, z per vertex (" +
+                                        std::to_string(xyz.size()) + " values)");
+      for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) obj.vertices.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2]);
+      if (auto tri = o.find("triangles")) {
+        if (tri->size() % 3 != 0)
+          throw protocol::InvalidArgument("field '" + o.path() + ".triangles' needs 3 vertex indices per triangle (" +
+                                          std::to_string(tri->size()) + " values)");
+        for (std::size_t i = 0; i + 2 < tri->size(); i += 3) {
+          obj.triangles.emplace_back(static_cast<int>(tri->at(i).as_int()), static_cast<int>(tri->at(i + 1).as_int()),
+                                     static_cast<int>(tri->at(i + 2).as_int()));
+        }
+      }
+    }
   } else if (shape == "sphere") {
     obj.shape = pl::ShapeType::kSphere;
     obj.radius = positive("radius");
@@ -399,7 +423,11 @@ Value PlanningService::SetScene(const View& args) {
   }
   if (auto objects = args.find("objects")) {
     for (std::size_t i = 0; i < objects->size(); ++i) {
-      r.scene.Upsert(ReadObject(objects->at(i)));
+      try {
+        r.scene.Upsert(ReadObject(objects->at(i)));
+      } catch (const std::invalid_argument& e) {
+        throw protocol::InvalidArgument("field '" + objects->at(i).path() + "': " + e.what());
+      }
     }
   }
   if (auto attach = args.find("attach")) {

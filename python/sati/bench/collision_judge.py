@@ -73,7 +73,8 @@ class PybulletJudge:
             self.boxes[b["id"]] = self.add_shape(b)
 
     def add_shape(self, obj: Mapping) -> int:
-        """A static body for one object in the core's form (box, cylinder, sphere, capsule)."""
+        """A static body for one object in the core's form (box, cylinder, sphere, capsule,
+        convex_mesh or mesh with inline vertices)."""
         kind = obj.get("shape", "box")
         position, orientation = obj["position"], obj.get("orientation", (0, 0, 0, 1))
         if kind == "box":
@@ -87,6 +88,13 @@ class PybulletJudge:
         elif kind == "capsule":
             shape = p.createCollisionShape(p.GEOM_CAPSULE, radius=obj["radius"], height=obj["length"],
                                            physicsClientId=c)
+        elif kind == "convex_mesh":  # pybullet makes its own convex hull of the vertices
+            shape = p.createCollisionShape(p.GEOM_MESH, vertices=np.asarray(obj["vertices"], dtype=float).tolist(),
+                                           physicsClientId=c)
+        elif kind == "mesh":  # a static concave triangle mesh
+            shape = p.createCollisionShape(p.GEOM_MESH, vertices=np.asarray(obj["vertices"], dtype=float).tolist(),
+                                           indices=[int(i) for i in np.asarray(obj["triangles"]).reshape(-1)],
+                                           flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=c)
         else:
             raise ValueError(f"object '{obj.get('id')}': unknown shape '{kind}'")
         return p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=list(position),

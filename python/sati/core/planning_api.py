@@ -185,6 +185,14 @@ def _box(obj: Mapping[str, Any], name: str) -> dict[str, Any]:
     if "points" in obj:
         out["points"] = np.asarray(obj["points"], dtype=float).reshape(-1).tolist()
         obj = {"position": (0.0, 0.0, 0.0), **obj}  # points are in the world frame by default
+    if "vertices" in obj:
+        out["vertices"] = np.asarray(obj["vertices"], dtype=float).reshape(-1).tolist()
+    if "triangles" in obj:
+        out["triangles"] = [int(i) for i in np.asarray(obj["triangles"]).reshape(-1)]
+    if "file" in obj:
+        out["file"] = str(obj["file"])
+    if "scale" in obj:
+        out["scale"] = _vec(obj["scale"], 3, f"{name} scale")
     if "position" in obj:
         out["pose"] = _pose(obj["position"], obj.get("orientation"), obj.get("frame", "world"), name)
     return out
@@ -252,9 +260,12 @@ class PlanningApi:
             objects: world shapes ``{"id", ["shape"], "size" (3,) | "radius" [+ "length"],
                 "position" (3,), "orientation" (4,), "frame"}`` to add, or to move when the id
                 exists; shape is ``"box"`` (default), ``"cylinder"``, ``"sphere"`` or
-                ``"capsule"`` (axis along the local z) or ``"points"`` (``"points"`` (N, 3) in
+                ``"capsule"`` (axis along the local z), ``"points"`` (``"points"`` (N, 3) in
                 the world frame unless a pose is given, ``"resolution"``: an occupancy
-                obstacle for clutter perception did not segment).
+                obstacle for clutter perception did not segment), ``"convex_mesh"`` (the hull
+                of ``"vertices"`` (N, 3)) or ``"mesh"`` (``"vertices"`` and ``"triangles"``
+                (M, 3) vertex indices, concave allowed); either mesh may instead name a
+                ``"file"`` the core reads, with ``"scale"`` (3,).
             remove: ids to remove.
             attach: ``{"id", "link", ["size", "position", "orientation", "frame"],
                 ["touch_links"]}``; without size the world box of that id is attached.

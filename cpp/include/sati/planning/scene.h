@@ -14,7 +14,9 @@ namespace sati::planning {
 /// The shape of a world object. Cylinders and capsules have their axis along the local z.
 /// kPoints is an occupancy obstacle from a point cloud: every cube of the resolution's edge
 /// (an octree leaf) that holds a point is occupied (MoveIt's octomap role).
-enum class ShapeType { kBox, kCylinder, kSphere, kCapsule, kPoints };
+/// kConvexMesh is the convex hull of its vertices; kMesh is the triangle surface as given
+/// (concave allowed; like any triangle mesh it has no inside). Neither is grown by the clearance.
+enum class ShapeType { kBox, kCylinder, kSphere, kCapsule, kPoints, kConvexMesh, kMesh };
 
 /// A shape fixed in the world (the name is historical: boxes came first).
 struct SceneBox {
@@ -26,6 +28,13 @@ struct SceneBox {
   double length = 0.0;  ///< cylinder, capsule: along local z (capsule: without the caps), m
   std::vector<Eigen::Vector3d> points;  ///< kPoints: in the object's frame (pose), m
   double resolution = 0.02;             ///< kPoints: voxel edge, m (> 0)
+  /// kConvexMesh, kMesh: vertices in the object's frame (m) and triangles (vertex indices; a
+  /// convex mesh may have none). When mesh_file is set, Scene::Upsert loads it (scaled by
+  /// mesh_scale) into them.
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+  std::string mesh_file;
+  Eigen::Vector3d mesh_scale = Eigen::Vector3d::Ones();
 };
 
 /// A box that moves with a robot link.

@@ -124,6 +124,20 @@ std::unique_ptr<fcl::CollisionObjectd> MakeShape(const SceneBox& s, double pad) 
       if (pad > 0) return nullptr;
       g = MakeOccupancy(s);
       break;
+    case ShapeType::kConvexMesh: {
+      if (pad > 0) return nullptr;
+      internal::TriangleMesh mesh{s.vertices, s.triangles};
+      try {
+        g = MakeConvex(internal::ConvexHull(mesh));
+      } catch (const std::runtime_error&) {
+        g = MakeConvex(mesh);  // flat or tiny: GJK on the raw vertices is still exact
+      }
+      break;
+    }
+    case ShapeType::kMesh:
+      if (pad > 0) return nullptr;
+      g = MakeBvh(internal::TriangleMesh{s.vertices, s.triangles});
+      break;
   }
   return std::make_unique<fcl::CollisionObjectd>(g);
 }
