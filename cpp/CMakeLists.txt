@@ -26,6 +26,13 @@ target_compile_definitions(sati_protocol PUBLIC MSGPACK_NO_BOOST)
 add_subdirectory(src/perception)
 add_subdirectory(src/planning)
 
+# The one source that uses pcl/surface (ConvexHull) compiles PCL's templates itself, so that
+# sati-core never needs libpcl_surface, which links VTK: the docker image links with
+# -Wl,--as-needed and ships no VTK (docs/docker.md). Only this file: elsewhere the
+# precompiled instantiations keep the build quick.
+set_source_files_properties(src/perception/table_detection.cc DIRECTORY src/perception
+  PROPERTIES COMPILE_DEFINITIONS PCL_NO_PRECOMPILE)
+
 add_library(sati_service STATIC
   src/service/log.cc
   src/service/op_registry.cc

@@ -15,29 +15,35 @@ SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 # venv, the browser the Python tests drive, GoogleTest and git. Everything else in that list is
 # installed, by the same script `make setup` uses, so the list exists once.
 ARG SATI_APT_NOT_FOR_CORE="python3-venv python3-dev chromium libgtest-dev git"
+# Development packages libpcl-dev depends on that sati-core never builds against: installed as
+# empty stand-ins (docker/stub-packages.sh), which halves this stage's packages. VTK is optional
+# to PCL's CMake config; of Boost, PCL's and OMPL's configs look for the libraries named here.
+ARG SATI_APT_STUBS="libvtk9-dev libvtk9-qt-dev \
+libboost-all-dev=libboost-dev,libboost-system-dev,libboost-filesystem-dev,libboost-date-time-dev,libboost-iostreams-dev,libboost-serialization-dev"
 # dpkg need not fsync each file it unpacks in a build stage, which is thrown away when the
-# build fails anyway (the runtime stage keeps dpkg's default). The JDK that libvtk9-dev pulls
-# in registers its man pages with update-alternatives, which fails where a slim image has no
-# /usr/share/man/man1.
+# build fails anyway (the runtime stage keeps dpkg's default). A package that registers man
+# pages with update-alternatives fails where a slim image has no /usr/share/man/man1.
 RUN echo force-unsafe-io > /etc/dpkg/dpkg.cfg.d/sati-build-stage && mkdir -p /usr/share/man/man1
-COPY scripts/apt-packages.txt scripts/install_apt.sh docker/with-build-ca.sh /tmp/sati/
+COPY scripts/apt-packages.txt scripts/install_apt.sh docker/with-build-ca.sh docker/stub-packages.sh /tmp/sati/
 RUN sed -e 's/#.*//' -e 's/[[:space:]]//g' /tmp/sati/apt-packages.txt | grep -v '^$' \
       | grep -vxF -f <(tr ' ' '\n' <<<"$SATI_APT_NOT_FOR_CORE") > /tmp/sati/core-build-packages.txt
+RUN /tmp/sati/stub-packages.sh /tmp/sati/stubs $SATI_APT_STUBS >> /tmp/sati/core-build-packages.txt
 RUN --mount=type=secret,id=extra_ca \
     /tmp/sati/with-build-ca.sh /tmp/sati/install_apt.sh /tmp/sati/core-build-packages.txt \
- && rm -rf /var/lib/apt/lists/*
+ && rm -rf /var/lib/apt/lists/* /tmp/sati/stubs
 
 WORKDIR /src
 COPY CMakeLists.txt ./
 COPY cpp cpp
 # The protocol schema is embedded into the binary at build time.
 COPY python/sati/protocol python/sati/protocol
-# --as-needed drops the PCL libraries sati-core names but never calls (io, which links VTK);
-# PCL_NO_PRECOMPILE compiles PCL's templates (ConvexHull among them) into sati-core instead of
-# taking them from libpcl_surface, which links VTK too. The runtime stage then needs no VTK.
+# --as-needed drops the PCL libraries sati-core names but never calls (io, which links VTK).
+# cpp/CMakeLists.txt compiles the one source that uses pcl/surface (ConvexHull) with
+# PCL_NO_PRECOMPILE, so that ConvexHull is compiled into sati-core instead of being taken from
+# libpcl_surface, which links VTK too. The runtime stage then needs no VTK.
 ARG JOBS=
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSATI_BUILD_TESTS=OFF \
-      -DCMAKE_CXX_FLAGS=-DPCL_NO_PRECOMPILE -DCMAKE_EXE_LINKER_FLAGS=-Wl,--as-needed \
+      -DCMAKE_EXE_LINKER_FLAGS=-Wl,--as-needed \
  && cmake --build build --target sati-core -j"${JOBS:-$(nproc)}" \
  && strip --strip-unneeded build/cpp/sati-core
 COPY docker/runtime-packages.sh /tmp/sati/

@@ -45,7 +45,7 @@ if ! docker info >/dev/null 2>&1; then
     [[ $(id -u) -eq 0 ]] || cannot_run "dockerd is not installed and installing it needs root"
     log "installing Debian's docker.io"
     { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends docker.io; } \
-      >"$workdir/apt.log" 2>&1 || cannot_run "apt-get install docker.io failed: $(tail -n 3 "$workdir/apt.log")"
+      >"$workdir/apt.log" 2>&1 || { tail -n 5 "$workdir/apt.log" >&2; log "FAIL: apt-get install docker.io failed"; exit 1; }
   fi
   [[ $(id -u) -eq 0 ]] || cannot_run "no engine answers and starting dockerd needs root"
   log "starting dockerd in the background"

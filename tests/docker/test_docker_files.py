@@ -1,14 +1,15 @@
 """What the real run (`make test-docker`, tests/docker/check_stack.py) cannot see: static
 checks of docker/ and its helper scripts run for real, with no Docker engine.
 
-`make test-docker` builds both images, brings the stack up and uses it as a person would, so
-that the files parse, the commands work and the health checks pass is proven there. Checked
-here: the security properties a working stack would not reveal (only the GUI's port published,
-on loopback; the core only on an internal network; non-root users with their own group; the
-token passed through, never written), that the package lists exist once, that the build
-contexts leave out build/, .venv/ and .git/, and that the health checks *fail* when they should
-(a stopped core, a non-ZeroMQ listener, a GUI that refuses the token, no GUI at all).
-"""
+`make test-docker` (also in .ci/run) builds both images, brings the stack up and uses it as a
+person would, so that the files parse, every COPY source exists and is in the build context,
+sati-core is built and links no VTK, and the health checks pass is proven there. Checked here:
+the security properties a working stack would not reveal (only the GUI's port published, on
+loopback; the core only on an internal network; non-root users with their own group; the token
+passed through, never written), that the package lists exist once, that the core's build stage
+builds nothing but sati-core, that the build contexts leave out build/, .venv/ and .git/, and
+that the health checks *fail* when they should (a stopped core, a non-ZeroMQ listener, a GUI
+that refuses the token, no GUI at all)."""
 
 from __future__ import annotations
 
@@ -302,7 +303,8 @@ def test_the_core_build_installs_the_apt_list_less_the_non_cpp_packages(tmp_path
     assert {s for flags, srcs, _ in copies(build) for s in srcs} >= {
         "scripts/apt-packages.txt", "scripts/install_apt.sh"}
     # Run the Dockerfile's own filter command on the real list, in a scratch directory.
-    [filter_run] = [i.text for i in build.all("RUN") if "> /tmp/sati/core-build-packages.txt" in i.text]
+    [filter_run] = [i.text for i in build.all("RUN") if i.text.startswith("sed ")
+                    and "> /tmp/sati/core-build-packages.txt" in i.text]
     (tmp_path / "apt-packages.txt").write_text(APT_LIST.read_text())
     subprocess.run(["bash", "-o", "pipefail", "-c", filter_run.replace("/tmp/sati/", f"{tmp_path}/")],
                    check=True, env={**os.environ, "SATI_APT_NOT_FOR_CORE": " ".join(excluded)})
@@ -310,6 +312,9 @@ def test_the_core_build_installs_the_apt_list_less_the_non_cpp_packages(tmp_path
     assert installed == [p for p in wanted if p not in excluded]
     assert any("install_apt.sh /tmp/sati/core-build-packages.txt" in i.text for i in build.all("RUN"))
     assert apt_get_installs(build) == [], "the build stage installs the list only through install_apt.sh"
+    # The empty stand-ins replace dependencies of the list's packages, never a package of the list.
+    stubs = [spec.split("=", 1)[0] for spec in arg_default(build, "SATI_APT_STUBS").split()]
+    assert stubs and not set(stubs) & set(wanted), "a package of the list must be installed for real"
 
 
 def test_literal_apt_packages_are_all_in_the_apt_list():
@@ -323,22 +328,18 @@ def test_literal_apt_packages_are_all_in_the_apt_list():
 
 
 def test_the_core_build_command_builds_only_sati_core_without_tests():
-    build, runtime = read_dockerfile(dockerfile_of("core"))
+    """The real run proves sati-core gets built and copied, and the build stage's own guard
+    that it links no VTK; not that the stage compiles nothing else (only slower)."""
+    build, _ = read_dockerfile(dockerfile_of("core"))
     [cmake] = [i.text for i in build.all("RUN") if "cmake -S" in i.text]
     assert "cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSATI_BUILD_TESTS=OFF" in cmake
-    assert "-Wl,--as-needed" in cmake, "without it sati-core keeps PCL io (and VTK) as a dependency"
     assert "cmake --build build --target sati-core" in cmake
-    top = (REPO / "CMakeLists.txt").read_text()
-    assert re.search(r"option\(SATI_BUILD_TESTS\b", top)
-    assert "add_executable(sati-core " in (REPO / "cpp" / "CMakeLists.txt").read_text()
-    cmake_text = "".join(p.read_text() for p in (REPO / "cpp").rglob("CMakeLists.txt")) + top
-    assert "RUNTIME_OUTPUT_DIRECTORY" not in cmake_text, "sati-core would not be at build/cpp/"
-    assert build.last("WORKDIR").text == "/src"
-    assert ({"from": "build"}, ["/src/build/cpp/sati-core"], "/usr/local/bin/sati-core") in copies(runtime)
+    assert re.search(r"option\(SATI_BUILD_TESTS\b", (REPO / "CMakeLists.txt").read_text())
 
 
 @pytest.mark.parametrize("name", ["core", "app"])
-def test_copied_sources_exist_and_are_in_the_build_context(name):
+def test_the_build_contexts_leave_out_the_local_build_venv_and_git(name):
+    """The real build proves every COPY source is in the context; not that the context is small."""
     path = dockerfile_of(name)
     patterns = [line.strip() for line in Path(f"{path}.dockerignore").read_text().splitlines()
                 if line.strip() and not line.startswith("#")]
@@ -354,14 +355,8 @@ def test_copied_sources_exist_and_are_in_the_build_context(name):
                 result = not pattern.startswith("!")
         return result
 
-    for stage in read_dockerfile(path):
-        for flags, sources, _ in copies(stage):
-            if "from" in flags:
-                continue
-            for source in sources:
-                assert (REPO / source).exists(), f"{name}: COPY {source}: no such path in the repository"
-                assert not excluded(source), f"{name}: COPY {source} is excluded by {path.name}.dockerignore"
-    assert excluded("build/cpp/sati-core") and excluded(".venv/bin/python") and excluded(".git/HEAD")
+    for rel in ("build/cpp/sati-core", ".venv/bin/python", ".git/HEAD"):
+        assert excluded(rel), f"{name}: {rel} would be sent to the build"
 
 
 # --- the helper scripts, run for real ------------------------------------------------------------
