@@ -22,9 +22,11 @@ cannot_run() { echo "test-docker: SKIP: no Docker engine can run here: $*" >&2; 
 
 # --- the engine -------------------------------------------------------------------------------
 dockerd_pid=""
+declare -A build_pid=()
 workdir=$(mktemp -d /tmp/sati-test-docker.XXXXXX)
 cleanup() {
-  local status=$?
+  local status=$? pid
+  for pid in "${build_pid[@]}"; do kill "$pid" 2>/dev/null || true; done  # a build still running
   if [[ -n "${compose_up:-}" ]]; then
     log "docker compose down"
     docker compose -p "$project" down -v --rmi all --remove-orphans >/dev/null 2>&1 || true
@@ -93,10 +95,27 @@ export SATI_IMAGE_TAG="$tag"
 SATI_PUBLISH_PORT=$("$PYTHON" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 SATI_TOKEN=$("$PYTHON" -c 'import secrets; print(secrets.token_urlsafe(24))')
 export SATI_PUBLISH_PORT SATI_TOKEN
-log "building both images (project $project)"
+# The two images share nothing but the base image: built at the same time (compose alone would
+# build them one after the other, in the order of depends_on), so the app's downloads overlap
+# the core's compile. Each build's log is printed when it fails.
+log "building both images in parallel (project $project)"
 compose_up=1
-docker compose -p "$project" --progress plain build >"$workdir/build.log" 2>&1 \
-  || { tail -n 40 "$workdir/build.log" >&2; log "FAIL: the build failed"; exit 1; }
+for image in core app; do
+  ( began=$(date +%s)
+    docker compose -p "$project" --progress plain build "$image" >"$workdir/build-$image.log" 2>&1
+    echo "$(( $(date +%s) - began ))" >"$workdir/build-$image.seconds" ) &
+  build_pid[$image]=$!
+done
+build_failed=""
+for image in core app; do
+  if wait "${build_pid[$image]}"; then
+    log "built $image in $(cat "$workdir/build-$image.seconds") s"
+  else
+    tail -n 40 "$workdir/build-$image.log" >&2
+    build_failed+=" $image"
+  fi
+done
+[[ -z "$build_failed" ]] || { log "FAIL: the build of$build_failed failed"; exit 1; }
 log "built: sati-core $(docker image inspect -f '{{.Size}}' "sati-core:$tag" | awk '{printf "%d MB", $1/1e6}'), sati-app $(docker image inspect -f '{{.Size}}' "sati-app:$tag" | awk '{printf "%d MB", $1/1e6}')"
 docker compose -p "$project" up -d --no-build --quiet-pull 2>&1 | tail -n 5
 log "up; checking on 127.0.0.1:$SATI_PUBLISH_PORT"
