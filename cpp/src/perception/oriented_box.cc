@@ -21,24 +21,39 @@ Eigen::Matrix2d PointCovariance(const std::vector<Eigen::Vector2d>& pts) {
 
 /* Covariance of the centres of the occupied cells. The sensor samples the faces it sees
    unevenly (dense near, sparse far; side faces project onto thin lines along the footprint's
-   edges), which tilts a plain PCA by several degrees; occupancy weights the footprint evenly. */
+   edges), which tilts a plain PCA by several degrees; occupancy weights the footprint evenly.
+   The cells are marked in a dense grid over the points' bounding rectangle (one pass, no sort)
+   unless that grid would be much larger than the points (a tiny cell: sorted cell keys). */
 Eigen::Matrix2d CellCovariance(const std::vector<Eigen::Vector2d>& pts, double cell) {
-  std::vector<std::int64_t> keys;
-  keys.reserve(pts.size());
-  for (const auto& q : pts) {
-    const auto i = static_cast<std::int64_t>(std::floor(q.x() / cell));
-    const auto j = static_cast<std::int64_t>(std::floor(q.y() / cell));
-    keys.push_back((i << 32) ^ (j & 0xffffffff));
-  }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  Eigen::Vector2d lo = pts.front(), hi = pts.front();
+  for (const auto& q : pts) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+  const Eigen::Vector2d origin((std::floor(lo.x() / cell)) * cell, (std::floor(lo.y() / cell)) * cell);
+  const auto nx = static_cast<std::size_t>((hi.x() - origin.x()) / cell) + 1;
+  const auto ny = static_cast<std::size_t>((hi.y() - origin.y()) / cell) + 1;
   std::vector<Eigen::Vector2d> centres;
-  centres.reserve(keys.size());
-  for (std::int64_t k : keys) {
-    const auto i = static_cast<double>(k >> 32);
-    const auto j = static_cast<double>(static_cast<std::int32_t>(k & 0xffffffff));
-    centres.emplace_back((i + 0.5) * cell, (j + 0.5) * cell);
+  if (nx > (std::size_t{1} << 20) || ny > (std::size_t{1} << 20) || nx * ny > 16 * pts.size() + 65536) {
+    /* Cells much smaller than the points spacing: the distinct cells by sorting. */
+    centres = pts;
+    std::sort(centres.begin(), centres.end(), [cell](const auto& a, const auto& b) {
+      const double ax = std::floor(a.x() / cell), bx = std::floor(b.x() / cell);
+      return ax < bx || (ax == bx && std::floor(a.y() / cell) < std::floor(b.y() / cell));
+    });
+    const auto same = [cell](const auto& a, const auto& b) {
+      return std::floor(a.x() / cell) == std::floor(b.x() / cell) && std::floor(a.y() / cell) == std::floor(b.y() / cell);
+    };
+    centres.erase(std::unique(centres.begin(), centres.end(), same), centres.end());
+    for (auto& c : centres) c = Eigen::Vector2d((std::floor(c.x() / cell) + 0.5) * cell, (std::floor(c.y() / cell) + 0.5) * cell);
+    return PointCovariance(centres);
   }
+  std::vector<std::uint8_t> occupied(nx * ny, 0);
+  for (const auto& q : pts) {
+    const auto i = std::min(nx - 1, static_cast<std::size_t>((q.x() - origin.x()) / cell));
+    const auto j = std::min(ny - 1, static_cast<std::size_t>((q.y() - origin.y()) / cell));
+    occupied[i * ny + j] = 1;
+  }
+  for (std::size_t i = 0; i < nx; ++i)
+    for (std::size_t j = 0; j < ny; ++j)
+      if (occupied[i * ny + j]) centres.emplace_back(origin.x() + (i + 0.5) * cell, origin.y() + (j + 0.5) * cell);
   return PointCovariance(centres);
 }
 
@@ -49,12 +64,55 @@ double Quantile(std::vector<double>& values, double q) {
   return values[k];
 }
 
+double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+/* The convex hull's vertices of pts (Andrew's monotone chain). The points strictly inside the
+   polygon of the 8 extremes along x, y, x + y and x - y cannot be vertices and are dropped
+   first (Akl-Toussaint): a cluster of 10^5 points keeps a few hundred, so the sort is cheap. */
+std::vector<Eigen::Vector2d> ConvexHull2d(const std::vector<Eigen::Vector2d>& pts) {
+  const Eigen::Vector2d dirs[8] = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
+  std::vector<Eigen::Vector2d> poly;
+  for (const auto& dir : dirs) {
+    const auto it = std::max_element(pts.begin(), pts.end(),
+                                      [&dir](const auto& p, const auto& q) { return p.dot(dir) < q.dot(dir); });
+    if (poly.empty() || (*it - poly.back()).squaredNorm() > 0) poly.push_back(*it);
+  }
+  /* The extremes in angular order of their directions form a convex, counter-clockwise polygon. */
+  auto strictly_inside = [&poly](const Eigen::Vector2d& p) {
+    if (poly.size() < 3) return false;
+    for (std::size_t i = 0; i < poly.size(); ++i)
+      if (Cross(poly[i], poly[(i + 1) % poly.size()], p) <= 0) return false;
+    return true;
+  };
+  std::vector<Eigen::Vector2d> kept;
+  for (const auto& p : pts)
+    if (!strictly_inside(p)) kept.push_back(p);
+  std::sort(kept.begin(), kept.end(),
+            [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  if (kept.size() < 3) return kept;
+  std::vector<Eigen::Vector2d> hull(2 * kept.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < kept.size(); ++i) {  // lower chain
+    while (k >= 2 && Cross(hull[k - 2], hull[k - 1], kept[i]) <= 0) --k;
+    hull[k++] = kept[i];
+  }
+  for (std::size_t i = kept.size() - 1, t = k + 1; i > 0; --i) {  // upper chain
+    while (k >= t && Cross(hull[k - 2], hull[k - 1], kept[i - 1]) <= 0) --k;
+    hull[k++] = kept[i - 1];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
 /* Eigenvalue ratio (minor / major) above which the PCA axes are not trusted. */
 constexpr double kNearIsotropic = 0.7;
 
 /* The in-plane direction whose bounding rectangle of pts has the least area, searched over
    [0, 90) degrees in 1-degree steps and refined to 0.1 degree; the result is the rectangle's
-   longer side. Used when the footprint is near-square, where PCA's axes are arbitrary. */
+   longer side. Used when the footprint is near-square, where PCA's axes are arbitrary; the
+   extents depend only on the convex hull, so pts is the hull's vertices. */
 Eigen::Vector2d MinAreaDirection(const std::vector<Eigen::Vector2d>& pts) {
   auto area = [&pts](double theta, double* long_side_angle) {
     const Eigen::Vector2d a(std::cos(theta), std::sin(theta)), b(-a.y(), a.x());
@@ -109,7 +167,7 @@ OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const st
   Eigen::Vector2d major = eig.eigenvectors().col(1);  // eigenvalues ascend
   /* A near-square footprint has two nearly equal eigenvalues and PCA's axes are then set by
      noise; its sides are found as the minimum-area rectangle instead. */
-  if (eig.eigenvalues()(0) > kNearIsotropic * eig.eigenvalues()(1)) major = MinAreaDirection(pca_points);
+  if (eig.eigenvalues()(0) > kNearIsotropic * eig.eigenvalues()(1)) major = MinAreaDirection(ConvexHull2d(pca_points));
   /* The sign convention: x . u > 0, or x . v > 0 when x is perpendicular to u. */
   if (major.x() < 0 || (major.x() == 0 && major.y() < 0)) major = -major;
   const Eigen::Vector2d minor(-major.y(), major.x());  // z x x in the (u, v) plane

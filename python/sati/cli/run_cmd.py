@@ -25,6 +25,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--core", default=None, metavar="ENDPOINT",
                      help="a running sati-core (e.g. tcp://core:5757); default: start a private one")
     run.add_argument("--fast", action="store_true", help="simulate as fast as possible, not in real time")
+    run.add_argument("--cloud", metavar="FILE.pcd", default=None,
+                     help="a recorded cloud: its perceived objects become the scene, as simulated twins on the table")
+    run.add_argument("--sensor-pose", metavar="X,Y,Z,QX,QY,QZ,QW", default=None,
+                     help="the recorded sensor's pose in the world (default: the cloud's table mapped onto the table)")
     run.set_defaults(func=_run)
 
 
@@ -33,8 +37,21 @@ def _run(args: argparse.Namespace) -> int:
     from sati.gui import GuiParams, GuiServer
     from sati.gui.session_bridge import BridgeParams
 
-    print(f"sati: starting the simulation ({args.scene}, seed {args.seed}) and the core…", flush=True)
-    session = Session(scene=args.scene, headless=True, seed=args.seed, realtime=not args.fast, core=args.core)
+    scene, core = args.scene, args.core
+    if args.cloud is not None:
+        try:
+            scene, core = _cloud_scene(args)
+        except Exception as e:  # noqa: BLE001 - any reason the cloud cannot be used is one line
+            print(f"sati run: {args.cloud}: {e}", file=sys.stderr)
+            return 2
+    print(f"sati: starting the simulation ({getattr(scene, 'name', scene)}, seed {args.seed}) and the core…",
+          flush=True)
+    try:
+        session = Session(scene=scene, headless=True, seed=args.seed, realtime=not args.fast, core=core)
+    except Exception:
+        if core is not args.core:
+            core.close()
+        raise
     try:
         params = GuiParams(host=args.host, port=args.port, token=os.environ.get(TOKEN_ENV) or None,
                            bridge=BridgeParams(scene=args.scene))
@@ -57,4 +74,24 @@ def _run(args: argparse.Namespace) -> int:
         print("sati: stopping", file=sys.stderr)
     finally:
         session.close()
+        if core is not args.core:
+            core.close()
     return 0
+
+
+def _cloud_scene(args: argparse.Namespace) -> tuple:
+    """The scene of ``--cloud`` and the core that perceived it (kept for the session)."""
+    from sati.core import Core, CoreProcess
+    from sati.perception.recorded_scene import parse_sensor_pose, recorded_scene
+
+    pose = parse_sensor_pose(args.sensor_pose)
+    core = CoreProcess() if args.core is None else Core.connect(args.core)
+    try:
+        built = recorded_scene(core, args.cloud, sensor_pose=pose, base=args.scene)
+    except Exception:
+        core.close()
+        raise
+    names = ", ".join(f"{o.shape} {o.size[0] * 100:.0f} x {o.size[1] * 100:.0f} x {o.size[2] * 100:.0f} cm"
+                      for o in built.scene.objects) or "no object"
+    print(f"sati: {args.cloud}: {names} on the table", flush=True)
+    return built.scene, core
