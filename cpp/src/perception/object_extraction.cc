@@ -7,9 +7,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include <pcl/search/kdtree.h>
 #include <pcl/segmentation/euclidean_cluster_comparator.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/organized_connected_component_segmentation.h>
 
 namespace sati::perception {
@@ -101,67 +99,97 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
   return clusters;
 }
 
-/* One voxel of ClusterKdTree's reduction: the centroid of its points and their indices. */
+/* One voxel of ClusterKdTree's reduction: its cell, the centroid of its points and their indices. */
 struct Voxel {
+  Eigen::Vector3i cell;
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
   std::vector<int> points;
 };
 
-/* Packs the voxel coordinates (21 bits each, wrapping) into one hash key. */
-std::uint64_t VoxelKey(const pcl::PointXYZ& p, float inv_leaf) {
-  const auto cell = [inv_leaf](float v) {
-    return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * inv_leaf)) & 0x1FFFFF);
-  };
-  return cell(p.x) << 42 | cell(p.y) << 21 | cell(p.z);
+/* Packs voxel coordinates (21 bits each, wrapping) into one hash key. */
+std::uint64_t CellKey(const Eigen::Vector3i& c) {
+  const auto bits = [](int v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(v) & 0x1FFFFF); };
+  return bits(c.x()) << 42 | bits(c.y()) << 21 | bits(c.z());
 }
 
-/* pcl::EuclideanClusterExtraction over a kd-tree of voxel centroids (leaf = tolerance / 2)
-   instead of every point: the points of one voxel lie within 0.87 tolerance of each other, so
-   they belong together anyway, and the kd-tree holds 10-50x fewer points. Two voxels join
-   when their centroids are within the tolerance. Size limits count the original points. */
+int Root(std::vector<int>& parent, int i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    i = parent[static_cast<std::size_t>(i)];
+  }
+  return i;
+}
+
+/* Euclidean clustering (pcl::EuclideanClusterExtraction's rule: join points within the
+   tolerance) over voxel centroids instead of every point, on a hash grid instead of a
+   kd-tree. The voxels are tolerance / 2 wide, so the points of one voxel lie within 0.87
+   tolerance of each other and belong together anyway; two voxels join when their centroids
+   are within the tolerance, which puts them in the same or adjacent cells of a coarse grid
+   one tolerance wide: each coarse cell is compared with itself and the 13 neighbours after
+   it, and union-find merges.
+   Size limits count the original points. */
 std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                             const std::vector<int>& indices, const SegmentParams& params) {
   const float inv_leaf = static_cast<float>(2.0 / params.cluster_tolerance);
   std::unordered_map<std::uint64_t, int> slot;
   std::vector<Voxel> voxels;
-  slot.reserve(indices.size() / 4 + 16);
+  slot.reserve(indices.size() / 2 + 16);
   for (int idx : indices) {
     const auto& p = cloud.points[static_cast<std::size_t>(idx)];
-    const auto [it, fresh] = slot.try_emplace(VoxelKey(p, inv_leaf), static_cast<int>(voxels.size()));
-    if (fresh) voxels.emplace_back();
+    const Eigen::Vector3i cell((p.getVector3fMap() * inv_leaf).array().floor().cast<int>());
+    const auto [it, fresh] = slot.try_emplace(CellKey(cell), static_cast<int>(voxels.size()));
+    if (fresh) voxels.push_back(Voxel{cell, Eigen::Vector3f::Zero(), {}});
     Voxel& v = voxels[static_cast<std::size_t>(it->second)];
     v.sum += p.getVector3fMap();
     v.points.push_back(idx);
   }
-  pcl::PointCloud<pcl::PointXYZ>::Ptr centroids(new pcl::PointCloud<pcl::PointXYZ>);
-  centroids->reserve(voxels.size());
-  for (const auto& v : voxels) {
-    const Eigen::Vector3f c = v.sum / static_cast<float>(v.points.size());
-    centroids->push_back(pcl::PointXYZ(c.x(), c.y(), c.z()));
+  std::vector<Eigen::Vector3f> centroid(voxels.size());
+  std::vector<int> parent(voxels.size());
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    centroid[i] = voxels[i].sum / static_cast<float>(voxels[i].points.size());
+    parent[i] = static_cast<int>(i);
   }
-  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  tree->setInputCloud(centroids);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(params.cluster_tolerance);
-  ec.setMinClusterSize(1);
-  ec.setMaxClusterSize(std::numeric_limits<int>::max());
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(centroids);
-  std::vector<pcl::PointIndices> found;
-  ec.extract(found);
+  /* The voxels by coarse cell (2 x 2 x 2 voxels, one tolerance wide): centroids within the
+     tolerance are in the same or adjacent coarse cells. */
+  std::unordered_map<std::uint64_t, std::vector<int>> coarse;
+  std::vector<Eigen::Vector3i> coarse_cells;
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const Eigen::Vector3i cc = voxels[i].cell.unaryExpr([](int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); });
+    auto& members = coarse[CellKey(cc)];
+    if (members.empty()) coarse_cells.push_back(cc);
+    members.push_back(static_cast<int>(i));
+  }
+  const float tol2 = static_cast<float>(params.cluster_tolerance * params.cluster_tolerance);
+  auto join = [&](int a, int b) {
+    if ((centroid[static_cast<std::size_t>(a)] - centroid[static_cast<std::size_t>(b)]).squaredNorm() > tol2) return;
+    const int ra = Root(parent, a), rb = Root(parent, b);
+    if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
+  };
+  for (const Eigen::Vector3i& cc : coarse_cells) {
+    const std::vector<int>& here = coarse[CellKey(cc)];
+    for (std::size_t a = 0; a < here.size(); ++a)
+      for (std::size_t b = a + 1; b < here.size(); ++b) join(here[a], here[b]);
+    for (int dx = 0; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          if (dx == 0 && (dy < 0 || (dy == 0 && dz <= 0))) continue;  // each pair of cells once
+          const auto it = coarse.find(CellKey(cc + Eigen::Vector3i(dx, dy, dz)));
+          if (it == coarse.end()) continue;
+          for (int a : here)
+            for (int b : it->second) join(a, b);
+        }
+  }
+  std::unordered_map<int, std::vector<int>> by_root;
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    auto& members = by_root[Root(parent, static_cast<int>(i))];
+    members.insert(members.end(), voxels[i].points.begin(), voxels[i].points.end());
+  }
   std::vector<std::vector<int>> clusters;
-  for (const auto& f : found) {
-    std::size_t n = 0;
-    for (int v : f.indices) n += voxels[static_cast<std::size_t>(v)].points.size();
+  for (auto& [root, members] : by_root) {
+    const std::size_t n = members.size();
     if (n < static_cast<std::size_t>(params.min_cluster_size) || n > static_cast<std::size_t>(params.max_cluster_size))
       continue;
-    std::vector<int> cluster;
-    cluster.reserve(n);
-    for (int v : f.indices) {
-      const auto& pts = voxels[static_cast<std::size_t>(v)].points;
-      cluster.insert(cluster.end(), pts.begin(), pts.end());
-    }
-    clusters.push_back(std::move(cluster));
+    clusters.push_back(std::move(members));
   }
   return clusters;
 }

@@ -67,6 +67,43 @@ std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& clo
   return ProjectedHull(extremes, plane);
 }
 
+using Regions = std::vector<pcl::PlanarRegion<pcl::PointXYZ>, Eigen::aligned_allocator<pcl::PlanarRegion<pcl::PointXYZ>>>;
+
+/* Unit plane coefficients with the cloud's origin (the sensor) on the positive side. */
+Eigen::Vector4d UnitSensorSide(const Eigen::Vector4f& raw) {
+  Eigen::Vector4d c = raw.cast<double>();
+  c /= c.head<3>().norm();
+  return c[3] < 0 ? Eigen::Vector4d(-c) : c;
+}
+
+/* The regions grouped by the plane they lie in, each group largest region first. Objects
+   standing on a table cut its image into several regions (their shadows and their edges'
+   smoothed normals), and each piece alone is smaller than the table and its hull misses the
+   objects beyond the cut. A region joins a group when its normal is within
+   plane_angular_threshold of the group's plane and its centroid within
+   plane_distance_threshold of it. */
+std::vector<std::vector<int>> CoplanarGroups(const Regions& regions, const SegmentParams& params) {
+  std::vector<int> order(regions.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&regions](int a, int b) { return regions[a].getCount() > regions[b].getCount(); });
+  const double min_cos = std::cos(params.plane_angular_threshold);
+  std::vector<std::vector<int>> groups;
+  for (int r : order) {
+    const Eigen::Vector4d c = UnitSensorSide(regions[r].getCoefficients());
+    const Eigen::Vector3d centroid = regions[r].getCentroid().cast<double>();
+    auto joins = [&](const std::vector<int>& g) {
+      const Eigen::Vector4d p = UnitSensorSide(regions[g.front()].getCoefficients());
+      return p.head<3>().dot(c.head<3>()) >= min_cos &&
+             std::abs(p.head<3>().dot(centroid) + p[3]) <= params.plane_distance_threshold;
+    };
+    const auto it = std::find_if(groups.begin(), groups.end(), joins);
+    if (it == groups.end()) groups.push_back({r});
+    else it->push_back(r);
+  }
+  return groups;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> ProjectedHull(const pcl::PointCloud<pcl::PointXYZ>& points, const Eigen::Vector4d& plane) {
@@ -118,8 +155,7 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   mps.setMaximumCurvature(params.plane_max_curvature);
   mps.setInputNormals(normals);
   mps.setInputCloud(cloud);
-  std::vector<pcl::PlanarRegion<pcl::PointXYZ>, Eigen::aligned_allocator<pcl::PlanarRegion<pcl::PointXYZ>>>
-      regions;
+  Regions regions;
   std::vector<pcl::ModelCoefficients> coefficients;
   std::vector<pcl::PointIndices> inliers, label_indices, contours;
   pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
@@ -129,12 +165,13 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
 
   t0 = Clock::now();
   out.prior = prior;
+  const std::vector<std::vector<int>> groups = CoplanarGroups(regions, params);
   std::vector<PlaneCandidate> candidates;
   const double min_cos = std::cos(prior.max_angle);
-  for (const auto& region : regions) {
-    PlaneCandidate c{region.getCoefficients().cast<double>(), static_cast<int>(region.getCount()), 0};
-    c.coefficients /= c.coefficients.head<3>().norm();
-    if (c.coefficients[3] < 0) c.coefficients = -c.coefficients;  // the sensor's side
+  for (const auto& group : groups) {
+    /* The group's plane is its largest region's; its support is every member's. */
+    PlaneCandidate c{UnitSensorSide(regions[group.front()].getCoefficients()), 0, 0};
+    for (int r : group) c.support += static_cast<int>(regions[r].getCount());
     /* Only a plane inside the cone can win; counting what stands on it is one pass over the
        decimated cloud. */
     if (c.coefficients.head<3>().dot(prior.up) >= min_cos) c.above = CountPointsAbove(*cloud, c.coefficients, params);
@@ -142,20 +179,26 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   }
   const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(CountFinitePoints(*cloud)),
                                                 std::max(3, params.plane_min_inliers / k2), params);
-  const int best = choice.index;
-  if (best < 0) {
+  if (choice.index < 0) {
     out.message = choice.message;
     out.hull_ms = MsSince(t0);
     return out;
   }
+  const std::vector<int>& best = groups[static_cast<std::size_t>(choice.index)];
   Table table;
   table.coefficients = choice.coefficients;
   table.angle_to_up = choice.angle_to_up;
   table.confidence = choice.confidence;
   table.normal = table.coefficients.head<3>();
-  table.centroid = regions[best].getCentroid().cast<double>();
-  table.inlier_count = static_cast<int>(regions[best].getCount());
-  table.hull = PlaneHull(*cloud, inliers[best], table.coefficients);
+  table.inlier_count = candidates[static_cast<std::size_t>(choice.index)].support;
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  pcl::PointIndices members;
+  for (int r : best) {
+    weighted += regions[r].getCentroid().cast<double>() * static_cast<double>(regions[r].getCount());
+    members.indices.insert(members.indices.end(), inliers[r].indices.begin(), inliers[r].indices.end());
+  }
+  table.centroid = weighted / static_cast<double>(table.inlier_count);
+  table.hull = PlaneHull(*cloud, members, table.coefficients);
   out.hull_ms = MsSince(t0);
   if (table.hull.size() < 3) {
     out.message = "the largest plane has a degenerate outline";

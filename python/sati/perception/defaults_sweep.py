@@ -31,10 +31,10 @@ SHARED_DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
 REAL = ("table_scene_mug_stereo_textured.pcd", "frame_20121214T142256.068683.pcd", "frame_20121214T142256.332395.pcd")
 #: The candidates: name -> params (the defaults are the empty map).
 CANDIDATES: dict[str, dict[str, Any]] = {
-    "average_3d_gradient, smoothing 20 (default)": {},
+    "covariance_matrix, smoothing 20 (default)": {},
+    "average_3d_gradient, smoothing 20": {"normal_method": "average_3d_gradient"},
     "average_3d_gradient, smoothing 10": {"normal_method": "average_3d_gradient", "normal_smoothing_size": 10.0},
     "average_3d_gradient, smoothing 30": {"normal_method": "average_3d_gradient", "normal_smoothing_size": 30.0},
-    "covariance_matrix, smoothing 20": {"normal_method": "covariance_matrix"},
     "covariance_matrix, smoothing 30": {"normal_method": "covariance_matrix", "normal_smoothing_size": 30.0},
     "average_depth_change": {"normal_method": "average_depth_change"},
     "average_3d_gradient, angular 0.1, curvature 0.02": {"normal_method": "average_3d_gradient",

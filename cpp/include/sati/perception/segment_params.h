@@ -23,10 +23,10 @@ struct SegmentParams {
   /// Normals and planes are computed on the cloud sub-sampled by this factor in each image
   /// direction (1 = full resolution). Objects are always extracted at full resolution.
   int plane_decimation = 4;
-  /// average_3d_gradient holds on every shared real cloud and variation at smoothing 20 but
-  /// not at 10 or 30; covariance_matrix holds at 20 and 30 but loses one of three boxes at
-  /// 0.6 m (docs/perception.md, "Defaults by measurement").
-  NormalMethod normal_method = NormalMethod::kAverage3dGradient;
+  /// covariance_matrix holds on every shared real cloud and variation at smoothing 20 and 30;
+  /// average_3d_gradient only at 20, not at 10 or 30 (docs/perception.md, "Defaults by
+  /// measurement").
+  NormalMethod normal_method = NormalMethod::kCovarianceMatrix;
   /// Integral-image smoothing window, full-resolution pixels (divided by plane_decimation).
   double normal_smoothing_size = 20.0;
   /// Depth change (relative to depth) beyond which neighbours are not smoothed together.
