@@ -99,11 +99,11 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
   return clusters;
 }
 
-/* One voxel of ClusterKdTree's reduction: its cell, the centroid of its points and their indices. */
+/* One voxel of ClusterKdTree's reduction: its cell, the sum and the number of its points. */
 struct Voxel {
   Eigen::Vector3i cell;
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-  std::vector<int> points;
+  int count = 0;
 };
 
 /* Packs voxel coordinates (21 bits each, wrapping) into one hash key. */
@@ -134,19 +134,21 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
   std::unordered_map<std::uint64_t, int> slot;
   std::vector<Voxel> voxels;
   slot.reserve(indices.size() / 2 + 16);
-  for (int idx : indices) {
-    const auto& p = cloud.points[static_cast<std::size_t>(idx)];
+  std::vector<int> voxel_of(indices.size());  // per point of indices
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const auto& p = cloud.points[static_cast<std::size_t>(indices[k])];
     const Eigen::Vector3i cell((p.getVector3fMap() * inv_leaf).array().floor().cast<int>());
     const auto [it, fresh] = slot.try_emplace(CellKey(cell), static_cast<int>(voxels.size()));
-    if (fresh) voxels.push_back(Voxel{cell, Eigen::Vector3f::Zero(), {}});
+    if (fresh) voxels.push_back(Voxel{cell, Eigen::Vector3f::Zero(), 0});
     Voxel& v = voxels[static_cast<std::size_t>(it->second)];
     v.sum += p.getVector3fMap();
-    v.points.push_back(idx);
+    ++v.count;
+    voxel_of[k] = it->second;
   }
   std::vector<Eigen::Vector3f> centroid(voxels.size());
   std::vector<int> parent(voxels.size());
   for (std::size_t i = 0; i < voxels.size(); ++i) {
-    centroid[i] = voxels[i].sum / static_cast<float>(voxels[i].points.size());
+    centroid[i] = voxels[i].sum / static_cast<float>(voxels[i].count);
     parent[i] = static_cast<int>(i);
   }
   /* The voxels by coarse cell (2 x 2 x 2 voxels, one tolerance wide): centroids within the
@@ -179,18 +181,25 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
             for (int b : it->second) join(a, b);
         }
   }
-  std::unordered_map<int, std::vector<int>> by_root;
+  /* Points per root voxel, then each cluster's points in the order of indices. */
+  std::vector<int> cluster_of(voxels.size(), -1), sizes;
   for (std::size_t i = 0; i < voxels.size(); ++i) {
-    auto& members = by_root[Root(parent, static_cast<int>(i))];
-    members.insert(members.end(), voxels[i].points.begin(), voxels[i].points.end());
+    const auto root = static_cast<std::size_t>(Root(parent, static_cast<int>(i)));
+    if (cluster_of[root] < 0) cluster_of[root] = static_cast<int>(sizes.size()), sizes.push_back(0);
+    sizes[static_cast<std::size_t>(cluster_of[root])] += voxels[i].count;
+  }
+  std::vector<std::vector<int>> members(sizes.size());
+  for (std::size_t c = 0; c < sizes.size(); ++c)
+    if (sizes[c] >= params.min_cluster_size && sizes[c] <= params.max_cluster_size)
+      members[c].reserve(static_cast<std::size_t>(sizes[c]));
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const auto root = static_cast<std::size_t>(Root(parent, voxel_of[k]));
+    auto& m = members[static_cast<std::size_t>(cluster_of[root])];
+    if (m.capacity() > 0) m.push_back(indices[k]);
   }
   std::vector<std::vector<int>> clusters;
-  for (auto& [root, members] : by_root) {
-    const std::size_t n = members.size();
-    if (n < static_cast<std::size_t>(params.min_cluster_size) || n > static_cast<std::size_t>(params.max_cluster_size))
-      continue;
-    clusters.push_back(std::move(members));
-  }
+  for (auto& m : members)
+    if (!m.empty()) clusters.push_back(std::move(m));
   return clusters;
 }
 
