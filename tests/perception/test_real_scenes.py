@@ -152,3 +152,22 @@ def test_thinned_cloud_gives_the_same_plane_and_objects(core: CoreProcess, name:
     for key in FLOOR_OBJECTS:
         assert np.linalg.norm(before[key].centroid - after[key].centroid) < 0.03
         assert abs(before[key].size[2] - after[key].size[2]) < 0.02
+
+
+@pytest.mark.parametrize("name", FRAMES)
+@pytest.mark.parametrize("variation", ["recorded", "rolled", "thinned"])
+def test_floor_frames_report_no_cabinet_cut_by_the_image_edge(core: CoreProcess, name: str, variation: str) -> None:
+    """The cabinet at the image's top right is cut by the field of view: its parts are not
+    reported (edge_margin_px), and every solid object left is the laptop or the box; with
+    edge_margin_px 0 the cut parts are back."""
+    cloud = _load(name)
+    xyz = {"recorded": cloud.xyz, "rolled": _roll(cloud.xyz, 20.0)[0], "thinned": _thin(cloud.xyz, 0.3)}[variation]
+    up = viewpoint_up(cloud.viewpoint) if variation != "rolled" else None
+    seg = core.segment(xyz, cloud.rgb, up=up)
+    solid = [o for o in seg.objects if o.point_count >= SOLID_POINTS * 0.7]
+    found = _by_height(seg)
+    assert set(found) == set(FLOOR_OBJECTS)
+    assert sorted(id(o) for o in solid) == sorted(id(o) for o in found.values()), \
+        [tuple(np.round(o.size, 3)) for o in solid]
+    kept = core.segment(xyz, cloud.rgb, up=up, params={"edge_margin_px": 0})
+    assert len([o for o in kept.objects if o.point_count >= SOLID_POINTS * 0.7]) > len(solid)

@@ -211,6 +211,52 @@ std::vector<int> ExtractBandPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, 
   return std::vector<int>(band->begin(), band->end());
 }
 
+std::vector<std::vector<int>> DropCutByImageEdge(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                                 std::vector<std::vector<int>> clusters, int margin) {
+  if (margin <= 0 || clusters.empty() || !cloud.isOrganized()) return clusters;
+  const int width = static_cast<int>(cloud.width), height = static_cast<int>(cloud.height);
+  auto finite = [&](int r, int c) { return std::isfinite(cloud.points[static_cast<std::size_t>(r) * width + c].z); };
+  std::vector<int> per_row(height, 0), per_col(width, 0);
+  for (int r = 0; r < height; ++r)
+    for (int c = 0; c < width; ++c)
+      if (finite(r, c)) ++per_row[r], ++per_col[c];
+  int r0 = 0, r1 = height - 1, c0 = 0, c1 = width - 1;
+  while (r0 < r1 && per_row[r0] == 0) ++r0;
+  while (r1 > r0 && per_row[r1] == 0) --r1;
+  while (c0 < c1 && per_col[c0] == 0) ++c0;
+  while (c1 > c0 && per_col[c1] == 0) --c1;
+  /* A side of the valid region is the field of view's edge when its outermost margin lines
+     are finite along at least a third of it (a sensor's border cuts through the scene; a
+     ragged border leaves holes in its very last line); lines holding only an object's
+     outline, with nothing behind it within range, are the object's own edge. */
+  auto covered = [&](bool rows, int first, int step) {
+    const int lo = rows ? c0 : r0, hi = rows ? c1 : r1;
+    int hits = 0;
+    for (int k = lo; k <= hi; ++k) {
+      bool any = false;
+      for (int m = 0; m < margin && !any; ++m) {
+        const int line = first + step * m;
+        if (line < (rows ? r0 : c0) || line > (rows ? r1 : c1)) break;
+        any = rows ? finite(line, k) : finite(k, line);
+      }
+      hits += any;
+    }
+    return 3 * hits >= hi - lo + 1;
+  };
+  const bool top = covered(true, r0, 1), bottom = covered(true, r1, -1);
+  const bool left = covered(false, c0, 1), right = covered(false, c1, -1);
+  std::vector<std::vector<int>> out;
+  for (auto& cluster : clusters) {
+    const bool cut = std::any_of(cluster.begin(), cluster.end(), [&](int i) {
+      const int r = i / width, c = i % width;
+      return (top && r - r0 < margin) || (bottom && r1 - r < margin) || (left && c - c0 < margin) ||
+             (right && c1 - c < margin);
+    });
+    if (!cut) out.push_back(std::move(cluster));
+  }
+  return out;
+}
+
 std::vector<std::vector<int>> KeepObjectsOnTable(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                                  std::vector<std::vector<int>> clusters, const Table& table) {
   if (table.hull.size() < 3) throw std::invalid_argument("KeepObjectsOnTable needs a hull of >= 3 vertices");

@@ -57,6 +57,7 @@ void ValidateParams(const SegmentParams& p) {
   Require(p.object_min_height < p.object_max_height,
           "object_min_height must be below object_max_height");
   Require(p.cluster_tolerance > 0, "cluster_tolerance must be positive");
+  Require(p.edge_margin_px >= 0, "edge_margin_px must be >= 0");
   Require(p.min_cluster_size >= 3, "min_cluster_size must be at least 3");
   Require(p.box_pca_cell_size >= 0, "box_pca_cell_size must be >= 0");
   Require(p.box_pca_min_height >= 0, "box_pca_min_height must be >= 0");

@@ -103,7 +103,8 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   t0 = Clock::now();
   SegmentParams cluster_params = params;
   if (result.method == "unorganized") cluster_params.clustering = ClusteringMethod::kKdTree;
-  const auto clusters = KeepObjectsOnTable(*cloud.xyz, ClusterObjects(cloud.xyz, candidates, cluster_params), table);
+  auto clusters = KeepObjectsOnTable(*cloud.xyz, ClusterObjects(cloud.xyz, candidates, cluster_params), table);
+  if (result.method == "organized") clusters = DropCutByImageEdge(*cloud.xyz, std::move(clusters), params.edge_margin_px);
   result.timing_ms.emplace_back("clustering", MsSince(t0));
 
   t0 = Clock::now();

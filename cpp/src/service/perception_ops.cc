@@ -73,6 +73,7 @@ SegmentParams ReadParams(const std::optional<View>& v) {
   p.object_max_height = v->get_or("object_max_height", p.object_max_height);
   if (v->has("clustering")) p.clustering = perception::ParseClusteringMethod(std::string((*v)["clustering"].as_str()));
   p.cluster_tolerance = v->get_or("cluster_tolerance", p.cluster_tolerance);
+  p.edge_margin_px = static_cast<int>(v->get_int_or("edge_margin_px", p.edge_margin_px));
   p.cluster_depth_scaled = v->get_bool_or("cluster_depth_scaled", p.cluster_depth_scaled);
   p.min_cluster_size = static_cast<int>(v->get_int_or("min_cluster_size", p.min_cluster_size));
   p.max_cluster_size = static_cast<int>(v->get_int_or("max_cluster_size", p.max_cluster_size));

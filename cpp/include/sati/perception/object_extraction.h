@@ -22,6 +22,12 @@ namespace sati::perception {
 std::vector<int> ExtractBandPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table,
                                    const SegmentParams& params);
 
+/// The clusters of an organized cloud without a pixel within margin pixels of the edge of the
+/// image's valid region (the bounding rows and columns of its finite points), in their input
+/// order; every cluster when margin is 0.
+std::vector<std::vector<int>> DropCutByImageEdge(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                                 std::vector<std::vector<int>> clusters, int margin);
+
 /// The clusters with at least one point whose projection on the plane lies inside the table's
 /// hull (objects standing on the table, wholly or partly), in their input order.
 /// \param[in] table a table with a hull of at least 3 vertices, counter-clockwise about normal.

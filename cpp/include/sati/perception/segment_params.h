@@ -61,6 +61,10 @@ struct SegmentParams {
   int sac_max_iterations = 200;
   int sac_sample_points = 20000;
   ClusteringMethod clustering = ClusteringMethod::kOrganized;
+  /// Organized clouds: an object with a pixel within this many pixels of the edge of the
+  /// image's valid region (the rows and columns that hold finite points) is cut by the field
+  /// of view, its box is not its extent, and it is not reported; 0 keeps every object.
+  int edge_margin_px = 5;
   /// Largest distance between neighbouring points of one object, at 1 m depth. Must stay
   /// below the gap between objects that should be told apart (2 cm at 1 m in the tests).
   double cluster_tolerance = 0.01;
