@@ -216,15 +216,23 @@ std::vector<std::vector<int>> DropCutByImageEdge(const pcl::PointCloud<pcl::Poin
   if (margin <= 0 || clusters.empty() || !cloud.isOrganized()) return clusters;
   const int width = static_cast<int>(cloud.width), height = static_cast<int>(cloud.height);
   auto finite = [&](int r, int c) { return std::isfinite(cloud.points[static_cast<std::size_t>(r) * width + c].z); };
-  std::vector<int> per_row(height, 0), per_col(width, 0);
-  for (int r = 0; r < height; ++r)
+  /* The valid region's bounding rows and columns, scanned inwards from each side (a full
+     image stops at once). */
+  auto row_has = [&](int r) {
     for (int c = 0; c < width; ++c)
-      if (finite(r, c)) ++per_row[r], ++per_col[c];
+      if (finite(r, c)) return true;
+    return false;
+  };
+  auto col_has = [&](int c, int lo, int hi) {
+    for (int r = lo; r <= hi; ++r)
+      if (finite(r, c)) return true;
+    return false;
+  };
   int r0 = 0, r1 = height - 1, c0 = 0, c1 = width - 1;
-  while (r0 < r1 && per_row[r0] == 0) ++r0;
-  while (r1 > r0 && per_row[r1] == 0) --r1;
-  while (c0 < c1 && per_col[c0] == 0) ++c0;
-  while (c1 > c0 && per_col[c1] == 0) --c1;
+  while (r0 < r1 && !row_has(r0)) ++r0;
+  while (r1 > r0 && !row_has(r1)) --r1;
+  while (c0 < c1 && !col_has(c0, r0, r1)) ++c0;
+  while (c1 > c0 && !col_has(c1, r0, r1)) --c1;
   /* A side of the valid region is the field of view's edge when its outermost margin lines
      are finite along at least a third of it (a sensor's border cuts through the scene; a
      ragged border leaves holes in its very last line); lines holding only an object's
