@@ -23,10 +23,10 @@ struct SegmentParams {
   /// Normals and planes are computed on the cloud sub-sampled by this factor in each image
   /// direction (1 = full resolution). Objects are always extracted at full resolution.
   int plane_decimation = 4;
-  /// average_3d_gradient holds on every shared real cloud and variation at smoothing 20 but
-  /// not at 10 or 30; covariance_matrix holds at 20 and 30 but loses one of three boxes at
-  /// 0.6 m (docs/perception.md, "Defaults by measurement").
-  NormalMethod normal_method = NormalMethod::kAverage3dGradient;
+  /// covariance_matrix holds on every shared real cloud and variation at smoothing 20 and 30;
+  /// average_3d_gradient only at 20, not at 10 or 30 (docs/perception.md, "Defaults by
+  /// measurement").
+  NormalMethod normal_method = NormalMethod::kCovarianceMatrix;
   /// Integral-image smoothing window, full-resolution pixels (divided by plane_decimation).
   double normal_smoothing_size = 20.0;
   /// Depth change (relative to depth) beyond which neighbours are not smoothed together.
@@ -61,6 +61,10 @@ struct SegmentParams {
   int sac_max_iterations = 200;
   int sac_sample_points = 20000;
   ClusteringMethod clustering = ClusteringMethod::kOrganized;
+  /// Organized clouds: an object with a pixel within this many pixels of the edge of the
+  /// image's valid region (the rows and columns that hold finite points) is cut by the field
+  /// of view, its box is not its extent, and it is not reported; 0 keeps every object.
+  int edge_margin_px = 5;
   /// Largest distance between neighbouring points of one object, at 1 m depth. Must stay
   /// below the gap between objects that should be told apart (2 cm at 1 m in the tests).
   double cluster_tolerance = 0.01;
