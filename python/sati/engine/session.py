@@ -28,6 +28,7 @@ from sati.engine.history import HistoryEntry, Snapshot
 from sati.engine.motion import MotionPlanner
 from sati.engine.params import EngineParams
 from sati.engine.perception import segment_cloud
+from sati.engine.plan_cache import Fingerprint, PlanKeeper, Verdict, hit_words
 from sati.engine.recovery import release_unregistered, return_to_ready
 from sati.engine.session_log import SessionLog
 from sati.engine.types import ActionError, ActionResult, Event, PerceivedObject, State
@@ -111,6 +112,8 @@ class Session:
         self.camera = SimCamera(self.sim)
         self.ground_truth = self.sim
         self.motion = MotionPlanner(self.core, self.robot_urdf, padding=self.params.padding)
+        #: Verdicts with their plans (``check_plan``), served on Confirm (``start(plan=...)``).
+        self.plans = PlanKeeper(self.motion)
         self.events = EventBus()
         self.ws = Workspace(self.robot, self.motion, WorldModel(self.params.association), self.params,
                             self.events, self._perceive)
@@ -265,7 +268,7 @@ class Session:
 
     # -- actions: non-blocking -----------------------------------------------------------------
 
-    def start(self, action: str, **args: Any) -> ActionHandle:
+    def start(self, action: str, *, plan: str | None = None, **args: Any) -> ActionHandle:
         """Starts an action on the worker thread and returns at once.
 
         The arguments are parsed and checked first, without motion or perception: an unknown
@@ -286,8 +289,9 @@ class Session:
         with self._lock:
             try:
                 typed = self._admit(REGISTRY[action], args)
+                self._take_plan(action, args, plan)
             except ActionFailed as e:
-                handle._finish(self._refused(action, args, ActionError(e.code, e.message)))
+                handle._finish(self._refused(action, args, self._with_collisions(ActionError(e.code, e.message))))
                 return handle
             self._current, self._current_action = handle, action
             self._stop.clear()
@@ -364,6 +368,8 @@ class Session:
         try:
             self._run_action(handle, action, typed, args, before)
         finally:
+            self.plans.stop_serving()
+            self.plans.forget()  # the world changed: every earlier verdict is stale
             if not handle.done():  # a bug in the recovery itself: never leave the engine wedged
                 _log.error("%s ended without a result; the engine returns to a resting state", action.name)
                 with self._lock:
@@ -434,6 +440,7 @@ class Session:
             _log.exception("%s failed unexpectedly", name)
             error = ActionError("internal", f"the {words} failed unexpectedly: {e}")
             self._recover(ctx, before)
+        error = self._with_collisions(error)
         timings = {**ctx.timings.as_dict(), "total_s": time.monotonic() - started}
         arm = outcome.arm if outcome is not None else None
         result = ActionResult(action=name, ok=error is None, error=error, arm=arm, attempts=ctx.attempts,
@@ -553,6 +560,84 @@ class Session:
             except CoreError as e:
                 _log.debug("feasibility of %s: core error %s: %s", action, e.code, e.message)
                 return False, "the planning service could not answer; try again"
+
+    # -- kept plans: the verdict the action runs ----------------------------------------------
+
+    def check_plan(self, action: str, **args: Any) -> Verdict:
+        """Like :meth:`feasibility`, and the action's first motion is planned as the action would
+        plan it; the verdict and that plan are kept under ``Verdict.plan_id`` for
+        ``start(action, plan=plan_id, **args)``. An infeasible verdict names the colliding robot
+        part and obstacle in ``collisions`` when the planner can tell."""
+        with self._lock:
+            self.plans.clear_collisions()
+            with self.plans.recording() as rec:
+                ok, reason = self.feasibility(action, **args)
+                if ok and action in REGISTRY and not self._is_menu_question(REGISTRY[action], args):
+                    ok, reason = self._plan_first_motion(action, args, reason)
+            collisions = () if ok else self.plans.blocking_pairs(rec)
+            hit = hit_words(collisions, self._object_name)
+            if hit and hit not in reason:
+                reason = f"{reason} ({hit})"
+            kept = self.plans.keep(action, args, ok, reason, self._fingerprint(), rec, collisions)
+            return Verdict(ok, reason, kept.id, collisions)
+
+    def _plan_first_motion(self, action: str, args: dict[str, Any], note: str) -> tuple[bool, str]:
+        """(True, note) when the action's first motion can be planned now, else (False, why)."""
+        try:
+            typed = self._admit(REGISTRY[action], args)
+            REGISTRY[action].preview(self.ws, self._context(), typed)
+        except ActionFailed as e:
+            return False, e.message
+        except CoreError as e:
+            _log.debug("planning %s: core error %s: %s", action, e.code, e.message)
+            return False, "the planning service could not answer; try again"
+        return True, note
+
+    def _take_plan(self, action: str, args: dict[str, Any], plan_id: str | None) -> None:
+        """Serves the confirmed verdict's plan when nothing changed since; else plans again.
+
+        Raises:
+            ActionFailed: ("infeasible") the verdict, or the fresh one, says it cannot be done.
+        """
+        self.plans.stop_serving()
+        self.plans.clear_collisions()
+        if plan_id is None:
+            return
+        kept = self.plans.get(str(plan_id))
+        if kept is None:
+            changed: str | None = "the check is no longer current"
+        elif (kept.action, kept.args) != (action, args):
+            changed = "the target is not the one checked"
+        else:
+            changed = kept.fingerprint.differs(self._fingerprint())
+        if changed is not None:
+            _log.debug("plan %s of %s is stale (%s); planning again", plan_id, action, changed)
+            kept = self.plans.get(self.check_plan(action, **args).plan_id or "")
+        if kept is None or not kept.ok:
+            reason = kept.reason if kept is not None else "it could not be checked"
+            self.plans.note_collisions(kept.collisions if kept is not None else ())
+            raise ActionFailed("infeasible", f"cannot {action.replace('_', ' ')}: {reason}")
+        self.plans.serve(kept)
+
+    def _object_name(self, object_id: str) -> str | None:
+        try:
+            return self.world.get(object_id).name
+        except KeyError:
+            return None
+
+    def _fingerprint(self) -> Fingerprint:
+        """What a verdict depends on: state, held object, object poses, joints."""
+        held = self.world.held
+        objects = {o.id: (*map(float, o.position), float(o.yaw)) for o in self.world.objects()}
+        return Fingerprint(self._state.value, held.id if held is not None else None, objects,
+                           {k: float(v) for k, v in self.robot.joint_state().items()})
+
+    def _with_collisions(self, error: ActionError | None) -> ActionError | None:
+        """The error with the collision pairs the planner reported for it (if any)."""
+        pairs = self.plans.collisions()
+        if error is None or error.collisions or not pairs:
+            return error
+        return ActionError(error.code, error.message, pairs)
 
     @staticmethod
     def _is_menu_question(action: Action, args: dict[str, Any]) -> bool:

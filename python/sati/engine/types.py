@@ -50,6 +50,9 @@ class ActionError:
 
     code: str     #: e.g. "unreachable", "target_occupied", "grasp_failed", "interrupted", "core_died"
     message: str  #: e.g. "green cylinder is out of reach of both arms"
+    #: What collided, when the planner could tell: ``{"a": robot link, "b": obstacle}`` pairs
+    #: (an obstacle is an object id, "table" or another robot link).
+    collisions: tuple[dict[str, str], ...] = ()
 
 
 @dataclass(frozen=True)

@@ -172,14 +172,12 @@ class SessionBridge:
         if msg.type == "menu":
             reply({"type": "menu", "request_id": rid, **await self._menu(msg.get("object_id"))})
         elif msg.type == "feasibility":
-            ok, reason = await self._feasibility(msg.get("action"), msg.get("args"))
-            reply({"type": "feasibility", "request_id": rid, "action": msg.get("action"),
-                   "args": msg.get("args"), "ok": ok, "reason": reason,
-                   "collision": self._collision(None, reason) if not ok else None})
+            reply({"type": "feasibility", "request_id": rid, "action": msg.get("action"), "args": msg.get("args"),
+                   **await self._verdict(msg.get("action"), msg.get("args"))})
         elif msg.type == "preview":
             reply({"type": "preview", "request_id": rid, **await self._preview(msg.get("action"), msg.get("args"))})
         elif msg.type == "action":
-            await self._action(msg.get("action"), msg.get("args"), rid)
+            await self._action(msg.get("action"), msg.get("args"), rid, msg.get("plan"))
         elif msg.type == "task":
             reply({**await self._call(self.tasks.handle, msg.get("command"), msg.get("goal")), "request_id": rid})
         elif msg.type == "speed":
@@ -228,6 +226,22 @@ class SessionBridge:
         except Exception as e:  # noqa: BLE001 - a failed question is an answer, not a crash
             return False, _reason(e)
 
+    async def _verdict(self, action: str, args: dict) -> dict:
+        """The dialog's verdict: planned as the action will plan it, kept under ``plan_id`` so
+        that Confirm runs that plan (see sati.engine.plan_cache)."""
+        check = getattr(self.session, "check_plan", None)
+        if check is None or action == "stop":
+            ok, reason = await self._feasibility(action, args)
+            return {"ok": ok, "reason": reason, "plan_id": None,
+                    "collision": self._collision(None, reason) if not ok else None}
+        try:
+            verdict = await self._call(check, action, **args)
+        except Exception as e:  # noqa: BLE001 - a failed question is an answer, not a crash
+            return {"ok": False, "reason": _reason(e), "plan_id": None, "collision": self._collision(None, _reason(e))}
+        error = {"collisions": list(verdict.collisions)}
+        return {"ok": bool(verdict.ok), "reason": str(verdict.reason or ""), "plan_id": verdict.plan_id,
+                "collision": None if verdict.ok else self._collision(error, verdict.reason)}
+
     async def _preview(self, action: str, args: dict) -> dict:
         try:
             trajectories = await self._call(self.session.preview, action, **args)
@@ -253,7 +267,7 @@ class SessionBridge:
         links = [p.rsplit("/", 1)[1] for p in sc.robot_transforms(self.model, {})[0]]
         return links, [sc.robot_transforms(self.model, s)[1] for s in samples], dt
 
-    async def _action(self, action: str, args: dict, rid: int | None) -> None:
+    async def _action(self, action: str, args: dict, rid: int | None, plan: str | None = None) -> None:
         if action == "stop":
             if self._state() == "executing":
                 self.add_log("info", "Stop pressed: the arm stops and returns")
@@ -266,7 +280,8 @@ class SessionBridge:
             await self._guarded("undo", self.session.undo)
             return
         try:
-            handle = await self._call(self.session.start, action, **args)
+            kept = {"plan": plan} if plan is not None else {}
+            handle = await self._call(self.session.start, action, **kept, **args)
         except Exception as e:  # noqa: BLE001 - refused before it started: tell the operator
             self._error(action, "refused", _reason(e))
             return

@@ -17,9 +17,11 @@ const $ = (id) => document.getElementById(id);
 let ACTIONS_BY_STATE = {};
 const STACK_COLORS = [0x33aaff, 0xff44aa];   // orientation A (aligned), B (turned 90°)
 const NOTICE_MS = 6000;                        // how long a hand-off notice stays up
+// The actions whose target has a yaw (the marker's ring and the yaw field); a push sets none.
+const TURNS = new Set(["place"]);
 // What the target dialog tells the operator to do, per action.
 const DIALOG_HELP = {
-  push: "Drag the marker on the table to where the object should go; drag its ring to turn it.",
+  push: "Drag the marker on the table to where the object should be pushed (no turning: a push sets no yaw).",
   place: "Drag the marker on the table to where the object should go; drag its ring to turn it.",
   use_as_tool: "Drag the marker on the table to where the object should be pushed (no turning: a tool push sets no yaw).",
   stack: "Choose how the held object should sit (A or B), then Confirm.",
@@ -399,7 +401,7 @@ function openDialog(action, objectId) {
   const usesMarker = action === "push" || action === "place" || action === "use_as_tool";
   $("target-dialog").querySelector(".fields").hidden = !usesMarker;
   $("target-help").textContent = DIALOG_HELP[action] || "";
-  $("target-yaw-label").hidden = action === "use_as_tool";
+  $("target-yaw-label").hidden = !TURNS.has(action);
   $("stack-choice").hidden = action !== "stack";
   $("target-dialog").hidden = false;
   $("target-dialog").dataset.action = action;
@@ -407,7 +409,7 @@ function openDialog(action, objectId) {
     const ghostOf = action === "place" ? held : obj;
     const start = startPose(action, obj);
     marker.show(start, { ghostSize: ghostOf && ghostOf.size, ghostColor: ghostOf ? rgbHex(ghostOf.color) : 0x33aaff,
-                         withRing: action !== "use_as_tool" });
+                         withRing: TURNS.has(action) });
     onTargetMoved(marker.pose, true);
   } else if (action === "stack") {
     showStackGhosts(obj);
@@ -470,7 +472,7 @@ function currentArgs() {
   const { x, y, yaw } = marker.pose;
   switch (m.action) {
     case "pick": return { id: m.objectId };
-    case "push": return { id: m.objectId, x, y, yaw };
+    case "push": return { id: m.objectId, x, y };
     case "place": return { x, y, yaw };
     case "use_as_tool": return { target_id: m.objectId, x, y };
     case "stack": return { on_id: m.objectId, orientation: stackOrientation() };
@@ -485,6 +487,7 @@ function checkFeasibility() {
   el.textContent = "checking…";
   el.className = "";
   el.dataset.ok = "pending";  // until the answer to this very request arrives
+  app.mode.planId = null;
   updateConfirm();
   app.lastFeasibilityId = request({ type: "feasibility", action: app.mode.action, args });
 }
@@ -496,6 +499,7 @@ function showFeasibility(m) {
   el.textContent = m.ok ? "can be done from here" : `cannot be done: ${m.reason}`;
   el.className = m.ok ? "good" : "bad";
   el.dataset.ok = m.ok ? "yes" : "no";
+  app.mode.planId = m.ok ? m.plan_id || null : null;  // Confirm runs the plan this verdict came from
   if (m.ok) view.clearCollision(); else view.highlightCollision(m.collision);
   updateConfirm();
 }
@@ -503,19 +507,19 @@ function showFeasibility(m) {
 $("confirm-button").addEventListener("click", () => {
   const args = currentArgs();
   if (!args || $("confirm-button").disabled) return;
-  const action = app.mode.action;
+  const { action, planId } = app.mode;
   closeDialog();
   view.select(null);
-  runAction(action, args);
+  runAction(action, args, planId);
 });
 $("cancel-button").addEventListener("click", () => { closeDialog(); view.select(null); offerNextStep(); });
 $("preview-button").addEventListener("click", () => requestPreview());
 document.querySelectorAll('input[name="stack-orientation"]').forEach((r) => r.addEventListener("change", () => { highlightStackGhost(); checkFeasibility(); }));
 
-function runAction(action, args) {
+function runAction(action, args, planId = null) {
   app.stats.confirmAt = performance.now();
   app.stats.motionAt = null;
-  request({ type: "action", action, args });
+  request(planId ? { type: "action", action, args, plan: planId } : { type: "action", action, args });
 }
 
 // ------------------------------------------------------------------ stack ghosts
