@@ -79,7 +79,10 @@ def test_push_moves_the_object_to_the_marker_and_undo_brings_it_back(page, sessi
     body = body_of(session, obj)
     start = session.sim.object_pose(body)[0]
     goal = (obj.position[0] - 0.08, obj.position[1] + 0.02)
+    served = session.plans.served
     _push(page, session, "green cylinder", goal)
+    # the dialog's verdict was planned as the push plans: Confirm ran that very plan
+    assert session.plans.served == served + 1 and session.plans.served_plan is not None
     end = session.sim.object_pose(body)[0]
     assert math.dist(end[:2], goal) < PUSH_TOL_M, (end, goal)
     _undo(page, session)

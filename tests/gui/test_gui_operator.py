@@ -14,11 +14,13 @@ import math
 import pytest
 
 from gui.gui_support import (
+    body_of,
     by_name,
     click_object,
     drag_marker_to,
     outcome_of,
     screenshot,
+    wait_objects,
     wait_state,
 )
 
@@ -322,9 +324,37 @@ def test_ping_resolves_after_a_long_time_open(page) -> None:
     assert rtt is not None
 
 
+def test_a_blocked_pick_names_and_draws_red_what_the_hand_would_hit(page, session) -> None:
+    cube = by_name(session, "red cube")
+    (x, y, _), _ = session.sim.object_pose(body_of(session, cube))
+    (_, _, z), q = session.sim.object_pose("cyan_cube")
+    session.sim.set_object_pose("cyan_cube", (x, y + 0.065, z), q)  # where a finger goes down
+    session.perceive()
+    wait_objects(page, session)
+    blocker = min(session.objects(), key=lambda o: math.dist(o.position[:2], (x, y + 0.065)))
+    cube = by_name(session, "red cube")
+    click_object(page, cube.id)
+    page.wait_for_selector("[data-testid=action-menu][data-checked=yes]")
+    assert page.get_by_test_id("menu-pick").get_attribute("data-disabled") == "yes"
+    reason = page.get_by_test_id("menu-reason-pick").inner_text()
+    assert blocker.name in reason and "obj-" not in reason, reason
+    page.wait_for_selector("body[data-collision=shown]")
+    red = """(p) => { const c = []; window.sati.view.node(p).object.traverse((m) => {
+        if (m.isMesh) c.push(m.material.color.getHex()); }); return c; }"""
+    assert set(page.evaluate(red, ["meshcat", "sati", "objects", blocker.id])) == {0xE02020}
+    drawn = page.evaluate("window.sati.highlightedPaths()")
+    links = [p.rsplit("/", 1)[1] for p in drawn if p.startswith("meshcat/sati/robot/")]
+    assert links and all(ln.startswith(("left_panda", "right_panda")) for ln in links), drawn
+    for ln in links:
+        assert set(page.evaluate(red, ["meshcat", "sati", "robot", ln])) == {0xE02020}, ln
+    screenshot(page, "12-blocked-pick-in-red")
+    page.keyboard.press("Escape")
+    page.wait_for_selector("body[data-collision=no]")
+    assert session.history == []
+
+
 def test_colliding_parts_are_drawn_red_and_restored(page, session) -> None:
-    """The drawing half of the red highlight (the engine does not yet report colliding parts
-    for a real failure that a test can cause at will; see collision_parts.py)."""
+    """The drawing half of the red highlight: parts drawn red and their colours restored."""
     obj = by_name(session, "blue box")
     colours = """(paths) => paths.map((p) => { const c = []; window.sati.view.node(p).object.traverse((m) => {
         if (m.isMesh) c.push(m.material.color.getHex()); }); return c; })"""

@@ -129,10 +129,19 @@ def test_pick_subaction_place_by_dragging(page, session) -> None:
     screenshot(page, "04b-placed")
 
 
-def test_ring_rotates_the_target(page, session) -> None:
+def test_push_dialog_has_no_ring_and_place_ring_rotates_the_target(page, session) -> None:
     click_object(page, by_name(session, "green cylinder").id)
     page.get_by_test_id("menu-push").click()
     page.get_by_test_id("target-dialog").wait_for(state="visible")
+    # a push sets no yaw: no ring to drag, no yaw field, no word of turning
+    assert page.evaluate("window.sati.marker.ring.visible") is False
+    assert page.get_by_test_id("target-yaw").is_hidden()
+    assert "ring" not in page.get_by_test_id("target-help").inner_text()
+    page.get_by_test_id("cancel-button").click()
+    _pick_from_the_menu(page, by_name(session, "red cube"))
+    page.get_by_test_id("subaction-place").click()
+    page.get_by_test_id("target-dialog").wait_for(state="visible")
+    assert page.evaluate("window.sati.marker.ring.visible") is True
     before = page.evaluate("window.sati.markerPose()")
     h = page.evaluate("window.sati.markerHandles()")
     centre, ring = h["disc"], h["ring"]
@@ -151,7 +160,7 @@ def test_ring_rotates_the_target(page, session) -> None:
     assert page.get_by_test_id("target-yaw").input_value() == f"{math.degrees(after['yaw']):.1f}"
     page.get_by_test_id("cancel-button").click()
     assert not page.get_by_test_id("target-dialog").is_visible()
-    assert session.history == []  # turning a marker never acts
+    assert [e.action for e in session.history] == ["pick"]  # turning a marker never acts
 
 
 def test_stack_offers_two_orientation_ghosts(page, session) -> None:

@@ -211,7 +211,9 @@ class SessionBridge:
             if question is None or not known:
                 ok, reason = known or question is None, "" if known else f"no object {object_id!r}"
             else:
-                ok, reason = await self._feasibility(action, question(object_id))
+                verdict = await self._verdict(action, question(object_id))
+                items.append({"action": action, **verdict})
+                continue
             items.append({"action": action, "ok": ok, "reason": reason})
         return {"object_id": object_id, "state": state, "items": items}
 

@@ -330,6 +330,12 @@ function fillMenu(m) {
     const li = menu.querySelector(`[data-action="${item.action}"]`);
     if (!li) continue;
     li.querySelectorAll(".checking").forEach((c) => c.remove());
+    if (item.plan_id) li.dataset.plan = item.plan_id;  // choosing it runs the plan this verdict came from
+    const hits = item.collision && (item.collision.robot_links.length || item.collision.obstacles.length);
+    if (!item.ok && hits && !menu.dataset.collision) {
+      view.highlightCollision(item.collision);  // what it would hit, in red (as RViz / MoveIt)
+      menu.dataset.collision = item.action;
+    }
     if (!item.ok) {
       li.classList.add("disabled");
       li.dataset.disabled = "yes";
@@ -347,16 +353,19 @@ function fillMenu(m) {
 function closeMenu() {
   const wasOpen = !$("action-menu").hidden;
   $("action-menu").hidden = true; $("action-menu").dataset.checked = "no"; app.menuFor = null;
+  if ($("action-menu").dataset.collision) { delete $("action-menu").dataset.collision; view.clearCollision(); }
   if (wasOpen && !app.mode) offerNextStep();
 }
 
 function chooseAction(action, objectId) {
+  const li = $("action-menu").querySelector(`[data-action="${action}"]`);
+  const planId = li && li.dataset.plan ? li.dataset.plan : null;
   closeMenu();
   $("subaction-popup").hidden = true;
   if (action === "pick" || action === "undo" || action === "stop") {
     if (!$("toggle-preview").checked || action !== "pick") closeMenu();
-    if ($("toggle-preview").checked && action === "pick") { openDialog(action, objectId); return; }
-    runAction(action, action === "pick" ? { id: objectId } : {});
+    if ($("toggle-preview").checked && action === "pick") { openDialog(action, objectId); app.mode.planId = planId; return; }
+    runAction(action, action === "pick" ? { id: objectId } : {}, action === "pick" ? planId : null);
     return;
   }
   if ((action === "stack" || action === "use_as_tool") && !objectId) {
@@ -627,6 +636,7 @@ window.sati = {
   renders: () => view.renders,
   camera: () => ({ ...view.getCamera(), view: cameras.current }),
   highlighted: () => (view.tinted || []).map(([mesh]) => mesh.uuid).length,
+  highlightedPaths: () => (view.tintedPaths || []).map((p) => p.join("/")),  // drawn red now
   canUndo: () => app.canUndo,
   framedPoints: () => framedPoints(),
   tableCorners: () => framedPoints().slice(2, 6),

@@ -232,6 +232,7 @@ export class SceneView {
     for (const p of paths) {
       const node = this.node(p);
       if (!node || !node.object) continue;
+      this.tintedPaths.push(p);
       node.object.traverse((c) => {
         if (c.isMesh) { this.tinted.push([c, c.material]); c.material = red; }
       });
@@ -243,6 +244,7 @@ export class SceneView {
   clearCollision() {
     for (const [mesh, material] of this.tinted || []) mesh.material = material;
     this.tinted = [];
+    this.tintedPaths = [];
     document.body.dataset.collision = "no";
     this.viewer.set_dirty();
   }
