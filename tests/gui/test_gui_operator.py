@@ -191,8 +191,8 @@ def test_log_tells_the_story_of_a_pick(page, session) -> None:
     assert page.get_by_test_id("error-window").is_hidden()
 
 
-@pytest.mark.xfail(reason='open (issue 12): the staged failure depends on a place that the verified engine now reports differently (gripper not fully open)', strict=False)
 def test_a_failure_while_holding_brings_the_pop_up_back_and_is_logged_once(page, session) -> None:
+    body = body_of(session, by_name(session, "red cube"))
     _pick(page, session, "red cube")
     page.evaluate("document.getElementById('log-panel').innerHTML = ''")
     # the dialog will not Confirm a target off the table; a raw request is refused by the engine
@@ -204,15 +204,16 @@ def test_a_failure_while_holding_brings_the_pop_up_back_and_is_logged_once(page,
     assert page.get_by_test_id("target-feasibility").inner_text().startswith("cannot be done: ")
     page.get_by_test_id("cancel-button").click()
     page.get_by_test_id("subaction-popup").wait_for(state="visible")
-    with outcome_of(session, "place") as outcome:
-        page.evaluate("window.sati.send({type: 'action', action: 'place', args: {x: 1.6, y: 0, yaw: 0}, request_id: 999})")
-        assert not outcome.result(ACTION_TIMEOUT_MS / 1000)["ok"]
+    # refused at the engine's boundary (no motion, so no action_finished): the page's error window says so
+    page.evaluate("window.sati.send({type: 'action', action: 'place', args: {x: 1.6, y: 0, yaw: 0}, request_id: 999})")
     page.get_by_test_id("error-window").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
+    assert "off the table" in page.get_by_test_id("error-message").inner_text()
+    assert session.held is not None and session.sim.is_held(body)
     page.get_by_test_id("error-close").click()
     wait_state(page, "tooled")
     page.get_by_test_id("subaction-popup").wait_for(state="visible")
-    page.wait_for_selector("[data-testid=log-entry].log-error")
-    assert page.locator("[data-testid=log-entry].log-error").count() == 1, _log(page)
+    _wait_log(page, "off the table")
+    assert sum("off the table" in ln for ln in _log(page)) == 1, _log(page)  # the failure, once
 
 
 def test_progress_never_goes_back(page, session) -> None:

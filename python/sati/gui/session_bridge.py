@@ -299,6 +299,8 @@ class SessionBridge:
                             "can_undo": self._can_undo(), "by_operator": is_operator_outcome(plain),
                             "collision": self._collision(plain.get("error"), (plain.get("error") or {}).get("message", ""))
                             if not plain.get("ok") else None})
+        # a refusal ends without action_finished: its engine line is told now, not with the next event
+        self._send_lines(self.story.flush(), time.time())
 
     async def _guarded(self, what: str, fn: Callable, *args: Any) -> Any:
         try:
