@@ -159,7 +159,10 @@ def gui_server(session: Any, **params: Any) -> Iterator[Any]:
 
 
 def fresh_scene(page, session) -> None:
-    """Puts the scene back (``Session.reset_scene``) and the page to no menu or dialog open."""
+    """Puts the scene back (``Session.reset_scene``) and the page to no menu or dialog open,
+    whatever the test before left (an action still running, a dialog, a preview, red parts)."""
+    if session.state.value == "executing":
+        session.stop()  # waits for the stopped action's end
     session.reset_scene()
     page.evaluate("window.sati.resetUi()")
     wait_state(page, "ready")

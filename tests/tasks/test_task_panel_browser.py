@@ -26,7 +26,10 @@ TOLERANCE = 0.025
 
 @pytest.fixture(scope="module")
 def session() -> Iterator:
-    with engine_session("default") as s:
+    # at wall-clock pace and reduced speed, so that Stop lands while the stack still moves
+    # (as fast as it goes, the stack may end before the click arrives)
+    with engine_session("default", realtime=True) as s:
+        s.motion.speed_scaling = 0.5
         yield s
 
 
@@ -46,7 +49,6 @@ def _status(page, status: str, timeout_ms: int = 90_000) -> None:
     page.wait_for_selector(f'[data-testid=task-status][data-status="{status}"]', timeout=timeout_ms)
 
 
-@pytest.mark.xfail(reason='open (issue 13): the repaired plan after Undo stays awaiting confirmation in the merged GUI', strict=False)
 def test_state_review_confirm_stop_and_undo_a_goal(page, session) -> None:
     layout, _ = perceived(session)
     ids = {o.name: o.id for o in layout.objects.values()}

@@ -632,7 +632,10 @@ window.sati = {
   send: (msg) => send(msg),                 // raw access, for the validation tests
   // A websocket round trip (ms); `t` stands in for performance.now() (tests of a page open long).
   ping(t = performance.now()) { return new Promise((resolve) => { app.pongs.set(t, resolve); send({ type: "ping", t }); }); },
-  resetUi() { closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError(); view.select(null); renderObjectList(); },
+  resetUi() {
+    closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError();
+    player.stop(); view.clearCollision(); view.select(null); renderObjectList();
+  },
   renders: () => view.renders,
   camera: () => ({ ...view.getCamera(), view: cameras.current }),
   highlighted: () => (view.tinted || []).map(([mesh]) => mesh.uuid).length,
