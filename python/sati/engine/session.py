@@ -112,13 +112,13 @@ class Session:
         self.camera = SimCamera(self.sim)
         self.ground_truth = self.sim
         self.motion = MotionPlanner(self.core, self.robot_urdf, padding=self.params.padding)
-        #: Verdicts with their plans (``check_plan``), served on Confirm (``start(plan=...)``).
-        self.plans = PlanKeeper(self.motion)
         self.events = EventBus()
         self.ws = Workspace(self.robot, self.motion, WorldModel(self.params.association), self.params,
                             self.events, self._perceive)
         self.history: list[HistoryEntry] = self.ws.history
         self._core_watch = CoreWatch(self.core)
+        #: Verdicts with their plans (``check_plan``), served on Confirm (``start(plan=...)``).
+        self.plans = PlanKeeper(self.motion)
         self.log = SessionLog(log_path, {"scene": self.scene_name, "seed": seed})
         self._state = State.READY
         self._stop = threading.Event()
