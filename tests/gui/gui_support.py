@@ -164,9 +164,9 @@ def fresh_scene(page, session) -> None:
     if session.state.value == "executing":
         session.stop()  # waits for the stopped action's end
     session.reset_scene()
-    page.evaluate("window.sati.resetUi()")
-    wait_state(page, "ready")
+    wait_state(page, "ready")  # after the reset's state: every earlier result has reached the page
     wait_objects(page, session)
+    page.evaluate("window.sati.resetUi()")
 
 
 def by_name(session, name: str):
