@@ -159,11 +159,14 @@ def gui_server(session: Any, **params: Any) -> Iterator[Any]:
 
 
 def fresh_scene(page, session) -> None:
-    """Puts the scene back (``Session.reset_scene``) and the page to no menu or dialog open."""
+    """Puts the scene back (``Session.reset_scene``) and the page to no menu or dialog open,
+    whatever the test before left (an action still running, a dialog, a preview, red parts)."""
+    if session.state.value == "executing":
+        session.stop()  # waits for the stopped action's end
     session.reset_scene()
-    page.evaluate("window.sati.resetUi()")
-    wait_state(page, "ready")
+    wait_state(page, "ready")  # after the reset's state: every earlier result has reached the page
     wait_objects(page, session)
+    page.evaluate("window.sati.resetUi()")
 
 
 def by_name(session, name: str):

@@ -79,7 +79,10 @@ def test_push_moves_the_object_to_the_marker_and_undo_brings_it_back(page, sessi
     body = body_of(session, obj)
     start = session.sim.object_pose(body)[0]
     goal = (obj.position[0] - 0.08, obj.position[1] + 0.02)
+    served = session.plans.served
     _push(page, session, "green cylinder", goal)
+    # the dialog's verdict was planned as the push plans: Confirm ran that very plan
+    assert session.plans.served == served + 1 and session.plans.served_plan is not None
     end = session.sim.object_pose(body)[0]
     assert math.dist(end[:2], goal) < PUSH_TOL_M, (end, goal)
     _undo(page, session)
@@ -125,7 +128,7 @@ def test_undo_after_a_pick_puts_the_object_back(page, session) -> None:
                            " o.position[1] - y) < 0.03)", arg=[start[0], start[1]])
 
 
-@pytest.mark.xfail(reason='open (issue 9): the tool push stops 3-5 cm short and is truthfully reported as outcome_mismatch', strict=False)
+@pytest.mark.xfail(reason='open (issue 9, engine): the tool push stops about 3 cm short and is truthfully reported as outcome_mismatch', strict=False)
 def test_undo_after_a_tool_push_brings_the_target_back_and_keeps_the_tool(page, session) -> None:
     tool = _pick(page, session, "orange stick")
     target = by_name(session, "blue box")

@@ -14,11 +14,13 @@ import math
 import pytest
 
 from gui.gui_support import (
+    body_of,
     by_name,
     click_object,
     drag_marker_to,
     outcome_of,
     screenshot,
+    wait_objects,
     wait_state,
 )
 
@@ -189,8 +191,8 @@ def test_log_tells_the_story_of_a_pick(page, session) -> None:
     assert page.get_by_test_id("error-window").is_hidden()
 
 
-@pytest.mark.xfail(reason='open (issue 12): the staged failure depends on a place that the verified engine now reports differently (gripper not fully open)', strict=False)
 def test_a_failure_while_holding_brings_the_pop_up_back_and_is_logged_once(page, session) -> None:
+    body = body_of(session, by_name(session, "red cube"))
     _pick(page, session, "red cube")
     page.evaluate("document.getElementById('log-panel').innerHTML = ''")
     # the dialog will not Confirm a target off the table; a raw request is refused by the engine
@@ -202,15 +204,16 @@ def test_a_failure_while_holding_brings_the_pop_up_back_and_is_logged_once(page,
     assert page.get_by_test_id("target-feasibility").inner_text().startswith("cannot be done: ")
     page.get_by_test_id("cancel-button").click()
     page.get_by_test_id("subaction-popup").wait_for(state="visible")
-    with outcome_of(session, "place") as outcome:
-        page.evaluate("window.sati.send({type: 'action', action: 'place', args: {x: 1.6, y: 0, yaw: 0}, request_id: 999})")
-        assert not outcome.result(ACTION_TIMEOUT_MS / 1000)["ok"]
+    # refused at the engine's boundary (no motion, so no action_finished): the page's error window says so
+    page.evaluate("window.sati.send({type: 'action', action: 'place', args: {x: 1.6, y: 0, yaw: 0}, request_id: 999})")
     page.get_by_test_id("error-window").wait_for(state="visible", timeout=ACTION_TIMEOUT_MS)
+    assert "off the table" in page.get_by_test_id("error-message").inner_text()
+    assert session.held is not None and session.sim.is_held(body)
     page.get_by_test_id("error-close").click()
     wait_state(page, "tooled")
     page.get_by_test_id("subaction-popup").wait_for(state="visible")
-    page.wait_for_selector("[data-testid=log-entry].log-error")
-    assert page.locator("[data-testid=log-entry].log-error").count() == 1, _log(page)
+    _wait_log(page, "off the table")
+    assert sum("off the table" in ln for ln in _log(page)) == 1, _log(page)  # the failure, once
 
 
 def test_progress_never_goes_back(page, session) -> None:
@@ -322,9 +325,37 @@ def test_ping_resolves_after_a_long_time_open(page) -> None:
     assert rtt is not None
 
 
+def test_a_blocked_pick_names_and_draws_red_what_the_hand_would_hit(page, session) -> None:
+    cube = by_name(session, "red cube")
+    (x, y, _), _ = session.sim.object_pose(body_of(session, cube))
+    (_, _, z), q = session.sim.object_pose("cyan_cube")
+    session.sim.set_object_pose("cyan_cube", (x, y + 0.065, z), q)  # where a finger goes down
+    session.perceive()
+    wait_objects(page, session)
+    blocker = min(session.objects(), key=lambda o: math.dist(o.position[:2], (x, y + 0.065)))
+    cube = by_name(session, "red cube")
+    click_object(page, cube.id)
+    page.wait_for_selector("[data-testid=action-menu][data-checked=yes]")
+    assert page.get_by_test_id("menu-pick").get_attribute("data-disabled") == "yes"
+    reason = page.get_by_test_id("menu-reason-pick").inner_text()
+    assert blocker.name in reason and "obj-" not in reason, reason
+    page.wait_for_selector("body[data-collision=shown]")
+    red = """(p) => { const c = []; window.sati.view.node(p).object.traverse((m) => {
+        if (m.isMesh) c.push(m.material.color.getHex()); }); return c; }"""
+    assert set(page.evaluate(red, ["meshcat", "sati", "objects", blocker.id])) == {0xE02020}
+    drawn = page.evaluate("window.sati.highlightedPaths()")
+    links = [p.rsplit("/", 1)[1] for p in drawn if p.startswith("meshcat/sati/robot/")]
+    assert links and all(ln.startswith(("left_panda", "right_panda")) for ln in links), drawn
+    for ln in links:
+        assert set(page.evaluate(red, ["meshcat", "sati", "robot", ln])) == {0xE02020}, ln
+    screenshot(page, "12-blocked-pick-in-red")
+    page.keyboard.press("Escape")
+    page.wait_for_selector("body[data-collision=no]")
+    assert session.history == []
+
+
 def test_colliding_parts_are_drawn_red_and_restored(page, session) -> None:
-    """The drawing half of the red highlight (the engine does not yet report colliding parts
-    for a real failure that a test can cause at will; see collision_parts.py)."""
+    """The drawing half of the red highlight: parts drawn red and their colours restored."""
     obj = by_name(session, "blue box")
     colours = """(paths) => paths.map((p) => { const c = []; window.sati.view.node(p).object.traverse((m) => {
         if (m.isMesh) c.push(m.material.color.getHex()); }); return c; })"""

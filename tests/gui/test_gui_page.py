@@ -129,10 +129,19 @@ def test_pick_subaction_place_by_dragging(page, session) -> None:
     screenshot(page, "04b-placed")
 
 
-def test_ring_rotates_the_target(page, session) -> None:
+def test_push_dialog_has_no_ring_and_place_ring_rotates_the_target(page, session) -> None:
     click_object(page, by_name(session, "green cylinder").id)
     page.get_by_test_id("menu-push").click()
     page.get_by_test_id("target-dialog").wait_for(state="visible")
+    # a push sets no yaw: no ring to drag, no yaw field, no word of turning
+    assert page.evaluate("window.sati.marker.ring.visible") is False
+    assert page.get_by_test_id("target-yaw").is_hidden()
+    assert "ring" not in page.get_by_test_id("target-help").inner_text()
+    page.get_by_test_id("cancel-button").click()
+    _pick_from_the_menu(page, by_name(session, "red cube"))
+    page.get_by_test_id("subaction-place").click()
+    page.get_by_test_id("target-dialog").wait_for(state="visible")
+    assert page.evaluate("window.sati.marker.ring.visible") is True
     before = page.evaluate("window.sati.markerPose()")
     h = page.evaluate("window.sati.markerHandles()")
     centre, ring = h["disc"], h["ring"]
@@ -151,7 +160,7 @@ def test_ring_rotates_the_target(page, session) -> None:
     assert page.get_by_test_id("target-yaw").input_value() == f"{math.degrees(after['yaw']):.1f}"
     page.get_by_test_id("cancel-button").click()
     assert not page.get_by_test_id("target-dialog").is_visible()
-    assert session.history == []  # turning a marker never acts
+    assert [e.action for e in session.history] == ["pick"]  # turning a marker never acts
 
 
 def test_stack_offers_two_orientation_ghosts(page, session) -> None:
@@ -177,7 +186,7 @@ def test_stack_offers_two_orientation_ghosts(page, session) -> None:
     assert z == pytest.approx(bz + base.size[2] / 2 + held.size[2] / 2, abs=0.01)
 
 
-@pytest.mark.xfail(reason='open (issue 9): the tool push stops 3-5 cm short and is truthfully reported as outcome_mismatch', strict=False)
+@pytest.mark.xfail(reason='open (issue 9, engine): the tool push stops about 3 cm short and is truthfully reported as outcome_mismatch', strict=False)
 def test_use_as_tool_targets_the_other_object(page, session) -> None:
     tool, target = by_name(session, "orange stick"), by_name(session, "blue box")
     target_body = body_of(session, target)
@@ -202,7 +211,6 @@ def test_use_as_tool_targets_the_other_object(page, session) -> None:
     assert page.get_by_test_id("held-badge").inner_text() == "holding orange stick"
 
 
-@pytest.mark.xfail(reason='open (issue 9): runs on the page the failing tool push (xfail above) leaves behind, sometimes with its dialog still open', strict=False)
 def test_plan_preview_plays_a_ghost_arm_before_pick_and_place(page, session) -> None:
     page.get_by_test_id("toggle-preview").check()
     try:

@@ -17,9 +17,11 @@ const $ = (id) => document.getElementById(id);
 let ACTIONS_BY_STATE = {};
 const STACK_COLORS = [0x33aaff, 0xff44aa];   // orientation A (aligned), B (turned 90°)
 const NOTICE_MS = 6000;                        // how long a hand-off notice stays up
+// The actions whose target has a yaw (the marker's ring and the yaw field); a push sets none.
+const TURNS = new Set(["place"]);
 // What the target dialog tells the operator to do, per action.
 const DIALOG_HELP = {
-  push: "Drag the marker on the table to where the object should go; drag its ring to turn it.",
+  push: "Drag the marker on the table to where the object should be pushed (no turning: a push sets no yaw).",
   place: "Drag the marker on the table to where the object should go; drag its ring to turn it.",
   use_as_tool: "Drag the marker on the table to where the object should be pushed (no turning: a tool push sets no yaw).",
   stack: "Choose how the held object should sit (A or B), then Confirm.",
@@ -328,6 +330,12 @@ function fillMenu(m) {
     const li = menu.querySelector(`[data-action="${item.action}"]`);
     if (!li) continue;
     li.querySelectorAll(".checking").forEach((c) => c.remove());
+    if (item.plan_id) li.dataset.plan = item.plan_id;  // choosing it runs the plan this verdict came from
+    const hits = item.collision && (item.collision.robot_links.length || item.collision.obstacles.length);
+    if (!item.ok && hits && !menu.dataset.collision) {
+      view.highlightCollision(item.collision);  // what it would hit, in red (as RViz / MoveIt)
+      menu.dataset.collision = item.action;
+    }
     if (!item.ok) {
       li.classList.add("disabled");
       li.dataset.disabled = "yes";
@@ -345,16 +353,19 @@ function fillMenu(m) {
 function closeMenu() {
   const wasOpen = !$("action-menu").hidden;
   $("action-menu").hidden = true; $("action-menu").dataset.checked = "no"; app.menuFor = null;
+  if ($("action-menu").dataset.collision) { delete $("action-menu").dataset.collision; view.clearCollision(); }
   if (wasOpen && !app.mode) offerNextStep();
 }
 
 function chooseAction(action, objectId) {
+  const li = $("action-menu").querySelector(`[data-action="${action}"]`);
+  const planId = li && li.dataset.plan ? li.dataset.plan : null;
   closeMenu();
   $("subaction-popup").hidden = true;
   if (action === "pick" || action === "undo" || action === "stop") {
     if (!$("toggle-preview").checked || action !== "pick") closeMenu();
-    if ($("toggle-preview").checked && action === "pick") { openDialog(action, objectId); return; }
-    runAction(action, action === "pick" ? { id: objectId } : {});
+    if ($("toggle-preview").checked && action === "pick") { openDialog(action, objectId); app.mode.planId = planId; return; }
+    runAction(action, action === "pick" ? { id: objectId } : {}, action === "pick" ? planId : null);
     return;
   }
   if ((action === "stack" || action === "use_as_tool") && !objectId) {
@@ -399,7 +410,7 @@ function openDialog(action, objectId) {
   const usesMarker = action === "push" || action === "place" || action === "use_as_tool";
   $("target-dialog").querySelector(".fields").hidden = !usesMarker;
   $("target-help").textContent = DIALOG_HELP[action] || "";
-  $("target-yaw-label").hidden = action === "use_as_tool";
+  $("target-yaw-label").hidden = !TURNS.has(action);
   $("stack-choice").hidden = action !== "stack";
   $("target-dialog").hidden = false;
   $("target-dialog").dataset.action = action;
@@ -407,7 +418,7 @@ function openDialog(action, objectId) {
     const ghostOf = action === "place" ? held : obj;
     const start = startPose(action, obj);
     marker.show(start, { ghostSize: ghostOf && ghostOf.size, ghostColor: ghostOf ? rgbHex(ghostOf.color) : 0x33aaff,
-                         withRing: action !== "use_as_tool" });
+                         withRing: TURNS.has(action) });
     onTargetMoved(marker.pose, true);
   } else if (action === "stack") {
     showStackGhosts(obj);
@@ -470,7 +481,7 @@ function currentArgs() {
   const { x, y, yaw } = marker.pose;
   switch (m.action) {
     case "pick": return { id: m.objectId };
-    case "push": return { id: m.objectId, x, y, yaw };
+    case "push": return { id: m.objectId, x, y };
     case "place": return { x, y, yaw };
     case "use_as_tool": return { target_id: m.objectId, x, y };
     case "stack": return { on_id: m.objectId, orientation: stackOrientation() };
@@ -485,6 +496,7 @@ function checkFeasibility() {
   el.textContent = "checking…";
   el.className = "";
   el.dataset.ok = "pending";  // until the answer to this very request arrives
+  app.mode.planId = null;
   updateConfirm();
   app.lastFeasibilityId = request({ type: "feasibility", action: app.mode.action, args });
 }
@@ -496,6 +508,7 @@ function showFeasibility(m) {
   el.textContent = m.ok ? "can be done from here" : `cannot be done: ${m.reason}`;
   el.className = m.ok ? "good" : "bad";
   el.dataset.ok = m.ok ? "yes" : "no";
+  app.mode.planId = m.ok ? m.plan_id || null : null;  // Confirm runs the plan this verdict came from
   if (m.ok) view.clearCollision(); else view.highlightCollision(m.collision);
   updateConfirm();
 }
@@ -503,19 +516,19 @@ function showFeasibility(m) {
 $("confirm-button").addEventListener("click", () => {
   const args = currentArgs();
   if (!args || $("confirm-button").disabled) return;
-  const action = app.mode.action;
+  const { action, planId } = app.mode;
   closeDialog();
   view.select(null);
-  runAction(action, args);
+  runAction(action, args, planId);
 });
 $("cancel-button").addEventListener("click", () => { closeDialog(); view.select(null); offerNextStep(); });
 $("preview-button").addEventListener("click", () => requestPreview());
 document.querySelectorAll('input[name="stack-orientation"]').forEach((r) => r.addEventListener("change", () => { highlightStackGhost(); checkFeasibility(); }));
 
-function runAction(action, args) {
+function runAction(action, args, planId = null) {
   app.stats.confirmAt = performance.now();
   app.stats.motionAt = null;
-  request({ type: "action", action, args });
+  request(planId ? { type: "action", action, args, plan: planId } : { type: "action", action, args });
 }
 
 // ------------------------------------------------------------------ stack ghosts
@@ -619,10 +632,14 @@ window.sati = {
   send: (msg) => send(msg),                 // raw access, for the validation tests
   // A websocket round trip (ms); `t` stands in for performance.now() (tests of a page open long).
   ping(t = performance.now()) { return new Promise((resolve) => { app.pongs.set(t, resolve); send({ type: "ping", t }); }); },
-  resetUi() { closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError(); view.select(null); renderObjectList(); },
+  resetUi() {
+    closeMenu(); if (app.mode) closeDialog(); app.mode = null; $("subaction-popup").hidden = true; P.hideError();
+    player.stop(); view.clearCollision(); view.select(null); renderObjectList();
+  },
   renders: () => view.renders,
   camera: () => ({ ...view.getCamera(), view: cameras.current }),
   highlighted: () => (view.tinted || []).map(([mesh]) => mesh.uuid).length,
+  highlightedPaths: () => (view.tintedPaths || []).map((p) => p.join("/")),  // drawn red now
   canUndo: () => app.canUndo,
   framedPoints: () => framedPoints(),
   tableCorners: () => framedPoints().slice(2, 6),
