@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -50,6 +50,19 @@ class _Attached:
     t_hand_obj: Pose
 
 
+class PlanObserver(Protocol):
+    """What :attr:`MotionPlanner.observer` is called with: each call gets the planning it may
+    run (``plan``, ``solve``) and returns its result or raises as the planning would."""
+
+    def plan_to_pose(self, side: str, pose: Pose, start: dict[str, float],
+                     plan: Callable[[], JointTrajectory]) -> JointTrajectory: ...
+
+    def ik(self, side: str, pose: Pose, start: dict[str, float],
+           solve: Callable[[], dict[str, float]]) -> dict[str, float]: ...
+
+    def blockers(self, pairs: list[str]) -> None: ...
+
+
 class MotionPlanner:
     """Plans for the robot through the core; see the module docstring."""
 
@@ -68,6 +81,9 @@ class MotionPlanner:
         self._scene: dict[str, tuple] = {}
         self._attached: dict[str, _Attached] = {}
         self._clutter: np.ndarray = np.zeros((0, 3))
+        #: Sees every pose plan, collision-checked IK and blocker query, and may answer a pose
+        #: plan itself (the plan keeper: ``engine/plan_cache.py``); None plans directly.
+        self.observer: PlanObserver | None = None
 
     # -- robot and scene -------------------------------------------------------------------------
 
@@ -224,13 +240,18 @@ class MotionPlanner:
         Raises:
             PlanningFailed: unreachable, goal or start in collision, or timeout.
         """
-        self.ensure_robot()
-        goal: dict[str, Any] = {"pose": _pose(pose), "link": f"{side}_hand"}
-        if symmetric:
-            goal["yaw_offsets"] = [0.0, math.pi]
-        result = self._call("plan", {"group": f"{side}_arm", "state": self._state(start), "goal": goal,
-                                     "timeout": timeout, **self._speed()}, timeout + 10.0)
-        return _trajectory(result["trajectory"])
+        def plan() -> JointTrajectory:
+            self.ensure_robot()
+            goal: dict[str, Any] = {"pose": _pose(pose), "link": f"{side}_hand"}
+            if symmetric:
+                goal["yaw_offsets"] = [0.0, math.pi]
+            result = self._call("plan", {"group": f"{side}_arm", "state": self._state(start), "goal": goal,
+                                         "timeout": timeout, **self._speed()}, timeout + 10.0)
+            return _trajectory(result["trajectory"])
+
+        if self.observer is not None:
+            return self.observer.plan_to_pose(side, pose, start, plan)
+        return plan()
 
     def plan_to_joints(self, side: str, goal: dict[str, float], start: dict[str, float], *,
                        timeout: float = 2.0) -> JointTrajectory:
@@ -271,15 +292,23 @@ class MotionPlanner:
             check = self.core.request("check_state", {"state": state}, timeout=10.0)
         except CoreError:
             return []
-        return sorted({f"{c['a']} / {c['b']}" for c in check["collisions"]})
+        pairs = sorted({f"{c['a']} / {c['b']}" for c in check["collisions"]})
+        if self.observer is not None:
+            self.observer.blockers(pairs)
+        return pairs
 
     def ik(self, side: str, pose: Pose, start: dict[str, float], timeout: float = 0.2, *,
            check_collision: bool = True) -> dict[str, float]:
         """Joint positions putting ``side``'s hand at ``pose``. Raises PlanningFailed."""
-        result = self._call("ik", {"group": f"{side}_arm", "pose": _pose(pose), "link": f"{side}_hand",
-                                   "state": self._state(start), "timeout": timeout,
-                                   "check_collision": check_collision}, timeout + 10.0)
-        return dict(zip(result["joint_names"], result["positions"]))
+        def solve() -> dict[str, float]:
+            result = self._call("ik", {"group": f"{side}_arm", "pose": _pose(pose), "link": f"{side}_hand",
+                                       "state": self._state(start), "timeout": timeout,
+                                       "check_collision": check_collision}, timeout + 10.0)
+            return dict(zip(result["joint_names"], result["positions"]))
+
+        if self.observer is not None and check_collision:
+            return self.observer.ik(side, pose, start, solve)
+        return solve()
 
 
 def _pose(p: Pose) -> dict[str, Any]:

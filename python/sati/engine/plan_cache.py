@@ -2,7 +2,8 @@
 
 The GUI asks "can this be done?" before the operator confirms. The verdict is honest only when
 it comes from the planning the action will run, so :class:`PlanKeeper` sits on the motion
-planner's ``plan_to_pose`` / ``ik`` / ``blockers``:
+planner as its observer (``MotionPlanner.observer``), which sees every pose plan, checked IK and
+blocker query:
 
 * while a verdict is made it *records* the joint-space plans computed (the action's first
   motion) and the goal of the last planning request that failed;
@@ -116,8 +117,7 @@ class PlanKeeper:
 
     def __init__(self, motion: Any, *, limit: int = LIMIT) -> None:
         self._motion = motion
-        self._plan, self._ik, self._blockers = motion.plan_to_pose, motion.ik, motion.blockers
-        motion.plan_to_pose, motion.ik, motion.blockers = self._plan_to_pose, self._ik_checked, self._blocked
+        motion.observer = self
         self._limit = limit
         self._kept: OrderedDict[str, KeptPlan] = OrderedDict()
         self._ids = itertools.count(1)
@@ -169,7 +169,7 @@ class PlanKeeper:
             return ()
         side, goal, start = rec.failed
         try:
-            self._blocked(side, goal, start)
+            self._motion.blockers(side, goal, start)  # reported back through blockers(pairs)
         except Exception:  # noqa: BLE001 -- only for highlighting
             return ()
         return self.collisions()
@@ -198,25 +198,25 @@ class PlanKeeper:
         """Forgets the collision pairs (at the start of an action or a verdict)."""
         self._collisions = []
 
-    # -- the planner's methods -------------------------------------------------------------------
+    # -- the planner's observer (motion.PlanObserver) -------------------------------------------
 
-    def _plan_to_pose(self, side: str, pose: Pose, start: dict[str, float], **kw: Any) -> Any:
+    def plan_to_pose(self, side: str, pose: Pose, start: dict[str, float],
+                     plan: Callable[[], Any]) -> Any:
+        """A kept trajectory that answers this request while serving; else ``plan()``, recorded."""
         for kept in self._serving:
             if kept.answers(side, pose, start):
                 self._serving.remove(kept)
                 self.served += 1
                 return kept.trajectory
-        return self._record(lambda: self._plan(side, pose, start, **kw), side, pose, start, keep=True)
+        return self._record(plan, side, pose, start, keep=True)
 
-    def _ik_checked(self, side: str, pose: Pose, start: dict[str, float], *args: Any, **kw: Any) -> Any:
-        if not kw.get("check_collision", True):
-            return self._ik(side, pose, start, *args, **kw)
-        return self._record(lambda: self._ik(side, pose, start, *args, **kw), side, pose, start, keep=False)
+    def ik(self, side: str, pose: Pose, start: dict[str, float], solve: Callable[[], Any]) -> Any:
+        """``solve()``; its failure recorded as the verdict's failed goal."""
+        return self._record(solve, side, pose, start, keep=False)
 
-    def _blocked(self, side: str, pose: Pose, start: dict[str, float]) -> list[str]:
-        pairs = self._blockers(side, pose, start)
+    def blockers(self, pairs: list[str]) -> None:
+        """Keeps the collision pairs the planner found, as structured pairs."""
         self._collisions = [structured(p) for p in pairs]
-        return pairs
 
     def _record(self, call: Callable[[], Any], side: str, pose: Pose, start: dict[str, float], *,
                 keep: bool) -> Any:
