@@ -5,7 +5,6 @@ record the truth in the history."""
 
 from __future__ import annotations
 
-import pytest
 
 import dataclasses
 import math
@@ -24,12 +23,13 @@ def free_spot(session: Session, avoid: tuple[float, float] = (0.46, 0.36)) -> tu
 
 
 @contextmanager
-def during(session: Session, phase: str, do: Callable[[], None]) -> Iterator[None]:
-    """Calls ``do`` once, from the engine's thread, when the running action reports ``phase``."""
+def during(session: Session, phase: str, do: Callable[[], None], *, every: bool = False) -> Iterator[None]:
+    """Calls ``do`` from the engine's thread when the running action reports ``phase``: once, or
+    ``every`` time (a closed-loop action that pushes again must meet the failure each time)."""
     done = []
 
     def on_event(event) -> None:
-        if event.kind == "progress" and event.data["phase"] == phase and not done:
+        if event.kind == "progress" and event.data["phase"] == phase and (every or not done):
             done.append(True)
             do()
 
@@ -79,11 +79,10 @@ def test_an_object_dropped_during_the_lift_fails_the_pick(ready: Session) -> Non
     assert not ready.sim.is_held("yellow_box")
 
 
-@pytest.mark.xfail(reason='open (issue 9): the closed-loop push re-perceives and pushes on after the staged displacement, so the staging must come after the last correction', strict=False)
 def test_a_push_that_did_not_move_the_object_fails(ready: Session) -> None:
     box = perceived(ready, "blue_box")
     start = true_xy_yaw(ready, "blue_box")[:2]
-    with during(ready, "retreat", teleport(ready, "blue_box", start)):
+    with during(ready, "retreat", teleport(ready, "blue_box", start), every=True):  # the box never moves
         result = ready.push(box.id, box.position[0] + 0.10, box.position[1] - 0.04)
     assert_mismatch(result, box.name)
     assert "asked for" in result.error.message or "from the push target" in result.error.message
@@ -99,13 +98,12 @@ def test_an_object_knocked_off_its_base_fails_the_stack(ready: Session) -> None:
     assert base.name in result.error.message
 
 
-@pytest.mark.xfail(reason='open (issue 9): the closed-loop tool push corrects the staged slide; the staging must come after the last correction', strict=False)
 def test_a_tool_push_whose_target_slid_back_fails(ready: Session) -> None:
     stick = perceived(ready, "orange_stick")
     target = perceived(ready, "purple_box")
     assert ready.pick(stick.id).ok
     start = true_xy_yaw(ready, "purple_box")[:2]
-    with during(ready, "retreat", teleport(ready, "purple_box", start)):
+    with during(ready, "retreat", teleport(ready, "purple_box", start), every=True):  # it slides back each time
         result = ready.use_as_tool(target.id, start[0] + 0.12, start[1])
     assert_mismatch(result, target.name)
     assert ready.state == State.TOOLED and ready.sim.is_held("orange_stick")
