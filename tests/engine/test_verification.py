@@ -5,7 +5,6 @@ record the truth in the history."""
 
 from __future__ import annotations
 
-
 import dataclasses
 import math
 from collections.abc import Callable, Iterator
