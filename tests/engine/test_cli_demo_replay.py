@@ -15,7 +15,6 @@ def sati(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
                           timeout=timeout, check=False)
 
 
-@pytest.mark.xfail(reason="open (issue 9): the demo's stick place is truthfully reported as outcome_mismatch when the stick moves after the release", strict=False)
 def test_demo_runs_every_action_and_each_step_succeeds(tmp_path: Path) -> None:
     log = tmp_path / "demo.jsonl"
     result = sati("demo", "--seed", "0", "--log", str(log))

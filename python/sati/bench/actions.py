@@ -16,12 +16,31 @@ from typing import Any
 import numpy as np
 
 from sati.bench.action_judge import Judge, true_name, true_pose
+from sati.engine.footprint import half_extent_along
 
 #: Refusals and failures for a correct reason: not counted against the success rate.
 CORRECT_REFUSALS = frozenset({"unreachable", "target_off_table", "target_occupied", "too_wide", "invalid_target",
                               "nothing_to_undo", "no_free_spot"})
 #: Smallest gap from a chosen place or push target to any other perceived object (m).
 TARGET_GAP = 0.09
+#: Half the width of the pushing hand across the push (the Panda hand, fingers side by side) (m).
+HAND_SWEEP = 0.11
+#: Margin added to half a held tool's length for the tool's sweep (m).
+SWEEP_MARGIN = 0.02
+#: How far behind the pushed object the pusher starts (standoff plus the pusher itself) (m).
+PUSHER_BEHIND = 0.08
+
+
+def _radius(obj: Any) -> float:
+    """Half the diagonal of an object's footprint (m)."""
+    return math.hypot(obj.size[0], obj.size[1]) / 2
+
+
+def _segment_distance(p: Any, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance from point ``p`` to the segment a-b in the plane (m)."""
+    ab, ap = b - a, np.asarray(p, dtype=float) - a
+    t = min(max(float(ap @ ab) / max(float(ab @ ab), 1e-12), 0.0), 1.0)
+    return float(np.linalg.norm(ap - t * ab))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -86,16 +105,23 @@ class Episode:
                 return float(x), float(y)
         return None
 
-    def push_target(self, obj: Any, distance: float) -> tuple[float, float] | None:
-        """A target ``distance`` from the object, on the table and clear of the others."""
+    def push_target(self, obj: Any, distance: float, sweep: float) -> tuple[float, float] | None:
+        """A target ``distance`` from the object, on the table, clear of the others, and with a
+        clear way: no other object within ``sweep`` (half the pusher's width across the push)
+        of the line from behind the object, where the pusher starts, to the target — an operator
+        does not ask for a push through another object."""
         angles = self.rng.permutation(8) * math.pi / 4
         table = self.s.world.table
+        others = [o for o in self.s.objects() if o.id != obj.id]
         for a in angles:
-            x, y = obj.position[0] + distance * math.cos(a), obj.position[1] + distance * math.sin(a)
+            u = np.array([math.cos(a), math.sin(a)])
+            x, y = obj.position[0] + distance * u[0], obj.position[1] + distance * u[1]
             if table is None or not table.contains(x, y, 0.06):
                 continue
-            others = [o for o in self.s.objects() if o.id != obj.id]
-            if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) >= TARGET_GAP:
+            if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) < TARGET_GAP:
+                continue
+            behind = np.array(obj.position[:2]) - u * (half_extent_along(obj, u) + PUSHER_BEHIND)
+            if all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep + _radius(o) for o in others):
                 return float(x), float(y)
         return None
 
@@ -160,7 +186,7 @@ class Episode:
         obj = self.current(obj)
         if obj is None:
             return
-        target = self.push_target(obj, 0.08)
+        target = self.push_target(obj, 0.08, HAND_SWEEP)
         if target is None:
             self.skip("push", "no_free_spot", "no free push target")
             return
@@ -176,7 +202,8 @@ class Episode:
         if stick_name is None:
             return
         target_obj = self.current(target_obj)
-        goal = self.push_target(target_obj, 0.10) if target_obj is not None else None
+        tool_sweep = max(stick.size[:2]) / 2 + SWEEP_MARGIN
+        goal = self.push_target(target_obj, 0.10, tool_sweep) if target_obj is not None else None
         if target_obj is not None and goal is not None:
             name = true_name(self.s.sim, target_obj)
             before = true_pose(self.s.sim, name)

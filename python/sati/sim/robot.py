@@ -13,6 +13,8 @@ ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
 DUAL_PANDA_URDF = ROBOTS_DIR / "dual_panda.urdf"
 
 SIDES = ("left", "right")
+#: Strength of the coupling that keeps the two fingers of a hand symmetric (N).
+FINGER_COUPLING_FORCE = 50.0
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,20 @@ class RobotModel:
         self._states = _read_group_states(self.srdf)
         if self_collision:
             self._filter_self_collision()
+        for side in ("left", "right"):
+            self._couple_fingers(side)
+
+    def _couple_fingers(self, side: str) -> None:
+        """Couples ``side``'s two fingers like the Franka Hand's rack: they move together and
+        stay symmetric, so closing centres the object between them (as on the real hand); two
+        independent fingers would leave it wherever the first finger pushed it."""
+        a, b = (self.joint_index(j) for j in self.finger_joints(side))
+        cid = pybullet.createConstraint(
+            self.body_id, a, self.body_id, b, pybullet.JOINT_GEAR, (1, 0, 0), (0, 0, 0), (0, 0, 0),
+            physicsClientId=self.client,
+        )  # fmt: skip
+        pybullet.changeConstraint(cid, gearRatio=-1, erp=0.1, maxForce=FINGER_COUPLING_FORCE,
+                                  physicsClientId=self.client)  # fmt: skip
 
     def _filter_self_collision(self) -> None:
         def part(link: str) -> str:

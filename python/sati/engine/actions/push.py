@@ -151,7 +151,7 @@ def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, f
         if close_fingers:
             ctx.close_gripper(side)
         ctx.execute(approach)
-        _push(ctx, side, obj, c, f, u)
+        _push(ctx, side, obj, c, f, u, close_fingers=close_fingers)
         return
     raise failures[0] if len({e.code for e in failures}) == 1 else ActionFailed(
         failures[-1].code, "; ".join(e.message for e in failures))
@@ -162,7 +162,8 @@ def _turned(pose: Pose, half_turn: Pose) -> Pose:
     return Pose(pose.position, (half_turn * Pose((0, 0, 0), pose.orientation)).orientation)
 
 
-def _push(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, finish: Pose, u: np.ndarray) -> None:
+def _push(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, finish: Pose, u: np.ndarray, *,
+          close_fingers: bool) -> None:
     m = ctx.params.motion
     with ctx.motion.padding_of(CONTACT_PADDING):  # the push runs a few millimetres above the table
         ctx.begin("descend")
@@ -171,9 +172,42 @@ def _push(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, fi
         ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))  # contact with the pushed object is the point
         ctx.move_line(side, [finish], what=f"pushing {obj.name}", contact=True)
     ctx.begin("retreat")
-    back = finish.translated(dx=-u[0] * m.push_standoff, dy=-u[1] * m.push_standoff)
+    standoff = m.push_standoff if close_fingers else m.tool_standoff
+    back = finish.translated(dx=-u[0] * standoff, dy=-u[1] * standoff)
     ctx.motion.sync_scene(ctx.world)
-    ctx.retreat(side, [back, back.translated(dz=m.approach)], what="back from the push")
+    _withdraw(ctx, side, obj, back, m.approach)
+
+
+#: Shares of the lift tried in turn after a push, as far as the arm reaches straight up.
+LIFT_SHARES = (1.0, 0.5, 0.25)
+
+
+def _withdraw(ctx: ActionContext, side: str, obj: PerceivedObject, back: Pose, up: float) -> None:
+    """Leaves the pushed object: straight back to ``back``, straight up by ``up`` (or as much of
+    it as the arm reaches), then ready. A joint-space plan from the contact itself could sweep
+    the pusher through the object, which may lie a little beyond where the world model expects
+    it; once the pusher is back and above it, the object no longer matters to the way out."""
+    withdrawn = False
+    try:
+        ctx.move_line(side, [back], what="back from the push", collisions=False, contact=True)
+        for share in LIFT_SHARES:
+            try:
+                ctx.move_line(side, [ctx.hand_pose(side).translated(dz=up * share)], what="up from the push",
+                              collisions=False, contact=True)
+            except ActionFailed as e:
+                ctx.log("debug", f"{e.message} ({share:.0%} of the lift); trying less")
+                continue
+            withdrawn = True
+            break
+    except ActionFailed as e:
+        ctx.log("debug", f"{e.message}; going on to ready from here")
+    try:
+        ctx.go_ready(side, leaving_contact=True)
+    except ActionFailed as e:
+        if not withdrawn or e.code != "start_in_collision":
+            raise
+        ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))  # back and above it: it no longer blocks the way
+        ctx.go_ready(side, leaving_contact=True)
 
 
 def push_arms(obj: PerceivedObject, x: float, y: float) -> tuple[str, str]:
@@ -219,7 +253,11 @@ def settle(ws: Workspace, ctx: ActionContext, action: str, obj: PerceivedObject,
            tolerance: float, known: set[str]) -> None:
     """Closed loop after a push: while the object is seen farther than most of ``tolerance``
     from ``goal``, push it again from where it is seen (at most CORRECTIONS times). A push
-    with friction ends a little short or aside; the camera says by how much."""
+    with friction ends a little short, aside or, when the object slides on after the pusher
+    stops, beyond; the camera says by how much. The slide seen after one push is allowed for
+    in the aim of the next (it aims short by that much), so the corrections do not swing the
+    object from one side of the goal to the other."""
+    aim, start = np.array(goal, dtype=float), np.array(obj.position[:2], dtype=float)
     for _ in range(CORRECTIONS):
         ws.perceive(ctx)
         seen = seen_as(ws, obj, known)
@@ -228,13 +266,32 @@ def settle(ws: Workspace, ctx: ActionContext, action: str, obj: PerceivedObject,
         off = math.dist(seen.position[:2], goal)
         if off <= tolerance * SETTLE_SHARE or off < 0.006:
             return
+        now = np.array(seen.position[:2], dtype=float)
+        slide = max(float((now - aim) @ _unit(aim - start)), 0.0)  # how far it went past the last aim
+        aim = _aim(now, np.array(goal, dtype=float), slide)
         ctx.log("info", f"{seen.name} is {off * 100:.0f} cm from the target; pushing it the rest of the way")
         try:
-            push_again(ws, ctx, action, seen, goal[0], goal[1])
+            push_again(ws, ctx, action, seen, float(aim[0]), float(aim[1]))
         except ActionFailed as e:
             ctx.log("debug", f"the corrective push of {seen.id} failed: {e.code}: {e.message}")
             return_to_ready(ws, ctx)
             return  # what was achieved is verified as it is
+        start = now
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-9 else v
+
+
+def _aim(now: np.ndarray, goal: np.ndarray, slide: float) -> np.ndarray:
+    """The point to push to from ``now`` so that an object sliding on by ``slide`` stops at
+    ``goal`` (the goal itself when the push would be too short to allow for it)."""
+    d = goal - now
+    distance = float(np.linalg.norm(d))
+    if distance - slide < 0.01:
+        return goal
+    return goal - _unit(d) * slide
 
 
 def push_again(ws: Workspace, ctx: ActionContext, action: str, obj: PerceivedObject, x: float, y: float) -> None:
