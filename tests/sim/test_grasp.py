@@ -9,7 +9,6 @@ import pybullet
 
 from sati.sim import Simulation
 
-
 #: Constraints that are always there: the finger coupling of each hand (no grasp).
 FINGER_COUPLINGS = 2
 
