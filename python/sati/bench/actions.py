@@ -23,8 +23,12 @@ CORRECT_REFUSALS = frozenset({"unreachable", "target_off_table", "target_occupie
                               "nothing_to_undo", "no_free_spot"})
 #: Smallest gap from a chosen place or push target to any other perceived object (m).
 TARGET_GAP = 0.09
-#: Half the width of the pushing hand across the push (the Panda hand, fingers side by side) (m).
+#: Half the width of the pushing hand across the push (the Panda hand, fingers side by side) (m) ...
 HAND_SWEEP = 0.11
+#: ... of its closed fingertips alone (m) ...
+FINGER_SWEEP = 0.03
+#: ... which alone pass objects lower than this (the palm is higher during a push) (m).
+PALM_CLEARANCE = 0.06
 #: Margin added to half a held tool's length for the tool's sweep (m).
 SWEEP_MARGIN = 0.02
 #: How far behind the pushed object the pusher starts (standoff plus the pusher itself) (m).
@@ -105,11 +109,11 @@ class Episode:
                 return float(x), float(y)
         return None
 
-    def push_target(self, obj: Any, distance: float, sweep: float) -> tuple[float, float] | None:
+    def push_target(self, obj: Any, distance: float, sweep: Callable[[Any], float]) -> tuple[float, float] | None:
         """A target ``distance`` from the object, on the table, clear of the others, and with a
-        clear way: no other object within ``sweep`` (half the pusher's width across the push)
-        of the line from behind the object, where the pusher starts, to the target — an operator
-        does not ask for a push through another object."""
+        clear way: no other object ``o`` within ``sweep(o)`` (half the width of the part of the
+        pusher at its height) of the line from behind the object, where the pusher starts, to
+        the target — an operator does not ask for a push through another object."""
         angles = self.rng.permutation(8) * math.pi / 4
         table = self.s.world.table
         others = [o for o in self.s.objects() if o.id != obj.id]
@@ -121,7 +125,7 @@ class Episode:
             if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) < TARGET_GAP:
                 continue
             behind = np.array(obj.position[:2]) - u * (half_extent_along(obj, u) + PUSHER_BEHIND)
-            if all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep + _radius(o) for o in others):
+            if all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep(o) + _radius(o) for o in others):
                 return float(x), float(y)
         return None
 
@@ -159,9 +163,9 @@ class Episode:
         if len(others) >= 1:
             self.pick_place_stack(others[0], others[1] if len(others) >= 2 else None)
         if len(others) >= 3:
-            self.push(others[2])
+            self.push(others[2:])  # not A or B: they may be stacked
         if sticks and others:
-            self.tool(sticks[0], others[-1])
+            self.tool(sticks[0], others[2:][::-1] or others[-1:])
         return self.records
 
     def pick_place_stack(self, obj: Any, base: Any | None) -> None:
@@ -182,36 +186,48 @@ class Episode:
         if self.s.held is not None:
             self.place(name)
 
-    def push(self, obj: Any) -> None:
-        obj = self.current(obj)
-        if obj is None:
+    def push(self, candidates: list[Any]) -> None:
+        """Pushes the first of ``candidates`` that has a clear way 8 cm in some direction."""
+        def hand_sweep(o: Any) -> float:
+            return HAND_SWEEP if o.size[2] > PALM_CLEARANCE else FINGER_SWEEP
+
+        chosen = self.first_with_way(candidates, 0.08, hand_sweep)
+        if chosen is None:
+            self.skip("push", "no_free_spot", "no object with a clear way for a push")
             return
-        target = self.push_target(obj, 0.08, HAND_SWEEP)
-        if target is None:
-            self.skip("push", "no_free_spot", "no free push target")
-            return
+        obj, target = chosen
         name = true_name(self.s.sim, obj)
         before = true_pose(self.s.sim, name)
         if self.act("push", {"id": obj.id, "x": target[0], "y": target[1]},
                     lambda: self.judge.pushed(name, (before.x, before.y), *target)):
             self.act("undo", {}, lambda: self.judge.back(name, before))
 
-    def tool(self, stick: Any, target_obj: Any) -> None:
+    def first_with_way(self, candidates: list[Any], distance: float,
+                       sweep: Callable[[Any], float]) -> tuple[Any, tuple[float, float]] | None:
+        """(object as perceived now, push target) for the first candidate with a clear way."""
+        for obj in candidates:
+            obj = self.current(obj)
+            target = self.push_target(obj, distance, sweep) if obj is not None else None
+            if target is not None:
+                return obj, target
+        return None
+
+    def tool(self, stick: Any, candidates: list[Any]) -> None:
         stick = self.current(stick)
         stick_name = self.pick(stick) if stick is not None else None
         if stick_name is None:
             return
-        target_obj = self.current(target_obj)
-        tool_sweep = max(stick.size[:2]) / 2 + SWEEP_MARGIN
-        goal = self.push_target(target_obj, 0.10, tool_sweep) if target_obj is not None else None
-        if target_obj is not None and goal is not None:
+        reach = max(stick.size[:2]) / 2 + SWEEP_MARGIN  # the held stick sweeps low, across the push
+        chosen = self.first_with_way(candidates, 0.10, lambda o: reach)
+        if chosen is not None:
+            target_obj, goal = chosen
             name = true_name(self.s.sim, target_obj)
             before = true_pose(self.s.sim, name)
             if self.act("use_as_tool", {"target_id": target_obj.id, "x": goal[0], "y": goal[1]},
                         lambda: self.judge.pushed(name, (before.x, before.y), *goal)):
                 self.act("undo", {}, lambda: self.judge.back(name, before))
-        elif target_obj is not None:
-            self.skip("use_as_tool", "no_free_spot", "no free push target")
+        else:
+            self.skip("use_as_tool", "no_free_spot", "no object with a clear way for a tool push")
         if self.s.held is not None:
             self.place(stick_name)
 

@@ -4,6 +4,8 @@ with the closed fingers or with the held object."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -170,12 +172,29 @@ def _push(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, fi
         ctx.move_line(side, [contact], what=f"down behind {obj.name}", contact=True)
         ctx.begin("push")
         ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))  # contact with the pushed object is the point
-        ctx.move_line(side, [finish], what=f"pushing {obj.name}", contact=True)
+        with _slowly(ctx.motion, PUSH_SPEED_SHARE):
+            ctx.move_line(side, [finish], what=f"pushing {obj.name}", contact=True)
     ctx.begin("retreat")
     standoff = m.push_standoff if close_fingers else m.tool_standoff
     back = finish.translated(dx=-u[0] * standoff, dy=-u[1] * standoff)
     ctx.motion.sync_scene(ctx.world)
     _withdraw(ctx, side, obj, back, m.approach)
+
+
+#: The push itself runs at this share of the operator's speed: an object hit at full line speed
+#: slid on 1-2 cm after the pusher stopped (the slide grows with the square of the speed).
+PUSH_SPEED_SHARE = 0.3
+
+
+@contextmanager
+def _slowly(motion: Any, share: float) -> Iterator[None]:
+    """Plans the enclosed motions at ``share`` of the operator's speed setting."""
+    speed = motion.speed_scaling
+    motion.speed_scaling = speed * share
+    try:
+        yield
+    finally:
+        motion.speed_scaling = speed
 
 
 #: Shares of the lift tried in turn after a push, as far as the arm reaches straight up.
