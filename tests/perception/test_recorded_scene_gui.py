@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 from gui.gui_support import launch_chromium, open_page
+from testsupport import with_ctrl_c
 
 pytestmark = pytest.mark.browser
 
@@ -66,7 +67,8 @@ def run_url(real_mug_box) -> Iterator[str]:
     proc = subprocess.Popen(
         [sys.executable, "-m", "sati.cli.main", "run", "--cloud", str(MUG), "--no-browser", "--fast",
          "--port", str(_free_port())],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO)
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO,
+        preexec_fn=with_ctrl_c)
     url, lines = None, []
     try:
         assert proc.stdout is not None
