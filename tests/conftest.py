@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Iterator
 
 import pytest
 
 from sati.core import CoreProcess
 from testsupport import core_processes
+
+# A shell starts a background job (a CI script run with `&`) with SIGINT ignored, and every child
+# inherits that: the tests that press Ctrl-C on a child (SIGINT) would see it ignored. An
+# installed handler is reset to the default on exec, over which a Python child installs its own
+# KeyboardInterrupt handler, as when run from a terminal.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="module")

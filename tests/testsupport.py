@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import signal
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -14,14 +13,6 @@ import pytest
 REPO = Path(__file__).resolve().parent.parent
 #: PCL's recorded test data, beside the clone in CI; absent in a user's own clone.
 SHARED_DATA = REPO.parent / "shared" / "data"
-
-
-def with_ctrl_c() -> None:
-    """``preexec_fn`` for a child a test interrupts with SIGINT (Ctrl-C): a shell starts a
-    background job (a CI script run with ``&``) with SIGINT ignored and children inherit that, so
-    Python would never raise KeyboardInterrupt. The child gets the default disposition back,
-    over which Python installs its KeyboardInterrupt handler."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def core_processes() -> dict[int, int]:

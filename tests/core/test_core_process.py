@@ -15,7 +15,7 @@ from sati import CoreDied, CoreError, CoreTimeout, CoreUnavailable
 from sati.core import Core, CoreProcess
 from sati.protocol.schema import load_schema
 from sati.version import __version__
-from testsupport import wait_until, with_ctrl_c
+from testsupport import wait_until
 
 
 def test_hello_reports_versions_and_every_schema_op(core: CoreProcess) -> None:
@@ -179,7 +179,7 @@ def test_interrupted_parent_leaves_no_core(tmp_path) -> None:
         f"    open({str(pid_file)!r}, 'w').write(str(core.pid))\n"
         "    time.sleep(60)\n"
     )
-    parent = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.DEVNULL, preexec_fn=with_ctrl_c)
+    parent = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.DEVNULL)
     try:
         assert wait_until(lambda: pid_file.exists() and pid_file.read_text().strip() != "", 20.0)
         core_pid = int(pid_file.read_text())

@@ -15,7 +15,7 @@ import pytest
 from sati.cli.perceive_cmd import parse_params
 from sati.perception.pcd import write_pcd
 from sati.perception.synthetic import Camera, Scene, SceneBox, render
-from testsupport import REPO, shared_data_file, with_ctrl_c
+from testsupport import REPO, shared_data_file
 
 
 def _sati(*argv: str) -> subprocess.CompletedProcess[str]:
@@ -100,8 +100,7 @@ def test_show_serves_the_scene_until_interrupted(pcd_file: str) -> None:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO / "python") + os.pathsep + env.get("PYTHONPATH", "")
     proc = subprocess.Popen([sys.executable, "-m", "sati.cli.main", "perceive", pcd_file, "--show"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env,
-                            preexec_fn=with_ctrl_c)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
     try:
         url, deadline = None, time.monotonic() + 60
         while url is None and time.monotonic() < deadline:

@@ -24,7 +24,6 @@ import numpy as np
 import pytest
 
 from gui.gui_support import launch_chromium, open_page
-from testsupport import with_ctrl_c
 
 pytestmark = pytest.mark.browser
 
@@ -67,8 +66,7 @@ def run_url(real_mug_box) -> Iterator[str]:
     proc = subprocess.Popen(
         [sys.executable, "-m", "sati.cli.main", "run", "--cloud", str(MUG), "--no-browser", "--fast",
          "--port", str(_free_port())],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO,
-        preexec_fn=with_ctrl_c)
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO)
     url, lines = None, []
     try:
         assert proc.stdout is not None
