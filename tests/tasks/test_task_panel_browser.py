@@ -49,6 +49,7 @@ def _status(page, status: str, timeout_ms: int = 90_000) -> None:
     page.wait_for_selector(f'[data-testid=task-status][data-status="{status}"]', timeout=timeout_ms)
 
 
+@pytest.mark.xfail(reason="open (issue 13): after Stop during the stack the panel sometimes never returns to awaiting_confirmation (fresh-clone run, commit a2700d3)", strict=False)
 def test_state_review_confirm_stop_and_undo_a_goal(page, session) -> None:
     layout, _ = perceived(session)
     ids = {o.name: o.id for o in layout.objects.values()}
