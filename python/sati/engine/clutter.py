@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sati.engine.poses import rotation_matrix
 from sati.engine.types import PerceivedObject
 from sati.engine.world_model import Table
 
@@ -66,7 +67,7 @@ def clutter_points(points: np.ndarray, table: Table | None, objects: Iterable[Pe
         return np.zeros((0, 3))
     height = _height_above(pts, table)
     pts = pts[(height >= p.min_height) & (height <= p.max_height)]
-    pts = pts[_inside_polygon(pts[:, :2], np.asarray(table.hull, dtype=float)[:, :2])]
+    pts = pts[table.contains_points(pts[:, :2])]
     for obj in objects:
         pts = pts[~_in_box(pts, obj, p.object_margin)]
     for a, b in robot:
@@ -95,32 +96,8 @@ def _height_above(pts: np.ndarray, table: Table) -> np.ndarray:
     return sign * (pts @ n + d) / norm
 
 
-def _inside_polygon(xy: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Even-odd rule for many points at once."""
-    inside = np.zeros(len(xy), dtype=bool)
-    if len(poly) < 3:
-        return inside
-    x, y = xy[:, 0], xy[:, 1]
-    j = len(poly) - 1
-    for i in range(len(poly)):
-        xi, yi = poly[i]
-        xj, yj = poly[j]
-        crosses = (yi > y) != (yj > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_cross = (xj - xi) * (y - yi) / (yj - yi) + xi
-        inside ^= crosses & (x < x_cross)
-        j = i
-    return inside
-
-
 def _in_box(pts: np.ndarray, obj: PerceivedObject, margin: float) -> np.ndarray:
-    x, y, z, w = obj.orientation
-    rot = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-    local = (pts - np.asarray(obj.position, dtype=float)) @ rot
+    local = (pts - np.asarray(obj.position, dtype=float)) @ rotation_matrix(obj.orientation)
     half = np.asarray(obj.size, dtype=float) / 2 + margin
     return np.all(np.abs(local) <= half, axis=1)
 

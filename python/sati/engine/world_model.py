@@ -44,20 +44,25 @@ class Table:
 
     def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
         """True when (x, y) lies inside the hull polygon, at least ``margin`` from its edges."""
+        inside = bool(self.contains_points(np.array([[x, y]]))[0])
+        if not inside or margin <= 0:
+            return inside
+        return _distance_to_polygon(np.array([x, y]), np.asarray(self.hull, dtype=float)[:, :2]) >= margin
+
+    def contains_points(self, xy: np.ndarray) -> np.ndarray:
+        """For (N, 2) points, whether each lies inside the hull polygon (even-odd rule)."""
         pts = np.asarray(self.hull, dtype=float)[:, :2]
+        inside = np.zeros(len(xy), dtype=bool)
         if len(pts) < 3:
-            return False
-        inside = False
+            return inside
+        x, y = xy[:, 0], xy[:, 1]
         j = len(pts) - 1
         for i in range(len(pts)):
             xi, yi = pts[i]
             xj, yj = pts[j]
-            if (yi > y) != (yj > y) and x < (xj - xi) * (y - yi) / (yj - yi + 1e-12) + xi:
-                inside = not inside
+            inside ^= ((yi > y) != (yj > y)) & (x < (xj - xi) * (y - yi) / (yj - yi + 1e-12) + xi)
             j = i
-        if not inside or margin <= 0:
-            return inside
-        return _distance_to_polygon(np.array([x, y]), pts) >= margin
+        return inside
 
 
 def _distance_to_polygon(p: np.ndarray, pts: np.ndarray) -> float:
