@@ -14,6 +14,8 @@ add_library(sati_planning STATIC
   fcl/mesh_loader.cc
   fcl/convex_hull.cc
   motion_bound.cc
+  sphere_model.cc
+  shape_distance.cc
   fcl/collision_checker.cc
   ompl/motion_planner.cc)
 target_include_directories(sati_planning PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)

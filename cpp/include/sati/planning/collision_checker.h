@@ -3,6 +3,7 @@
 /// Collision checking of robot states against themselves and the scene, with FCL.
 
 #include <Eigen/Core>
+#include <chrono>
 #include <memory>
 #include <string>
 #include <utility>
@@ -80,6 +81,13 @@ class CollisionChecker {
   /// Does not check a and b themselves, only the motion between them.
   bool MotionCollides(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
                       const Group* group = nullptr) const;
+  /// The same for the straight motion through states (full states in order, each step a
+  /// straight joint-space motion): true unless every step is certified free. Cheaper than one
+  /// call per step: each state's sphere gaps are computed once and shared by its two steps.
+  /// Past deadline the motion is refused (true) at the next step.
+  bool MotionCollides(const std::vector<Eigen::VectorXd>& states, const Group* group = nullptr,
+                      std::chrono::steady_clock::time_point deadline =
+                          std::chrono::steady_clock::time_point::max()) const;
   /// The colliding pairs of q (at most max_pairs), for messages and tests.
   std::vector<NamedPair> CollidingPairs(const Eigen::VectorXd& q, std::size_t max_pairs = 16) const;
   /// Every pair of robot links in contact at q, ignoring the allowed collisions and the scene
@@ -114,10 +122,14 @@ namespace sati::planning {
 ///   certification always uses the exact shapes).
 /// \param[in] certify false skips the certification: only the sampled states are checked
 ///   (a planner's lazy first pass, whose result must be certified afterwards).
+/// \param[in] deadline past it the motion is refused (true) at the next checked state or step,
+///   so that a planner's time limit holds within one state check.
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
                        const Eigen::VectorXd& b, double resolution, bool with_clearance = false,
-                       bool certify = true);
+                       bool certify = true,
+                       std::chrono::steady_clock::time_point deadline =
+                           std::chrono::steady_clock::time_point::max());
 
 /// The full state: base with the group's variables replaced by values.
 Eigen::VectorXd WithGroup(const Eigen::VectorXd& base, const Group& group,

@@ -24,7 +24,7 @@ struct PlannerParams {
   /// distance over the group's variables), rad, which rejects most colliding motions quickly;
   /// a motion that passes is then certified free in between under the exact shapes
   /// (CollisionChecker::MotionCollides), so the resolution affects speed, not correctness.
-  double motion_resolution = 0.02;
+  double motion_resolution = 0.05;
   /// Seeds the planner's sampler, the simplifier and the IK restarts: the same query with the
   /// same seed gives the same path (unless the time limit cuts the search short).
   unsigned seed = 1;
@@ -39,6 +39,11 @@ struct PlannerParams {
   bool try_direct = true;
   /// Shortcut and drop redundant vertices of the RRTConnect path.
   bool simplify = true;
+  /// The simplifier may check this multiple of the motions the search checked (at least 50,
+  /// and never past the timeout): shortcut motions run along obstacles, where their
+  /// certification is costliest, so an unbounded simplifier took three quarters of a query on
+  /// MBM. Counted in motions, not time, so that a seed repeats the path.
+  double simplify_effort = 1.0;
   /// Pose goals: distinct collision-free IK solutions collected as goal states.
   int goal_candidates = 4;
   /// Pose goals: share of timeout spent on collecting IK candidates (at least one is sought).

@@ -6,11 +6,14 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "fcl/convex_hull.h"
 #include "fcl/mesh_loader.h"
 #include "motion_bound.h"
+#include "shape_distance.h"
+#include "sphere_model.h"
 
 namespace sati::planning {
 
@@ -30,6 +33,18 @@ struct Body {
   std::vector<std::pair<int, double>> arms;
   std::string name;
   std::vector<int> touch_links;  // attached boxes only
+  // Robot links and attached boxes: spheres containing the shape, in the link frame
+  // (internal::CoverHull); empty when none could be made (then every test is exact).
+  std::vector<internal::Sphere> spheres;
+  internal::Sphere bound;  // one sphere holding all of spheres (link frame)
+  // World shapes: distance from a point (the sphere tests' other side).
+  std::optional<internal::ShapeDistance> distance;
+  // Lazily updated for the current state (Impl::generation): world sphere centres and the
+  // FCL transforms.
+  mutable std::vector<Eigen::Vector3d> centres;
+  mutable Eigen::Vector3d bound_centre;
+  mutable std::uint64_t centres_generation = 0;
+  mutable std::uint64_t placed_generation = 0;
 };
 
 /* The pairs to test for one group (or for the whole robot). Indices into the body arrays. */
@@ -157,17 +172,101 @@ struct CollisionChecker::Impl {
   fcl::DistanceRequestd distance_request;
   mutable std::map<const Group*, PairLists> pair_cache;
   mutable std::vector<Eigen::Isometry3d> poses;
+  mutable std::uint64_t generation = 1;  // bumped whenever poses change
   mutable std::uint64_t narrowphase_calls = 0;
+  double padding = 0.0;  // the scene's clearance
 
-  GeometryPtr MakeGeometry(const CollisionGeometry& g, std::map<std::string, GeometryPtr>& meshes);
+  /* A link geometry for FCL and the spheres containing it (in the geometry's frame). */
+  struct Shaped {
+    GeometryPtr geometry;
+    std::vector<internal::Sphere> spheres;
+  };
+  Shaped MakeGeometry(const CollisionGeometry& g, std::map<std::string, Shaped>& meshes);
   const PairLists& Pairs(const Group* group) const;
-  void Update(const Eigen::VectorXd& q) const;
-  static const fcl::CollisionObjectd& Shape(const Body& b, bool clearance) {
+  void Update(const Eigen::VectorXd& q) const {
+    model->ComputeLinkPoses(q, &poses);
+    ++generation;
+  }
+  /* The body's sphere centres at the current poses. */
+  const std::vector<Eigen::Vector3d>& Centres(const Body& b) const {
+    if (b.centres_generation != generation) {
+      const Eigen::Isometry3d& pose = poses[b.link];
+      b.centres.resize(b.spheres.size());
+      for (std::size_t k = 0; k < b.spheres.size(); ++k) b.centres[k] = pose * b.spheres[k].centre;
+      b.bound_centre = pose * b.bound.centre;
+      b.centres_generation = generation;
+    }
+    return b.centres;
+  }
+  /* The body's FCL object (grown by the clearance if asked and it has one) at the current
+     poses. */
+  const fcl::CollisionObjectd& Placed(const Body& b, bool clearance) const {
+    if (b.link >= 0 && b.placed_generation != generation) {
+      const Eigen::Isometry3d pose = poses[b.link] * b.local;
+      for (auto* obj : {b.obj.get(), b.padded.get()}) {
+        if (obj == nullptr) continue;
+        obj->setTransform(pose);
+        obj->computeAABB();
+      }
+      b.placed_generation = generation;
+    }
     return clearance && b.padded ? *b.padded : *b.obj;
   }
+  /* A lower bound on the distance between a moving body a (robot link or attached box) and b
+     from their spheres, or -infinity when either has none. */
+  double SphereGap(const Body& a, const Body& b, double enough) const {
+    if (a.spheres.empty()) return -INFINITY;
+    const auto& ca = Centres(a);
+    double gap = INFINITY;
+    if (b.distance) {
+      const double rough = (*b.distance)(a.bound_centre) - a.bound.radius;
+      if (rough >= enough) return rough;
+      for (std::size_t i = 0; i < ca.size(); ++i) {
+        gap = std::min(gap, (*b.distance)(ca[i]) - a.spheres[i].radius);
+      }
+      return gap;
+    }
+    if (b.spheres.empty()) return -INFINITY;
+    const auto& cb = Centres(b);
+    const double rough = (a.bound_centre - b.bound_centre).norm() - a.bound.radius - b.bound.radius;
+    if (rough >= enough) return rough;
+    for (std::size_t i = 0; i < ca.size(); ++i) {
+      for (std::size_t j = 0; j < cb.size(); ++j) {
+        gap = std::min(gap, (ca[i] - cb[j]).norm() - a.spheres[i].radius - b.spheres[j].radius);
+      }
+    }
+    return gap;
+  }
+  /* False when the spheres prove a and b more than margin apart (a moves: a robot link or an
+     attached box). */
+  bool SpheresTouch(const Body& a, const Body& b, double margin) const {
+    if (a.spheres.empty()) return true;
+    const auto& ca = Centres(a);
+    if (b.distance) {
+      if ((*b.distance)(a.bound_centre) > a.bound.radius + margin) return false;
+      for (std::size_t i = 0; i < ca.size(); ++i) {
+        if ((*b.distance)(ca[i]) <= a.spheres[i].radius + margin) return true;
+      }
+      return false;
+    }
+    if (b.spheres.empty()) return true;
+    const auto& cb = Centres(b);
+    const double far = a.bound.radius + b.bound.radius + margin;
+    if ((a.bound_centre - b.bound_centre).squaredNorm() > far * far) return false;
+    for (std::size_t i = 0; i < ca.size(); ++i) {
+      for (std::size_t j = 0; j < cb.size(); ++j) {
+        const double reach = a.spheres[i].radius + b.spheres[j].radius + margin;
+        if ((ca[i] - cb[j]).squaredNorm() <= reach * reach) return true;
+      }
+    }
+    return false;
+  }
   bool Collide(const Body& a, const Body& b, bool clearance = false) const {
-    const auto& sa = Shape(a, clearance);
-    const auto& sb = Shape(b, clearance);
+    const double margin =
+        clearance ? padding * ((a.padded ? 1 : 0) + (b.padded ? 1 : 0)) : 0.0;
+    if (!SpheresTouch(a, b, margin)) return false;
+    const auto& sa = Placed(a, clearance);
+    const auto& sb = Placed(b, clearance);
     if (!Overlap(sa, sb)) return false;
     ++narrowphase_calls;
     fcl::CollisionResultd result;
@@ -179,25 +278,21 @@ struct CollisionChecker::Impl {
     for (const auto& [v, c] : b.arms) rate += c * std::abs(dq[v]);
     return rate;
   }
-  void Place(const Body& b) const {
-    if (b.link < 0) return;
-    b.obj->setTransform(poses[b.link] * b.local);
-    b.obj->computeAABB();
-  }
   double Distance(const Body& a, const Body& b, double enough) const;
   bool PairMotionCollides(const Body& a, const Body& b, const Eigen::VectorXd& qa,
                           const Eigen::VectorXd& qb) const;
 };
 
-GeometryPtr CollisionChecker::Impl::MakeGeometry(const CollisionGeometry& g,
-                                                 std::map<std::string, GeometryPtr>& meshes) {
+CollisionChecker::Impl::Shaped CollisionChecker::Impl::MakeGeometry(
+    const CollisionGeometry& g, std::map<std::string, Shaped>& meshes) {
   switch (g.type) {
     case GeometryType::kBox:
-      return std::make_shared<fcl::Boxd>(g.size);
+      return {std::make_shared<fcl::Boxd>(g.size), internal::CoverBox(g.size)};
     case GeometryType::kSphere:
-      return std::make_shared<fcl::Sphered>(g.size.x());
+      return {std::make_shared<fcl::Sphered>(g.size.x()), {{Eigen::Vector3d::Zero(), g.size.x()}}};
     case GeometryType::kCylinder:
-      return std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y());
+      return {std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y()),
+              internal::CoverCylinder(g.size.x(), g.size.y())};
     case GeometryType::kMesh:
       break;
   }
@@ -211,18 +306,22 @@ GeometryPtr CollisionChecker::Impl::MakeGeometry(const CollisionGeometry& g,
   } catch (const std::exception& e) {
     throw RobotLoadError(e.what());
   }
-  GeometryPtr geometry;
-  if (params.shape == CollisionShape::kConvex) {
-    try {
-      geometry = MakeConvex(internal::ConvexHull(mesh));
-    } catch (const std::runtime_error&) {
-      geometry = MakeConvex(mesh);  // flat or tiny mesh: GJK on the raw vertices is still exact
-    }
-  } else {
-    geometry = MakeBvh(mesh);
+  Shaped shaped;
+  std::optional<internal::TriangleMesh> hull;
+  try {
+    hull = internal::ConvexHull(mesh);
+    shaped.spheres = internal::CoverHull(*hull);  // the hull contains the mesh too
+  } catch (const std::runtime_error&) {
+    shaped.spheres = internal::CoverPoints(mesh.vertices);  // flat or tiny mesh
   }
-  meshes[key.str()] = geometry;
-  return geometry;
+  if (params.shape == CollisionShape::kConvex) {
+    // A flat or tiny mesh has no hull: GJK on the raw vertices is still exact.
+    shaped.geometry = MakeConvex(hull ? *hull : mesh);
+  } else {
+    shaped.geometry = MakeBvh(mesh);
+  }
+  meshes[key.str()] = shaped;
+  return shaped;
 }
 
 CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
@@ -236,13 +335,16 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
   impl_->request.gjk_solver_type =
       params.gjk == GjkSolver::kLibccd ? fcl::GST_LIBCCD : fcl::GST_INDEP;
   impl_->distance_request.gjk_solver_type = impl_->request.gjk_solver_type;
-  std::map<std::string, GeometryPtr> meshes;
+  std::map<std::string, Impl::Shaped> meshes;
   for (std::size_t l = 0; l < links.size(); ++l) {
     for (const auto& g : links[l].collision) {
       Body body;
       body.link = static_cast<int>(l);
       body.local = g.origin;
-      body.obj = std::make_unique<fcl::CollisionObjectd>(impl_->MakeGeometry(g, meshes));
+      Impl::Shaped shaped = impl_->MakeGeometry(g, meshes);
+      body.obj = std::make_unique<fcl::CollisionObjectd>(shaped.geometry);
+      body.spheres = internal::Transformed(shaped.spheres, g.origin);
+      body.bound = internal::Enclosing(body.spheres);
       body.name = links[l].name;
       body.arms = internal::MotionArms(*impl_->model, body.link, BodyRadius(*body.obj, body.local));
       impl_->robot.push_back(std::move(body));
@@ -268,6 +370,7 @@ const AllowedCollisions& CollisionChecker::allowed_collisions() const { return i
 void CollisionChecker::SetScene(const Scene& scene) {
   if (scene.revision() == impl_->scene_revision) return;
   impl_->scene_revision = scene.revision();
+  impl_->padding = scene.padding();
   impl_->pair_cache.clear();
   impl_->world.clear();
   impl_->attached.clear();
@@ -282,6 +385,8 @@ void CollisionChecker::SetScene(const Scene& scene) {
       obj->computeAABB();
     }
     body.local = box.pose;
+    const fcl::AABBd& bounds = body.obj->getAABB();
+    body.distance.emplace(box, bounds.min_, bounds.max_);
     body.name = "object '" + id + "'";
     impl_->world.push_back(std::move(body));
   }
@@ -293,6 +398,8 @@ void CollisionChecker::SetScene(const Scene& scene) {
     if (scene.padding() > 0) body.padded = MakeBox(box.size + pad);
     body.name = "attached '" + id + "'";
     body.touch_links = box.touch_links;
+    body.spheres = internal::Transformed(internal::CoverBox(box.size), box.pose_in_link);
+    body.bound = internal::Enclosing(body.spheres);
     body.arms = internal::MotionArms(*impl_->model, box.link, BodyRadius(*body.obj, body.local));
     impl_->attached.push_back(std::move(body));
   }
@@ -332,20 +439,6 @@ const PairLists& CollisionChecker::Impl::Pairs(const Group* group) const {
   return pair_cache.emplace(group, std::move(lists)).first->second;
 }
 
-void CollisionChecker::Impl::Update(const Eigen::VectorXd& q) const {
-  model->ComputeLinkPoses(q, &poses);
-  for (const auto* bodies : {&robot, &attached}) {
-    for (const Body& b : *bodies) {
-      const Eigen::Isometry3d pose = poses[b.link] * b.local;
-      for (auto* obj : {b.obj.get(), b.padded.get()}) {
-        if (obj == nullptr) continue;
-        obj->setTransform(pose);
-        obj->computeAABB();
-      }
-    }
-  }
-}
-
 bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group,
                                    bool with_clearance) const {
   const Impl& m = *impl_;
@@ -368,11 +461,16 @@ bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group,
 }
 
 double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double enough) const {
-  const double lower = AabbDistance(a.obj->getAABB(), b.obj->getAABB());
+  // The spheres' bound is cheap: use it while it advances by a fair share of what is left.
+  const double gap = SphereGap(a, b, enough);
+  if (gap > params.contact_distance && gap >= 0.2 * enough) return gap;
+  const auto& sa = Placed(a, false);
+  const auto& sb = Placed(b, false);
+  const double lower = std::max(gap, AabbDistance(sa.getAABB(), sb.getAABB()));
   if (lower >= enough) return lower;
   ++narrowphase_calls;
   fcl::DistanceResultd result;
-  fcl::distance(a.obj.get(), b.obj.get(), distance_request, result);
+  fcl::distance(&sa, &sb, distance_request, result);
   // GJK approaches the distance from above; keep a margin so the step stays conservative.
   return std::max(lower, params.distance_safety * result.min_distance - params.contact_distance);
 }
@@ -388,9 +486,7 @@ bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b,
   double lo = 0.0, hi = 1.0;
   for (int step = 0; step < params.max_advance_steps; ++step) {
     for (double* t : {&lo, &hi}) {
-      model->ComputeLinkPoses(qa + *t * dq, &poses);
-      Place(a);
-      Place(b);
+      Update(qa + *t * dq);
       const double d = Distance(a, b, (hi - lo) * rate);
       if (d <= params.contact_distance) return true;
       *t += (t == &lo ? 1.0 : -1.0) * d / rate;
@@ -402,19 +498,56 @@ bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b,
 
 bool CollisionChecker::MotionCollides(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
                                       const Group* group) const {
+  return MotionCollides(std::vector<Eigen::VectorXd>{a, b}, group);
+}
+
+bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states,
+                                      const Group* group,
+                                      std::chrono::steady_clock::time_point deadline) const {
   const Impl& m = *impl_;
   const PairLists& lists = m.Pairs(group);
-  for (const auto& [r, w] : lists.robot_world) {
-    if (m.PairMotionCollides(m.robot[r], m.world[w], a, b)) return true;
-  }
-  for (const auto& [x, w] : lists.attached_world) {
-    if (m.PairMotionCollides(m.attached[x], m.world[w], a, b)) return true;
-  }
-  for (const auto& [i, j] : lists.self) {
-    if (m.PairMotionCollides(m.robot[i], m.robot[j], a, b)) return true;
-  }
-  for (const auto& [x, r] : lists.attached_robot) {
-    if (m.PairMotionCollides(m.attached[x], m.robot[r], a, b)) return true;
+  std::vector<std::pair<const Body*, const Body*>> pairs;
+  pairs.reserve(lists.robot_world.size() + lists.attached_world.size() + lists.self.size() +
+                lists.attached_robot.size());
+  for (const auto& [r, w] : lists.robot_world) pairs.emplace_back(&m.robot[r], &m.world[w]);
+  for (const auto& [x, w] : lists.attached_world) pairs.emplace_back(&m.attached[x], &m.world[w]);
+  for (const auto& [i, j] : lists.self) pairs.emplace_back(&m.robot[i], &m.robot[j]);
+  for (const auto& [x, r] : lists.attached_robot) pairs.emplace_back(&m.attached[x], &m.robot[r]);
+  if (pairs.empty() || states.size() < 2) return false;
+  // Sphere gaps at every given state, one forward kinematics each: a pair whose gaps at both
+  // ends of a step add up to more than it can close over the step is free along it. Only the
+  // other pairs are advanced conservatively over that step (PairMotionCollides).
+  const double contact = m.params.contact_distance;
+  std::vector<double> before(pairs.size()), after(pairs.size());
+  auto gaps = [&](std::size_t k, double enough, std::vector<double>& out) {
+    m.Update(states[k]);
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      out[p] = m.SphereGap(*pairs[p].first, *pairs[p].second, enough);
+    }
+  };
+  auto reach = [&](std::size_t k) {  // the most any pair can close over step k
+    const Eigen::VectorXd dq = states[k + 1] - states[k];
+    double most = 0.0;
+    for (const auto& [x, y] : pairs) most = std::max(most, m.Rate(*x, dq) + m.Rate(*y, dq));
+    return most;
+  };
+  double step_reach = reach(0);
+  gaps(0, step_reach + contact, before);
+  for (std::size_t k = 0; k + 1 < states.size(); ++k) {
+    if (std::chrono::steady_clock::now() >= deadline) return true;
+    const double next_reach = k + 2 < states.size() ? reach(k + 1) : 0.0;
+    gaps(k + 1, std::max(step_reach, next_reach) + contact, after);
+    const Eigen::VectorXd dq = states[k + 1] - states[k];
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const auto& [x, y] = pairs[p];
+      const double rate = m.Rate(*x, dq) + m.Rate(*y, dq);
+      if (before[p] > contact && after[p] > contact && before[p] + after[p] >= rate + contact) {
+        continue;
+      }
+      if (m.PairMotionCollides(*x, *y, states[k], states[k + 1])) return true;
+    }
+    before.swap(after);
+    step_reach = next_reach;
   }
   return false;
 }
@@ -445,7 +578,9 @@ std::vector<std::pair<int, int>> CollisionChecker::CollidingLinkPairs(
       const int a = m.robot[i].link, b = m.robot[j].link;
       if (a == b) continue;
       const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      if (near != nullptr && Overlap(*m.robot[i].obj, *m.robot[j].obj)) close.insert(key);
+      if (near != nullptr && Overlap(m.Placed(m.robot[i], false), m.Placed(m.robot[j], false))) {
+        close.insert(key);
+      }
       if (found.count(key) == 0 && m.Collide(m.robot[i], m.robot[j])) found.insert(key);
     }
   }
@@ -486,10 +621,11 @@ Eigen::VectorXd GroupValues(const Eigen::VectorXd& state, const Group& group) {
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
                        const Eigen::VectorXd& b, double resolution, bool with_clearance,
-                       bool certify) {
+                       bool certify, std::chrono::steady_clock::time_point deadline) {
   const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / resolution)));
   Eigen::VectorXd q = base;
   auto collides = [&](int k) {
+    if (std::chrono::steady_clock::now() >= deadline) return true;
     const Eigen::VectorXd v = a + (b - a) * (static_cast<double>(k) / steps);
     for (std::size_t i = 0; i < group.variables.size(); ++i) q[group.variables[i]] = v[i];
     return checker.InCollision(q, &group, with_clearance);
@@ -505,8 +641,13 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
     queue.emplace_back(lo, mid - 1);
     queue.emplace_back(mid + 1, hi);
   }
+  if (!certify) return false;
   // The checked states are free; certify the motion between them.
-  return certify && checker.MotionCollides(WithGroup(base, group, a), WithGroup(base, group, b), &group);
+  std::vector<Eigen::VectorXd> states(steps + 1);
+  for (int k = 0; k <= steps; ++k) {
+    states[k] = WithGroup(base, group, a + (b - a) * (static_cast<double>(k) / steps));
+  }
+  return checker.MotionCollides(states, &group, deadline);
 }
 
 }  // namespace sati::planning

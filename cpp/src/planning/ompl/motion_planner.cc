@@ -12,6 +12,7 @@
 #include <ompl/util/Console.h>
 
 #include <chrono>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -57,6 +58,8 @@ struct GroupContext {
   const CollisionChecker* checker = nullptr;
   const Group* group = nullptr;
   Clock::time_point deadline = Clock::time_point::max();  // motions after it are refused
+  mutable std::uint64_t motion_checks = 0;  // motions checked in the current query
+  std::uint64_t check_limit = std::numeric_limits<std::uint64_t>::max();  // then refused
 
   Eigen::VectorXd Values(const ob::State* s) const {
     const auto* rv = s->as<ob::RealVectorStateSpace::StateType>();
@@ -91,10 +94,11 @@ class CertifiedMotionValidator : public ob::MotionValidator {
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
     // Past the deadline every motion is refused at once: the search and the simplifier then
     // end within one of their steps (the path they hold stays valid).
-    if (Clock::now() >= ctx_->deadline) return false;
+    if (Clock::now() >= ctx_->deadline || ctx_->motion_checks >= ctx_->check_limit) return false;
+    ++ctx_->motion_checks;
     const bool collides = MotionInCollision(*ctx_->checker, *ctx_->group, ctx_->base,
                                             ctx_->Values(s1), ctx_->Values(s2), ctx_->resolution,
-                                            ctx_->clearance, ctx_->certify);
+                                            ctx_->clearance, ctx_->certify, ctx_->deadline);
     (collides ? invalid_ : valid_)++;
     return !collides;
   }
@@ -128,7 +132,7 @@ struct MotionPlanner::Impl {
                         const Eigen::VectorXd& goal, std::vector<Eigen::VectorXd>& goals);
   bool TryDirect(const Eigen::VectorXd& start_full, const Group& group, std::size_t first,
                  std::vector<Eigen::VectorXd>& goals, double resolution, bool clearance,
-                 std::vector<Eigen::VectorXd>& path);
+                 Clock::time_point deadline, std::vector<Eigen::VectorXd>& path);
   Status Search(GroupContext& ctx, const Eigen::VectorXd& start,
                 const std::vector<Eigen::VectorXd>& goals, const PlannerParams& params,
                 Clock::time_point deadline, std::vector<Eigen::VectorXd>& path);
@@ -248,6 +252,8 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   // edge. Only if an edge fails (rare: it must slip between states 0.02 rad apart) does the
   // search run again with every motion certified.
   ob::PlannerStatus st;
+  ctx.motion_checks = 0;
+  ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
   for (bool certify : {false, true}) {
     ctx.certify = certify;
     ctx.planner->clear();  // also drops the sampler: the next one starts from ctx.seed
@@ -266,8 +272,9 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
     }
     if (certified) break;
   }
-  ctx.certify = true;  // the simplifier's shortcuts are certified
+  ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
   if (st != ob::PlannerStatus::EXACT_SOLUTION) {
+    ctx.certify = true;
     std::ostringstream ss;
     ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000) << " ms ("
        << st.asString() << ")";
@@ -275,8 +282,15 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   }
   auto* geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
   if (params.simplify) {
-    // Each step is bounded (a few hundred motion checks), and none starts after the deadline:
-    // the time limit holds within one step.
+    // The path is certified free. The simplifier's shortcuts are checked lazily (at the
+    // sampled states), and the simplified path is certified once at the end; if that fails
+    // the certified path is kept. Its work is bounded by a budget of motion checks, not time,
+    // so that a seed repeats the path; no step starts after the deadline.
+    const og::PathGeometric certified(*geometric);
+    ctx.certify = false;
+    ctx.check_limit = ctx.motion_checks +
+                      std::max<std::uint64_t>(50, static_cast<std::uint64_t>(
+                          params.simplify_effort * static_cast<double>(ctx.motion_checks)));
     SeededSimplifier simplifier(ctx.si, goal_states, ctx.seed);
     const std::size_t states = geometric->getStateCount();
     if (Clock::now() < deadline) simplifier.reduceVertices(*geometric, states);
@@ -284,7 +298,16 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
       if (!simplifier.shortcutPath(*geometric, 25, 10)) break;
     }
     if (Clock::now() < deadline) simplifier.reduceVertices(*geometric, states);
+    ctx.certify = true;
+    ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
+    for (std::size_t k = 1; k < geometric->getStateCount(); ++k) {
+      if (!ctx.si->checkMotion(geometric->getState(k - 1), geometric->getState(k))) {
+        *geometric = certified;
+        break;
+      }
+    }
   }
+  ctx.certify = true;
   for (std::size_t k = 0; k < geometric->getStateCount(); ++k) {
     const auto* rv = geometric->getState(k)->as<ob::RealVectorStateSpace::StateType>();
     path.emplace_back(Eigen::Map<const Eigen::VectorXd>(rv->values, n));
@@ -321,12 +344,14 @@ bool MotionPlanner::Impl::KeepsClearance(const Eigen::VectorXd& start_full, cons
 bool MotionPlanner::Impl::TryDirect(const Eigen::VectorXd& start_full, const Group& group,
                                     std::size_t first, std::vector<Eigen::VectorXd>& goals,
                                     double resolution, bool clearance,
+                                    Clock::time_point deadline,
                                     std::vector<Eigen::VectorXd>& path) {
   const Eigen::VectorXd start = GroupValues(start_full, group);
   std::sort(goals.begin() + first, goals.end(),
             [&](const auto& a, const auto& b) { return (a - start).norm() < (b - start).norm(); });
   for (std::size_t k = first; k < goals.size(); ++k) {
-    if (!MotionInCollision(*checker, group, start_full, start, goals[k], resolution, clearance)) {
+    if (!MotionInCollision(*checker, group, start_full, start, goals[k], resolution, clearance,
+                           true, deadline)) {
       path = {start, goals[k]};
       return true;
     }
@@ -370,12 +395,14 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   const Eigen::VectorXd start = GroupValues(start_full, group);
   std::vector<Eigen::VectorXd> path;
   const bool clearance = params.use_clearance && impl_->KeepsClearance(start_full, group, goals);
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(params.timeout));
   if (params.try_direct) {
-    impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, clearance, path);
+    impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, clearance, deadline, path);
     const std::size_t tried = goals.size();
     if (path.empty() && req.pose_goal && params.goal_candidates > 1) {
       impl_->CollectGoals(clamped, params, t0, 1, goals);  // at least one goal exists already
-      impl_->TryDirect(start_full, group, tried, goals, params.motion_resolution, clearance, path);
+      impl_->TryDirect(start_full, group, tried, goals, params.motion_resolution, clearance, deadline, path);
     }
     if (!path.empty()) result.method = "direct";
     result.clearance_applied = clearance && !path.empty();
@@ -384,8 +411,6 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   if (path.empty()) {
     GroupContext& ctx = impl_->Context(group, params);
     ctx.base = start_full;
-    const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>(params.timeout));
     if (Clock::now() >= deadline) {
       return fail(StatusCode::kTimeout, "no time left after collecting IK goals");
     }
@@ -397,7 +422,7 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
       result.clearance_applied = searched.ok();
       ctx.clearance = false;
       if (!searched.ok() && params.try_direct &&
-          impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, false, path)) {
+          impl_->TryDirect(start_full, group, 0, goals, params.motion_resolution, false, deadline, path)) {
         searched = Status::Ok();
         result.method = "direct";
       }
