@@ -44,6 +44,7 @@ struct Body {
   mutable std::vector<Eigen::Vector3d> centres;
   mutable Eigen::Vector3d bound_centre;
   mutable std::uint64_t centres_generation = 0;
+  mutable std::uint64_t bound_generation = 0;
   mutable std::uint64_t placed_generation = 0;
 };
 
@@ -187,13 +188,20 @@ struct CollisionChecker::Impl {
     model->ComputeLinkPoses(q, &poses);
     ++generation;
   }
+  /* The centre of the body's bounding sphere at the current poses. */
+  const Eigen::Vector3d& BoundCentre(const Body& b) const {
+    if (b.bound_generation != generation) {
+      b.bound_centre = poses[b.link] * b.bound.centre;
+      b.bound_generation = generation;
+    }
+    return b.bound_centre;
+  }
   /* The body's sphere centres at the current poses. */
   const std::vector<Eigen::Vector3d>& Centres(const Body& b) const {
     if (b.centres_generation != generation) {
       const Eigen::Isometry3d& pose = poses[b.link];
       b.centres.resize(b.spheres.size());
       for (std::size_t k = 0; k < b.spheres.size(); ++k) b.centres[k] = pose * b.spheres[k].centre;
-      b.bound_centre = pose * b.bound.centre;
       b.centres_generation = generation;
     }
     return b.centres;
@@ -216,21 +224,25 @@ struct CollisionChecker::Impl {
      from their spheres, or -infinity when either has none. */
   double SphereGap(const Body& a, const Body& b, double enough) const {
     if (a.spheres.empty()) return -INFINITY;
-    const auto& ca = Centres(a);
     double gap = INFINITY;
     if (b.distance) {
-      const double rough = (*b.distance)(a.bound_centre) - a.bound.radius;
+      const double rough = (*b.distance)(BoundCentre(a)) - a.bound.radius;
       if (rough >= enough) return rough;
+      const auto& ca = Centres(a);
       for (std::size_t i = 0; i < ca.size(); ++i) {
         gap = std::min(gap, (*b.distance)(ca[i]) - a.spheres[i].radius);
       }
       return gap;
     }
     if (b.spheres.empty()) return -INFINITY;
-    const auto& cb = Centres(b);
-    const double rough = (a.bound_centre - b.bound_centre).norm() - a.bound.radius - b.bound.radius;
+    const Eigen::Vector3d& bb = BoundCentre(b);
+    const double rough = (BoundCentre(a) - bb).norm() - a.bound.radius - b.bound.radius;
     if (rough >= enough) return rough;
+    const auto& ca = Centres(a);
+    const auto& cb = Centres(b);
     for (std::size_t i = 0; i < ca.size(); ++i) {
+      // Against b's bounding sphere first: a lower bound on this sphere's gaps to b's spheres.
+      if ((ca[i] - bb).norm() - a.spheres[i].radius - b.bound.radius >= gap) continue;
       for (std::size_t j = 0; j < cb.size(); ++j) {
         gap = std::min(gap, (ca[i] - cb[j]).norm() - a.spheres[i].radius - b.spheres[j].radius);
       }
@@ -241,19 +253,23 @@ struct CollisionChecker::Impl {
      attached box). */
   bool SpheresTouch(const Body& a, const Body& b, double margin) const {
     if (a.spheres.empty()) return true;
-    const auto& ca = Centres(a);
     if (b.distance) {
-      if ((*b.distance)(a.bound_centre) > a.bound.radius + margin) return false;
+      if ((*b.distance)(BoundCentre(a)) > a.bound.radius + margin) return false;
+      const auto& ca = Centres(a);
       for (std::size_t i = 0; i < ca.size(); ++i) {
         if ((*b.distance)(ca[i]) <= a.spheres[i].radius + margin) return true;
       }
       return false;
     }
     if (b.spheres.empty()) return true;
-    const auto& cb = Centres(b);
+    const Eigen::Vector3d& bb = BoundCentre(b);
     const double far = a.bound.radius + b.bound.radius + margin;
-    if ((a.bound_centre - b.bound_centre).squaredNorm() > far * far) return false;
+    if ((BoundCentre(a) - bb).squaredNorm() > far * far) return false;
+    const auto& ca = Centres(a);
+    const auto& cb = Centres(b);
     for (std::size_t i = 0; i < ca.size(); ++i) {
+      const double near = a.spheres[i].radius + b.bound.radius + margin;
+      if ((ca[i] - bb).squaredNorm() > near * near) continue;
       for (std::size_t j = 0; j < cb.size(); ++j) {
         const double reach = a.spheres[i].radius + b.spheres[j].radius + margin;
         if ((ca[i] - cb[j]).squaredNorm() <= reach * reach) return true;
