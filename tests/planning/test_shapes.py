@@ -122,3 +122,59 @@ def test_bad_meshes_are_refused_with_a_clear_message(core: CoreProcess, panda: d
         assert e.value.code == "invalid_argument" and words in e.value.message, e.value.message
         assert "\n" not in e.value.message
     assert core.ping() is not None  # still serving
+
+
+@pytest.mark.parametrize("kind", list(SHAPES))
+def test_attached_shape_verdicts_match_pybullet(core: CoreProcess, panda: dict, panda_judge: PybulletJudge,
+                                                kind: str) -> None:
+    """Each shape held in the hand, against a box placed near it: the core's verdict on that pair
+    agrees with pybullet's distance between the two bodies outside the ±2 mm band."""
+    rng = np.random.default_rng(list(SHAPES).index(kind) + 31)
+    joints = panda["joints"][:7]
+    names = [j["name"] for j in joints]
+    compared = hits = 0
+    for _ in range(60):
+        q = [float(rng.uniform(j["lower"], j["upper"])) for j in joints]
+        state = dict(zip(names, q))
+        hand = core.fk(state, links=["panda_hand"])["panda_hand"][0]
+        held = {"id": "thing", "shape": kind, "position": (hand + rng.uniform(-0.1, 0.1, size=3)).tolist(),
+                "orientation": _random_quaternion(rng), **SHAPES[kind](rng)}
+        box = {"id": "block", "size": rng.uniform(0.03, 0.15, size=3).tolist(),
+               "position": (np.asarray(held["position"]) + rng.uniform(-0.15, 0.15, size=3)).tolist(),
+               "orientation": _random_quaternion(rng)}
+        core.set_state(state)  # attach poses are taken at the core's state
+        core.set_scene(clear=True, objects=[box], attach=[{**held, "link": "panda_hand"}])
+        panda_judge.set_boxes([held, box])
+        d = panda_judge.body_distance(panda_judge.boxes["thing"], [panda_judge.boxes["block"]], margin=0.1)
+        reply = core.check_state(state)
+        hit = any({"attached 'thing'", "object 'block'"} <= {c["a"], c["b"]} for c in reply["collisions"])
+        if abs(d) <= BAND:
+            continue
+        compared += 1
+        hits += d < 0
+        assert hit == (d < 0), f"held {kind}: core says {'collision' if hit else 'free'}, pybullet {d * 1e3:.1f} mm"
+    assert compared >= 40 and 5 <= hits <= compared - 5, f"{compared} compared, {hits} in collision"
+
+
+def test_a_world_cylinder_is_held_and_put_back_as_a_cylinder(core: CoreProcess, panda: dict) -> None:
+    """Attaching a world cylinder keeps its shape, and so does detaching it: a probe touching its
+    side collides with it, a probe in its bounding box's corner (off the cylinder) does not."""
+    state = {j["name"]: 0.0 for j in panda["joints"][:7]}
+    core.set_state(state)
+    hand = core.fk(state, links=["panda_hand"])["panda_hand"][0]
+    centre = np.asarray(hand) + [0.0, 0.0, -0.3]
+    can = {"id": "can", "shape": "cylinder", "radius": 0.03, "length": 0.12, "position": centre.tolist()}
+    side = {"id": "side", "shape": "sphere", "radius": 0.01, "position": (centre + [0.035, 0, 0]).tolist()}
+    corner = {"id": "corner", "shape": "sphere", "radius": 0.008, "position": (centre + [0.027, 0.027, 0]).tolist()}
+
+    def touching() -> set[str]:
+        pairs = core.check_state(state)["collisions"]
+        return {c["a"] + c["b"] for c in pairs if "attached 'can'" in (c["a"], c["b"])}
+
+    core.set_scene(clear=True, objects=[can, side, corner])
+    for _ in range(2):  # held, put back, held again
+        core.set_scene(attach=[{"id": "can", "link": "panda_hand"}])
+        found = touching()
+        assert any("side" in f for f in found) and not any("corner" in f for f in found), found
+        core.set_scene(detach=["can"])
+        assert "can" in core.set_scene()["objects"]

@@ -48,9 +48,8 @@ void ResolveMesh(SceneBox& box) {
   }
 }
 
-}  // namespace
-
-void Scene::Upsert(const SceneBox& given) {
+/* The shape checked, with a mesh file's vertices and triangles loaded. */
+SceneBox Validated(const SceneBox& given) {
   SceneBox box = given;
   if (box.shape == ShapeType::kConvexMesh || box.shape == ShapeType::kMesh) ResolveMesh(box);
   CheckSize(box.size, box.id);
@@ -65,6 +64,13 @@ void Scene::Upsert(const SceneBox& given) {
       }
     }
   }
+  return box;
+}
+
+}  // namespace
+
+void Scene::Upsert(const SceneBox& given) {
+  SceneBox box = Validated(given);
   attached_.erase(box.id);
   boxes_[box.id] = box;
   ++revision_;
@@ -76,8 +82,13 @@ bool Scene::Remove(const std::string& id) {
   return removed;
 }
 
-void Scene::Attach(const AttachedBox& box) {
-  CheckSize(box.size, box.id);
+void Scene::Attach(const AttachedBox& given) {
+  AttachedBox box = given;
+  box.shape.id = box.id;
+  if (box.shape.shape == ShapeType::kPoints) {
+    throw std::invalid_argument("'" + box.id + "' is a point cloud, which cannot be attached");
+  }
+  box.shape = Validated(box.shape);
   boxes_.erase(box.id);
   attached_[box.id] = box;
   ++revision_;
@@ -86,7 +97,8 @@ void Scene::Attach(const AttachedBox& box) {
 bool Scene::Detach(const std::string& id, const Eigen::Isometry3d& world_pose) {
   auto it = attached_.find(id);
   if (it == attached_.end()) return false;
-  SceneBox box{id, it->second.size, world_pose};
+  SceneBox box = it->second.shape;
+  box.pose = world_pose;
   attached_.erase(it);
   boxes_[id] = box;
   ++revision_;

@@ -3,6 +3,9 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+
+#include "fcl/convex_hull.h"
 
 namespace sati::planning::internal {
 
@@ -130,6 +133,32 @@ std::vector<Sphere> CoverCylinder(double radius, double length, int max_spheres)
     edges.emplace_back(2 * i + 1, 2 * j + 1);
   }
   return CoverConvex(v, edges, max_spheres);
+}
+
+std::vector<Sphere> CoverShape(const SceneBox& shape) {
+  switch (shape.shape) {
+    case ShapeType::kBox:
+      return CoverBox(shape.size);
+    case ShapeType::kSphere:
+      return {{Eigen::Vector3d::Zero(), shape.radius}};
+    case ShapeType::kCylinder:
+      return CoverCylinder(shape.radius, shape.length);
+    case ShapeType::kCapsule: {
+      auto spheres = CoverCylinder(shape.radius, shape.length);
+      for (double z : {-0.5, 0.5}) spheres.push_back({{0, 0, z * shape.length}, shape.radius});
+      return spheres;
+    }
+    case ShapeType::kConvexMesh:
+    case ShapeType::kMesh:
+      try {
+        return CoverHull(ConvexHull(TriangleMesh{shape.vertices, shape.triangles}));
+      } catch (const std::runtime_error&) {
+        return CoverPoints(shape.vertices);  // flat or tiny
+      }
+    case ShapeType::kPoints:
+      break;
+  }
+  return {};
 }
 
 Sphere Enclosing(const std::vector<Sphere>& spheres) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fcl/mesh_loader.h"
+#include "sati/planning/scene.h"
 
 namespace sati::planning::internal {
 
@@ -45,6 +46,10 @@ std::vector<Sphere> CoverCylinder(double radius, double length, int max_spheres 
 
 /* One sphere holding every sphere of spheres (about the centre of their bounding box). */
 Sphere Enclosing(const std::vector<Sphere>& spheres);
+
+/* Spheres containing a scene shape (any but a point cloud), in the shape's own frame (its pose
+   not applied). */
+std::vector<Sphere> CoverShape(const SceneBox& shape);
 
 /* The spheres moved by pose. */
 std::vector<Sphere> Transformed(const std::vector<Sphere>& spheres, const Eigen::Isometry3d& pose);

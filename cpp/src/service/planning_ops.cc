@@ -378,21 +378,18 @@ void PlanningService::Attach(const View& spec) {
   box.id = id;
   box.link = link;
   const Eigen::Isometry3d link_pose = r.model->LinkPose(r.state, link);
-  if (auto size = spec.find("size")) {
-    auto pose = spec.find("pose");
-    if (!pose)
-      throw protocol::InvalidArgument("field '" + spec.path() + ".pose' is required with size");
-    const auto s = size->as_fixed<3>();
-    box.size = Eigen::Vector3d(s[0], s[1], s[2]);
-    box.pose_in_link = link_pose.inverse() * ReadPose(*pose, r.state);
-  } else {
+  if (spec.has("size") || spec.has("shape")) {  // a new shape
+    if (!spec.has("pose"))
+      throw protocol::InvalidArgument("field '" + spec.path() + ".pose' is required with a shape");
+    box.shape = ReadObject(spec);
+  } else {  // the world object of that id, where it is
     auto it = r.scene.boxes().find(id);
     if (it == r.scene.boxes().end())
       throw OpError("not_found",
-                    "field '" + spec.path() + ".id': no world box '" + id + "' to attach");
-    box.size = it->second.size;
-    box.pose_in_link = link_pose.inverse() * it->second.pose;
+                    "field '" + spec.path() + ".id': no world object '" + id + "' to attach");
+    box.shape = it->second;
   }
+  box.shape.pose = link_pose.inverse() * box.shape.pose;
   if (auto touch = spec.find("touch_links")) {
     for (std::size_t i = 0; i < touch->size(); ++i) {
       box.touch_links.push_back(FindLink(std::string(touch->at(i).as_str()), touch->at(i).path()));
@@ -406,7 +403,11 @@ void PlanningService::Attach(const View& spec) {
       if (below[l]) box.touch_links.push_back(static_cast<int>(l));
     }
   }
-  r.scene.Attach(box);
+  try {
+    r.scene.Attach(box);
+  } catch (const std::invalid_argument& e) {
+    throw protocol::InvalidArgument("field '" + spec.path() + "': " + e.what());
+  }
 }
 
 Value PlanningService::SetScene(const View& args) {
@@ -440,7 +441,7 @@ Value PlanningService::SetScene(const View& args) {
       if (it == r.scene.attached().end())
         throw OpError("not_found",
                       "field '" + detach->at(i).path() + "': no attached box '" + id + "'");
-      r.scene.Detach(id, r.model->LinkPose(r.state, it->second.link) * it->second.pose_in_link);
+      r.scene.Detach(id, r.model->LinkPose(r.state, it->second.link) * it->second.shape.pose);
     }
   }
   std::vector<std::string> objects, attached;

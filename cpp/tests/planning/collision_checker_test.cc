@@ -106,8 +106,8 @@ TEST(CollisionCheckerTest, AttachedBoxMovesWithTheHand) {
   AttachedBox stick;
   stick.id = "stick";
   stick.link = hand;
-  stick.size = Eigen::Vector3d(0.02, 0.02, 0.4);
-  stick.pose_in_link.translation() = Eigen::Vector3d(0, 0, 0.1);
+  stick.shape.size = Eigen::Vector3d(0.02, 0.02, 0.4);
+  stick.shape.pose.translation() = Eigen::Vector3d(0, 0, 0.1);
   stick.touch_links = {r.model->FindLink("left_panda_leftfinger"),
                        r.model->FindLink("left_panda_rightfinger"),
                        r.model->FindLink("left_panda_hand")};
@@ -115,7 +115,7 @@ TEST(CollisionCheckerTest, AttachedBoxMovesWithTheHand) {
   r.checker->SetScene(scene);
   EXPECT_TRUE(r.checker->InCollision(q, r.model->FindGroup("left_arm")));
   // Detached where it is, it is a world box; removing it clears the collision.
-  ASSERT_TRUE(scene.Detach("stick", tool * stick.pose_in_link));
+  ASSERT_TRUE(scene.Detach("stick", tool * stick.shape.pose));
   EXPECT_EQ(scene.boxes().count("stick"), 1u);
   EXPECT_TRUE(scene.Remove("stick"));
   EXPECT_FALSE(scene.Remove("stick"));

@@ -267,8 +267,9 @@ class PlanningApi:
                 (M, 3) vertex indices, concave allowed); either mesh may instead name a
                 ``"file"`` the core reads, with ``"scale"`` (3,).
             remove: ids to remove.
-            attach: ``{"id", "link", ["size", "position", "orientation", "frame"],
-                ["touch_links"]}``; without size the world box of that id is attached.
+            attach: ``{"id", "link", [shape fields as in objects, "position",
+                "orientation", "frame"], ["touch_links"]}`` (any shape but points); without
+                a shape or size the world object of that id is attached where it is.
             detach: attached ids turned back into world boxes.
             clear: remove everything first.
             padding: clearance, m: steers the planner, never refuses an exactly-free state.

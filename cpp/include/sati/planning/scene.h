@@ -37,13 +37,15 @@ struct SceneBox {
   Eigen::Vector3d mesh_scale = Eigen::Vector3d::Ones();
 };
 
-/// A box that moves with a robot link.
+/// An object that moves with a robot link (the name is historical: boxes came first). Any
+/// world shape but a point cloud.
 struct AttachedBox {
   std::string id;
-  int link = -1;                                                   ///< robot link it is attached to
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();                  ///< full edge lengths, m
-  Eigen::Isometry3d pose_in_link = Eigen::Isometry3d::Identity();  ///< box centre in the link frame
-  /// Robot links the box may touch (the fingers holding it); the attach link is always allowed.
+  int link = -1;  ///< robot link it is attached to
+  /// The shape, with its pose in the link frame (shape.id is ignored).
+  SceneBox shape;
+  /// Robot links the object may touch (the fingers holding it); the attach link is always
+  /// allowed.
   std::vector<int> touch_links;
 };
 
@@ -56,6 +58,7 @@ class Scene {
   /// Removes the world or attached box id. \returns false if there was none.
   bool Remove(const std::string& id);
   /// Attaches box (new, or replacing any world / attached box of that id).
+  /// \throws std::invalid_argument as Upsert does, or for a point cloud.
   void Attach(const AttachedBox& box);
   /// Turns attached box id back into a world box at world_pose. \returns false if not attached.
   bool Detach(const std::string& id, const Eigen::Isometry3d& world_pose);

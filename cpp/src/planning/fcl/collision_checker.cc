@@ -390,7 +390,6 @@ void CollisionChecker::SetScene(const Scene& scene) {
   impl_->pair_cache.clear();
   impl_->world.clear();
   impl_->attached.clear();
-  const Eigen::Vector3d pad = Eigen::Vector3d::Constant(2.0 * scene.padding());
   for (const auto& [id, box] : scene.boxes()) {
     Body body;
     body.obj = MakeShape(box, 0.0);
@@ -409,12 +408,12 @@ void CollisionChecker::SetScene(const Scene& scene) {
   for (const auto& [id, box] : scene.attached()) {
     Body body;
     body.link = box.link;
-    body.local = box.pose_in_link;
-    body.obj = MakeBox(box.size);
-    if (scene.padding() > 0) body.padded = MakeBox(box.size + pad);
+    body.local = box.shape.pose;
+    body.obj = MakeShape(box.shape, 0.0);
+    if (scene.padding() > 0) body.padded = MakeShape(box.shape, scene.padding());
     body.name = "attached '" + id + "'";
     body.touch_links = box.touch_links;
-    body.spheres = internal::Transformed(internal::CoverBox(box.size), box.pose_in_link);
+    body.spheres = internal::Transformed(internal::CoverShape(box.shape), box.shape.pose);
     body.bound = internal::Enclosing(body.spheres);
     body.arms = internal::MotionArms(*impl_->model, box.link, BodyRadius(*body.obj, body.local));
     impl_->attached.push_back(std::move(body));
