@@ -42,16 +42,21 @@ def _random_quaternion(rng: np.random.Generator) -> list[float]:
     return (q / np.linalg.norm(q)).tolist()
 
 
+def _random_arm_states(core: CoreProcess, panda: dict, rng: np.random.Generator, count: int):
+    """count random arm states: (joint names, positions, state dict, hand position) each."""
+    joints = panda["joints"][:7]
+    names = [j["name"] for j in joints]
+    for _ in range(count):
+        q = [float(rng.uniform(j["lower"], j["upper"])) for j in joints]
+        state = dict(zip(names, q))
+        yield names, q, state, core.fk(state, links=["panda_hand"])["panda_hand"][0]
+
+
 @pytest.mark.parametrize("kind", list(SHAPES))
 def test_shape_verdicts_match_pybullet(core: CoreProcess, panda: dict, panda_judge: PybulletJudge, kind: str) -> None:
     rng = np.random.default_rng(list(SHAPES).index(kind) + 7)
-    joints = panda["joints"][:7]
-    names = [j["name"] for j in joints]
     compared = hits = 0
-    for _ in range(60):
-        q = [float(rng.uniform(j["lower"], j["upper"])) for j in joints]
-        state = dict(zip(names, q))
-        hand = core.fk(state, links=["panda_hand"])["panda_hand"][0]
+    for names, q, state, hand in _random_arm_states(core, panda, rng, 60):
         obj = {"id": "thing", "shape": kind, "position": (hand + rng.uniform(-0.15, 0.15, size=3)).tolist(),
                "orientation": _random_quaternion(rng), **SHAPES[kind](rng)}
         core.set_scene(clear=True, objects=[obj])
@@ -130,13 +135,8 @@ def test_attached_shape_verdicts_match_pybullet(core: CoreProcess, panda: dict, 
     """Each shape held in the hand, against a box placed near it: the core's verdict on that pair
     agrees with pybullet's distance between the two bodies outside the ±2 mm band."""
     rng = np.random.default_rng(list(SHAPES).index(kind) + 31)
-    joints = panda["joints"][:7]
-    names = [j["name"] for j in joints]
     compared = hits = 0
-    for _ in range(60):
-        q = [float(rng.uniform(j["lower"], j["upper"])) for j in joints]
-        state = dict(zip(names, q))
-        hand = core.fk(state, links=["panda_hand"])["panda_hand"][0]
+    for names, q, state, hand in _random_arm_states(core, panda, rng, 60):
         held = {"id": "thing", "shape": kind, "position": (hand + rng.uniform(-0.1, 0.1, size=3)).tolist(),
                 "orientation": _random_quaternion(rng), **SHAPES[kind](rng)}
         box = {"id": "block", "size": rng.uniform(0.03, 0.15, size=3).tolist(),
