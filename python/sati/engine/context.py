@@ -15,6 +15,7 @@ from sati.engine.errors import ActionFailed, Interrupted
 from sati.engine.interfaces import Robot
 from sati.engine.motion import MotionPlanner, PlanningFailed
 from sati.engine.params import EngineParams
+from sati.engine.plan_cache import structured
 from sati.engine.poses import Pose
 from sati.engine.world_model import WorldModel
 
@@ -189,8 +190,11 @@ class ActionContext:
             return []
         self.log("debug", f"collisions with the {side} hand at the goal: {', '.join(pairs) or 'none'}")
         names = set()
+        held = self.world.held
         for pair in pairs:
-            for part in pair.split(" / "):
+            for part in structured(pair).values():  # "object 'obj-7'" / "attached 'obj-1'" unquoted
+                if held is not None and part == held.id:
+                    continue  # the held object: what it hits is the other part
                 if part == "table":
                     names.add("the table")
                 elif part.startswith("obj-"):

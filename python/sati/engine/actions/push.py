@@ -66,20 +66,57 @@ def push_poses(ctx: ActionContext, obj: PerceivedObject, x: float, y: float) -> 
 
 
 def tool_poses(ctx: ActionContext, tool: PerceivedObject, t_hand_obj: Pose, target: PerceivedObject,
-               x: float, y: float) -> tuple[np.ndarray, Pose, Pose]:
+               x: float, y: float, shift: float = 0.0) -> tuple[np.ndarray, Pose, Pose]:
     """(push direction, hand pose at the start, hand pose at the end) for pushing ``target``'s
-    centre to (x, y) with the long side of the held ``tool``."""
+    centre to (x, y) with the long side of the held ``tool``, whose centre is ``shift`` along
+    its long axis from the line through the target's centre (see :func:`tool_shifts`). When the
+    front finger, which stands FINGER_PROTRUSION proud of the tool, meets the target (a target
+    taller than the fingertips, in front of them), the finger is the pusher."""
     _check_target(ctx, target, x, y)
     u, _ = _direction(target, x, y)
     m = ctx.params.motion
     table_z = ctx.world.table.height  # type: ignore[union-attr]
-    reach = half_extent_along(target, u) + min(tool.size[0], tool.size[1]) / 2
     tool_yaw = math.atan2(u[1], u[0]) + math.pi / 2  # the tool's long (x) axis across the push
     tool_z = table_z + tool.size[2] / 2 + m.tool_clearance
-    start = np.array(target.position[:2]) - u * (reach + m.tool_standoff)
-    end = np.array([x, y]) - u * reach + u * m.push_overshoot
-    return (u, Pose.from_xyz_rpy(start[0], start[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse(),
-            Pose.from_xyz_rpy(end[0], end[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse())
+    across = np.array([-u[1], u[0]])
+
+    def hand_at(xy: np.ndarray) -> Pose:
+        return Pose.from_xyz_rpy(xy[0], xy[1], tool_z, 0, 0, tool_yaw) * t_hand_obj.inverse()
+
+    reach = half_extent_along(target, u) + min(tool.size[0], tool.size[1]) / 2
+    fingertips_z = hand_at(np.zeros(2)).position[2]
+    beside = abs(shift) >= half_extent_along(target, across) + FINGER_HALF_WIDTH
+    if not beside and table_z + target.size[2] > fingertips_z:
+        reach += FINGER_PROTRUSION
+    start = np.array(target.position[:2]) - u * (reach + m.tool_standoff) + across * shift
+    end = np.array([x, y]) - u * reach + u * m.push_overshoot + across * shift
+    return u, hand_at(start), hand_at(end)
+
+
+#: Half the width of a finger along the held tool's long side (m) ...
+FINGER_HALF_WIDTH = 0.011
+#: ... and how far the outer face of the front finger stands proud of the tool's side (m).
+FINGER_PROTRUSION = 0.012
+#: A shifted tool still covers the target's face by this much at its end (m) ...
+TOOL_COVER_MARGIN = 0.01
+#: ... and the fingers pass the target's side by this much (m).
+FINGER_MARGIN = 0.01
+
+
+def tool_shifts(tool: PerceivedObject, target: PerceivedObject, u: np.ndarray) -> tuple[float, ...]:
+    """Where along the held tool's long side it meets the target, in the order tried. The
+    fingers hold the tool across its long side, so at its centre the front finger, narrow and
+    proud of the tool, pushes a target taller than the fingertips like a point and turns it.
+    Shifted along the tool so that the fingers pass beside the target while the tool still
+    covers its whole face, the push is flat and does not turn it; then the other end; then the
+    centre (a tool too short for that, or a neighbour in the way of both ends)."""
+    half_across = half_extent_along(target, np.array([-u[1], u[0]]))
+    beside = half_across + FINGER_HALF_WIDTH + FINGER_MARGIN
+    covering = max(tool.size[0], tool.size[1]) / 2 - half_across - TOOL_COVER_MARGIN
+    if covering < beside:
+        return (0.0,)
+    shift = (beside + covering) / 2
+    return (shift, -shift, 0.0)
 
 
 def push(ctx: ActionContext, obj: PerceivedObject, x: float, y: float, yaw: float | None = None) -> tuple[str, PerceivedObject]:
@@ -95,7 +132,7 @@ def push(ctx: ActionContext, obj: PerceivedObject, x: float, y: float, yaw: floa
     failures = []
     for side in push_arms(obj, x, y):
         try:
-            _sweep(ctx, side, obj, contact, finish, u, close_fingers=True)
+            _sweep(ctx, side, obj, [(contact, finish)], u, close_fingers=True)
         except ActionFailed as e:
             if ctx.phase in ("approach",) and e.code in ("unreachable", "timeout", "goal_in_collision", "blocked"):
                 failures.append((side, e))
@@ -116,24 +153,27 @@ def use_as_tool(ctx: ActionContext, side: str, tool: PerceivedObject, t_hand_obj
     The held object is part of the hand's collision geometry throughout (it is attached in the
     planning scene since the pick). Returns the target where it is expected to be.
     """
-    u, contact, finish = tool_poses(ctx, tool, t_hand_obj, target, x, y)
-    _sweep(ctx, side, target, contact, finish, u, close_fingers=False)
+    u, _, _ = tool_poses(ctx, tool, t_hand_obj, target, x, y)
+    starts = [tool_poses(ctx, tool, t_hand_obj, target, x, y, shift)[1:] for shift in tool_shifts(tool, target, u)]
+    _sweep(ctx, side, target, starts, u, close_fingers=False)
     expected = _moved(target, x, y, None)
     ctx.world.expect(target.id, expected.position)
     return expected
 
 
-def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, finish: Pose,
+def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, starts: list[tuple[Pose, Pose]],
            u: np.ndarray, *, close_fingers: bool) -> None:
-    """Above the start, down, the push, back off, up, ready. The pusher (fingers or a held box) is
-    symmetric under a half turn about the vertical, so both hand orientations are planned
-    before anything moves, and the first whose whole straight-line part is feasible is used."""
+    """Above the start, down, the push, back off, up, ready. ``starts`` are the (contact, finish)
+    hand poses to try in turn. The pusher (fingers or a held box) is symmetric under a half turn
+    about the vertical, so both hand orientations of each are planned before anything moves,
+    and the first whose whole straight-line part is feasible is used."""
     m = ctx.params.motion
     ctx.plan_phases(PHASES)
     ctx.begin("approach")
     half_turn = Pose.from_xyz_rpy(0, 0, 0, 0, 0, math.pi)
     failures: list[ActionFailed] = []
-    for c, f in ((contact, finish), (_turned(contact, half_turn), _turned(finish, half_turn))):
+    for c, f in [turn for contact, finish in starts
+                 for turn in ((contact, finish), (_turned(contact, half_turn), _turned(finish, half_turn)))]:
         ctx.motion.sync_scene(ctx.world)
         try:
             approach = ctx.plan_to(side, c.translated(dz=m.approach), what=f"above the push start behind {obj.name}",
@@ -145,7 +185,7 @@ def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, f
             ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))
             feasible = ctx.line_is_free(side, end_state(ctx.joint_state(), approach), [c, f])
         if not feasible:
-            hits = [n for n in ctx.blocking_names(side, f) if n != obj.name]
+            hits = sorted({n for pose in (c, f) for n in ctx.blocking_names(side, pose) if n != obj.name})
             failures.append(ActionFailed("blocked", f"the {side} hand would hit {' and '.join(hits)} pushing {obj.name}"
                                          if hits else f"the push of {obj.name} is blocked"))
             continue
@@ -155,8 +195,9 @@ def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, contact: Pose, f
         ctx.execute(approach)
         _push(ctx, side, obj, c, f, u, close_fingers=close_fingers)
         return
-    raise failures[0] if len({e.code for e in failures}) == 1 else ActionFailed(
-        failures[-1].code, "; ".join(e.message for e in failures))
+    messages = list(dict.fromkeys(e.message for e in failures))
+    raise failures[0] if len(messages) == 1 else ActionFailed(
+        failures[0].code if len({e.code for e in failures}) == 1 else failures[-1].code, "; ".join(messages))
 
 
 def _turned(pose: Pose, half_turn: Pose) -> Pose:
