@@ -15,9 +15,9 @@ def sati(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
                           timeout=timeout, check=False)
 
 
-@pytest.mark.xfail(reason="open (issue 9): the undo of the tool push sometimes leaves the purple box 2 cm from "
-                          "where it was (the undo tolerance; seen on an idle machine, passed under load); the "
-                          "stick place itself now succeeds", strict=False)
+@pytest.mark.xfail(reason="open (issue 9): the undo of the tool push now returns the purple box (2 of 2 runs), but "
+                          "the last step, placing the stick, sometimes ends gripper_not_open (3.3 cm of 8 cm): the "
+                          "stick stays wedged between the fingers, the same defect as a box turned in the grasp", strict=False)
 def test_demo_runs_every_action_and_each_step_succeeds(tmp_path: Path) -> None:
     log = tmp_path / "demo.jsonl"
     result = sati("demo", "--seed", "0", "--log", str(log))

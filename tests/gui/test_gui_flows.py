@@ -128,7 +128,6 @@ def test_undo_after_a_pick_puts_the_object_back(page, session) -> None:
                            " o.position[1] - y) < 0.03)", arg=[start[0], start[1]])
 
 
-@pytest.mark.xfail(reason='open (issue 9, engine): the tool push stops about 3 cm short and is truthfully reported as outcome_mismatch', strict=False)
 def test_undo_after_a_tool_push_brings_the_target_back_and_keeps_the_tool(page, session) -> None:
     tool = _pick(page, session, "orange stick")
     target = by_name(session, "blue box")

@@ -186,7 +186,6 @@ def test_stack_offers_two_orientation_ghosts(page, session) -> None:
     assert z == pytest.approx(bz + base.size[2] / 2 + held.size[2] / 2, abs=0.01)
 
 
-@pytest.mark.xfail(reason='open (issue 9, engine): the tool push stops about 3 cm short and is truthfully reported as outcome_mismatch', strict=False)
 def test_use_as_tool_targets_the_other_object(page, session) -> None:
     tool, target = by_name(session, "orange stick"), by_name(session, "blue box")
     target_body = body_of(session, target)
