@@ -142,18 +142,22 @@ class MotionPlanner:
         """The point-cloud obstacle's points the core has, (K, 3) (world frame)."""
         return self._clutter.copy()
 
-    def link_segments(self, joint_state: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    def link_segments(self, joint_state: dict[str, float], *,
+                      also: tuple[str, ...] = ()) -> tuple[list[tuple[np.ndarray, np.ndarray]], dict[str, Pose]]:
         """The robot at ``joint_state`` as segments joining the origins of adjacent links (the
-        pairs the robot description's collision matrix calls Adjacent), world frame."""
+        pairs the robot description's collision matrix calls Adjacent), world frame, and the
+        world poses of the links named in ``also`` — one forward-kinematics request for both."""
         self.ensure_robot()
         adjacent = [(p["link1"], p["link2"]) for p in self.robot.get("disabled_pair_list", [])
                     if p.get("reason") == "Adjacent"]
-        links = sorted({name for pair in adjacent for name in pair})
+        links = sorted({name for pair in adjacent for name in pair} | set(also))
         if not links:
-            return []
+            return [], {}
         poses = self._request("fk", {"state": self._state(joint_state), "links": links})["poses"]
         origin = {name: np.asarray(pose["position"], dtype=float) for name, pose in poses.items()}
-        return [(origin[a], origin[b]) for a, b in adjacent if a in origin and b in origin]
+        wanted = {name: Pose(tuple(poses[name]["position"]), tuple(poses[name]["orientation"]))
+                  for name in also if name in poses}
+        return [(origin[a], origin[b]) for a, b in adjacent if a in origin and b in origin], wanted
 
     @contextlib.contextmanager
     def padding_of(self, padding: float) -> Iterator[None]:

@@ -224,11 +224,12 @@ class Session:
         state = self.robot.joint_state()
         seen = list(self.world.objects())
         holding = self.motion.holding()
+        hand = () if holding is None else (f"{holding[0]}_hand",)
+        robot, poses = self.motion.link_segments(state, also=hand)  # one request for both
         if holding is not None:  # the held object where the hand has it now
-            side, obj, t_hand_obj = holding
-            at = self.motion.tool_pose(side, state) * t_hand_obj
+            _, obj, t_hand_obj = holding
+            at = poses[hand[0]] * t_hand_obj
             seen.append(replace(obj, position=at.position, orientation=at.orientation))
-        robot = self.motion.link_segments(state)
         self.motion.set_clutter(clutter_points(self._cloud[0], self.world.table, seen, robot, self.params.clutter))
 
     # -- actions: blocking -----------------------------------------------------------------------
