@@ -85,3 +85,42 @@ def test_unorganized_wall_is_no_table_too(core: CoreProcess) -> None:
     with pytest.raises(CoreError) as info:
         core.segment(pts[np.isfinite(pts).all(axis=1)])
     assert info.value.code == "no_table"
+
+
+#: A bare table (70 x 60 cm, nothing on it) 72 cm above a floor that fills most of the image,
+#: seen from 2 m: the floor has about nine times the table's points.
+BARE_TABLE_SCENE = Scene(camera=Camera(distance=2.0, elevation=0.7), table_half_x=0.35, table_half_y=0.3,
+                         floor_half=3.0, seed=2)
+
+
+def _rolled_and_thinned(rendered, roll_deg: float, thin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cloud rolled about the optical axis and with a share of its points dropped; returns
+    it and the rotation from its frame to the world."""
+    a = math.radians(roll_deg)
+    rz = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    xyz = (rendered.xyz.reshape(-1, 3) @ rz.T).reshape(rendered.xyz.shape).astype(np.float32)
+    xyz[np.random.default_rng(3).random(xyz.shape[:2]) < thin] = np.nan
+    return xyz, quaternion_to_matrix(rendered.orientation) @ rz.T
+
+
+@pytest.mark.parametrize("roll_deg, thin", [(0.0, 0.0), (20.0, 0.0), (0.0, 0.3), (20.0, 0.3)])
+def test_bare_table_beside_a_larger_floor_is_the_support(core: CoreProcess, roll_deg: float, thin: float) -> None:
+    rendered = render(BARE_TABLE_SCENE)
+    table = _pixels(rendered, lambda w: np.abs(w[:, 2]) < 0.01)
+    floor = _pixels(rendered, lambda w: np.abs(w[:, 2] - BARE_TABLE_SCENE.floor_z) < 0.01)
+    assert floor > 5 * table, f"the floor ({floor} px) must be much larger than the table ({table} px)"
+    xyz, to_world = _rolled_and_thinned(rendered, roll_deg, thin)
+    seg = core.segment(xyz, rendered.rgb)  # no pose: the optical convention's up
+    normal = to_world @ seg.table.normal
+    centroid = to_world @ seg.table.centroid + rendered.position
+    assert math.degrees(math.acos(min(1.0, normal[2]))) < 2.0
+    assert abs(centroid[2]) < 0.01, f"the chosen plane is at z = {centroid[2]:.3f} m, not the table top (0)"
+    assert len(seg.objects) == 0
+
+
+def test_bare_table_wins_with_the_sensor_pose_too(core: CoreProcess) -> None:
+    rendered = render(BARE_TABLE_SCENE)
+    seg = core.segment(rendered.xyz, rendered.rgb, sensor_position=rendered.position,
+                       sensor_orientation=rendered.orientation)
+    assert abs(seg.table.centroid[2]) < 0.01
+    assert seg.table.confidence == pytest.approx(1.0)  # the floor is on another level

@@ -5,7 +5,6 @@
 #include <limits>
 #include <cstdint>
 #include <stdexcept>
-#include <unordered_map>
 
 #include <pcl/segmentation/euclidean_cluster_comparator.h>
 #include <pcl/segmentation/organized_connected_component_segmentation.h>
@@ -112,6 +111,46 @@ std::uint64_t CellKey(const Eigen::Vector3i& c) {
   return bits(c.x()) << 42 | bits(c.y()) << 21 | bits(c.z());
 }
 
+/* Cell key -> dense slot, open addressing with linear probing (std::unordered_map allocates a
+   node per cell and was most of the clustering time of a flattened VGA floor). */
+class CellSlots {
+ public:
+  explicit CellSlots(std::size_t expected) {
+    std::size_t capacity = 16;
+    while (capacity < 2 * expected) capacity *= 2;
+    keys_.assign(capacity, kEmpty);
+    slots_.resize(capacity);
+    mask_ = capacity - 1;
+  }
+  /* The slot of key, inserted as next_slot (and fresh = true) when absent. Keys must be
+     < 2^63 (CellKey uses 63 bits). */
+  int FindOrInsert(std::uint64_t key, int next_slot, bool& fresh) {
+    for (std::size_t i = Hash(key);; i = (i + 1) & mask_) {
+      if (keys_[i] == key) return fresh = false, slots_[i];
+      if (keys_[i] == kEmpty) {
+        keys_[i] = key, slots_[i] = next_slot, fresh = true;
+        return next_slot;
+      }
+    }
+  }
+  /* The slot of key, or -1. */
+  int Find(std::uint64_t key) const {
+    for (std::size_t i = Hash(key);; i = (i + 1) & mask_) {
+      if (keys_[i] == key) return slots_[i];
+      if (keys_[i] == kEmpty) return -1;
+    }
+  }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  std::size_t Hash(std::uint64_t key) const {
+    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
+  }
+  std::vector<std::uint64_t> keys_;
+  std::vector<int> slots_;
+  std::size_t mask_ = 0;
+};
+
 int Root(std::vector<int>& parent, int i) {
   while (parent[static_cast<std::size_t>(i)] != i) {
     parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
@@ -131,19 +170,19 @@ int Root(std::vector<int>& parent, int i) {
 std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                             const std::vector<int>& indices, const SegmentParams& params) {
   const float inv_leaf = static_cast<float>(2.0 / params.cluster_tolerance);
-  std::unordered_map<std::uint64_t, int> slot;
+  CellSlots slot(indices.size() / 2 + 16);
   std::vector<Voxel> voxels;
-  slot.reserve(indices.size() / 2 + 16);
   std::vector<int> voxel_of(indices.size());  // per point of indices
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const auto& p = cloud.points[static_cast<std::size_t>(indices[k])];
     const Eigen::Vector3i cell((p.getVector3fMap() * inv_leaf).array().floor().cast<int>());
-    const auto [it, fresh] = slot.try_emplace(CellKey(cell), static_cast<int>(voxels.size()));
+    bool fresh = false;
+    const int s = slot.FindOrInsert(CellKey(cell), static_cast<int>(voxels.size()), fresh);
     if (fresh) voxels.push_back(Voxel{cell, Eigen::Vector3f::Zero(), 0});
-    Voxel& v = voxels[static_cast<std::size_t>(it->second)];
+    Voxel& v = voxels[static_cast<std::size_t>(s)];
     v.sum += p.getVector3fMap();
     ++v.count;
-    voxel_of[k] = it->second;
+    voxel_of[k] = s;
   }
   std::vector<Eigen::Vector3f> centroid(voxels.size());
   std::vector<int> parent(voxels.size());
@@ -152,33 +191,47 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
     parent[i] = static_cast<int>(i);
   }
   /* The voxels by coarse cell (2 x 2 x 2 voxels, one tolerance wide): centroids within the
-     tolerance are in the same or adjacent coarse cells. */
-  std::unordered_map<std::uint64_t, std::vector<int>> coarse;
+     tolerance are in the same or adjacent coarse cells. Each coarse cell's voxels are one
+     run of `members` (counting sort by cell). */
+  CellSlots coarse(voxels.size() / 2 + 16);
   std::vector<Eigen::Vector3i> coarse_cells;
+  std::vector<int> coarse_of(voxels.size()), start;
   for (std::size_t i = 0; i < voxels.size(); ++i) {
     const Eigen::Vector3i cc = voxels[i].cell.unaryExpr([](int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); });
-    auto& members = coarse[CellKey(cc)];
-    if (members.empty()) coarse_cells.push_back(cc);
-    members.push_back(static_cast<int>(i));
+    bool fresh = false;
+    coarse_of[i] = coarse.FindOrInsert(CellKey(cc), static_cast<int>(coarse_cells.size()), fresh);
+    if (fresh) coarse_cells.push_back(cc), start.push_back(0);
+    ++start[static_cast<std::size_t>(coarse_of[i])];
   }
+  start.push_back(0);
+  for (std::size_t c = 0, sum = 0; c < start.size(); ++c) {
+    const std::size_t count = static_cast<std::size_t>(start[c]);
+    start[c] = static_cast<int>(sum), sum += count;
+  }
+  std::vector<int> members(voxels.size()), fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < voxels.size(); ++i)
+    members[static_cast<std::size_t>(fill[static_cast<std::size_t>(coarse_of[i])]++)] = static_cast<int>(i);
   const float tol2 = static_cast<float>(params.cluster_tolerance * params.cluster_tolerance);
   auto join = [&](int a, int b) {
     if ((centroid[static_cast<std::size_t>(a)] - centroid[static_cast<std::size_t>(b)]).squaredNorm() > tol2) return;
     const int ra = Root(parent, a), rb = Root(parent, b);
     if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
   };
-  for (const Eigen::Vector3i& cc : coarse_cells) {
-    const std::vector<int>& here = coarse[CellKey(cc)];
-    for (std::size_t a = 0; a < here.size(); ++a)
-      for (std::size_t b = a + 1; b < here.size(); ++b) join(here[a], here[b]);
+  for (std::size_t c = 0; c < coarse_cells.size(); ++c) {
+    const int* here = members.data() + start[c];
+    const int n_here = start[c + 1] - start[c];
+    for (int a = 0; a < n_here; ++a)
+      for (int b = a + 1; b < n_here; ++b) join(here[a], here[b]);
     for (int dx = 0; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
           if (dx == 0 && (dy < 0 || (dy == 0 && dz <= 0))) continue;  // each pair of cells once
-          const auto it = coarse.find(CellKey(cc + Eigen::Vector3i(dx, dy, dz)));
-          if (it == coarse.end()) continue;
-          for (int a : here)
-            for (int b : it->second) join(a, b);
+          const int other = coarse.Find(CellKey(coarse_cells[c] + Eigen::Vector3i(dx, dy, dz)));
+          if (other < 0) continue;
+          const int* there = members.data() + start[static_cast<std::size_t>(other)];
+          const int n_there = start[static_cast<std::size_t>(other) + 1] - start[static_cast<std::size_t>(other)];
+          for (int a = 0; a < n_here; ++a)
+            for (int b = 0; b < n_there; ++b) join(here[a], there[b]);
         }
   }
   /* Points per root voxel, then each cluster's points in the order of indices. */
@@ -188,17 +241,17 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
     if (cluster_of[root] < 0) cluster_of[root] = static_cast<int>(sizes.size()), sizes.push_back(0);
     sizes[static_cast<std::size_t>(cluster_of[root])] += voxels[i].count;
   }
-  std::vector<std::vector<int>> members(sizes.size());
+  std::vector<std::vector<int>> points_of(sizes.size());
   for (std::size_t c = 0; c < sizes.size(); ++c)
     if (sizes[c] >= params.min_cluster_size && sizes[c] <= params.max_cluster_size)
-      members[c].reserve(static_cast<std::size_t>(sizes[c]));
+      points_of[c].reserve(static_cast<std::size_t>(sizes[c]));
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const auto root = static_cast<std::size_t>(Root(parent, voxel_of[k]));
-    auto& m = members[static_cast<std::size_t>(cluster_of[root])];
+    auto& m = points_of[static_cast<std::size_t>(cluster_of[root])];
     if (m.capacity() > 0) m.push_back(indices[k]);
   }
   std::vector<std::vector<int>> clusters;
-  for (auto& m : members)
+  for (auto& m : points_of)
     if (!m.empty()) clusters.push_back(std::move(m));
   return clusters;
 }

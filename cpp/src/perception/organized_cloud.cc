@@ -6,7 +6,46 @@
 #include <limits>
 #include <stdexcept>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace sati::perception {
+namespace {
+
+/* Packed little-endian float32 triples to PointXYZ (x, y, z, 1), a point with any non-finite
+   coordinate all-NaN. One pass over the sensor's frame, so it runs at memory speed: with SSE2
+   (every x86-64) each point is one unaligned 16-byte load (its x, y, z and the next point's
+   x), an exponent test and one aligned store; elsewhere the portable loop. */
+void ConvertPoints(const unsigned char* bytes, std::size_t n, pcl::PointXYZ* pts) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  const __m128i exponent = _mm_set1_epi32(0x7f800000);
+  const __m128 xyz_lanes = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0));
+  const __m128 one_w = _mm_setr_ps(0.0f, 0.0f, 0.0f, 1.0f);
+  const __m128 missing = _mm_setr_ps(nan, nan, nan, 1.0f);
+  for (; i + 1 < n; ++i) {  // the last point has no next x to over-read
+    const __m128 p = _mm_loadu_ps(reinterpret_cast<const float*>(bytes + 12 * i));
+    const __m128i e = _mm_and_si128(_mm_castps_si128(p), exponent);
+    const int non_finite = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(e, exponent))) & 7;
+    const __m128 keep = _mm_castsi128_ps(_mm_set1_epi32(non_finite ? 0 : -1));
+    const __m128 point = _mm_or_ps(_mm_and_ps(p, _mm_and_ps(keep, xyz_lanes)), one_w);
+    _mm_store_ps(pts[i].data, _mm_or_ps(point, _mm_andnot_ps(keep, missing)));
+  }
+#endif
+  for (; i < n; ++i) {
+    float p[3];
+    std::memcpy(p, bytes + 12 * i, sizeof p);  // the buffer need not be aligned
+    const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+    pts[i].x = finite ? p[0] : nan;
+    pts[i].y = finite ? p[1] : nan;
+    pts[i].z = finite ? p[2] : nan;
+    pts[i].data[3] = 1.0f;
+  }
+}
+
+}  // namespace
 
 void AssignOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb, OrganizedCloud& out) {
   static_assert(sizeof(float) == 4, "float32 expected");
@@ -22,17 +61,7 @@ void AssignOrganizedCloud(int width, int height, const void* xyz, const std::uin
   out.xyz->width = static_cast<std::uint32_t>(width);
   out.xyz->height = static_cast<std::uint32_t>(height);
   out.xyz->is_dense = false;
-  const auto* bytes = static_cast<const unsigned char*>(xyz);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  pcl::PointXYZ* pts = out.xyz->points.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    float p[3];
-    std::memcpy(p, bytes + 12 * i, sizeof p);  // the buffer need not be aligned
-    const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
-    pts[i].x = finite ? p[0] : nan;
-    pts[i].y = finite ? p[1] : nan;
-    pts[i].z = finite ? p[2] : nan;
-  }
+  ConvertPoints(static_cast<const unsigned char*>(xyz), n, out.xyz->points.data());
   if (rgb != nullptr)
     out.rgb.assign(rgb, rgb + 3 * n);
   else
@@ -43,6 +72,11 @@ OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const 
   OrganizedCloud out;
   AssignOrganizedCloud(width, height, xyz, rgb, out);
   return out;
+}
+
+bool HasFinitePoint(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
+  return std::any_of(cloud.points.begin(), cloud.points.end(),
+                     [](const auto& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); });
 }
 
 std::size_t CountFinitePoints(const pcl::PointCloud<pcl::PointXYZ>& cloud) {

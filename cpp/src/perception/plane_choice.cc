@@ -37,17 +37,47 @@ std::string NoneQualifies(const std::vector<PlaneCandidate>& candidates, const U
 
 }  // namespace
 
+namespace {
+
+/* How many qualifying planes each qualifying plane stands over by more than the tallest
+   object (its "level": 0 for a floor, 1 for a table above it, ...). */
+std::vector<int> Levels(const std::vector<PlaneCandidate>& candidates, const std::vector<bool>& qualifies,
+                        double min_height) {
+  std::vector<int> level(candidates.size(), 0);
+  const double min_cos = std::cos(kParallelMaxAngle);
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (!qualifies[i]) continue;
+    for (std::size_t j = 0; j < candidates.size(); ++j) {
+      if (j == i || !qualifies[j]) continue;
+      const Eigen::Vector4d lower = SensorSide(candidates[j].coefficients);
+      if (SensorSide(candidates[i].coefficients).head<3>().dot(lower.head<3>()) < min_cos) continue;
+      if (lower.head<3>().dot(candidates[i].centroid) + lower[3] > min_height) ++level[i];
+    }
+  }
+  return level;
+}
+
+}  // namespace
+
 PlaneChoice ChooseSupportPlane(const std::vector<PlaneCandidate>& candidates, const UpPrior& prior,
                                int valid_points, int min_support, const SegmentParams& params) {
   PlaneChoice out;
   const int needed = std::max(min_support, static_cast<int>(std::ceil(params.table_min_support * valid_points)));
   const double min_cos = std::cos(prior.max_angle);
+  std::vector<bool> qualifies(candidates.size());
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    qualifies[i] = candidates[i].support >= needed &&
+                   SensorSide(candidates[i].coefficients).head<3>().dot(prior.up) >= min_cos;
+  const std::vector<int> level = Levels(candidates, qualifies, params.object_max_height);
+  int top = -1;
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    if (qualifies[i]) top = std::max(top, level[i]);
   double best = 0.0, second = 0.0;
   for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (!qualifies[i] || level[i] != top) continue;
     const PlaneCandidate& c = candidates[i];
     const Eigen::Vector4d up_facing = SensorSide(c.coefficients);
     const double cos_angle = up_facing.head<3>().dot(prior.up);
-    if (c.support < needed || cos_angle < min_cos) continue;
     const double score = (c.support + c.above) * cos_angle;
     if (score > best) {
       second = best;

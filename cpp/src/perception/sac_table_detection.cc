@@ -49,18 +49,26 @@ Eigen::Vector4d Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::
                       pcl::PointCloud<pcl::PointXYZ>& inliers) {
   const Eigen::Vector3f n = plane.head<3>().cast<float>();
   const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
+  inliers.reserve(cloud.size());
+  for (const auto& p : cloud.points)
+    if (std::abs(n.dot(p.getVector3fMap()) + d) <= t) inliers.push_back(p);  // NaN fails
+  /* The moments about the first inlier, in double: no cancellation for clouds far from the
+     origin, and only the 6 distinct second moments. */
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-  for (const auto& p : cloud.points) {
-    if (!(std::abs(n.dot(p.getVector3fMap()) + d) <= t)) continue;  // NaN fails
-    inliers.push_back(p);
-    const Eigen::Vector3d q = p.getVector3fMap().cast<double>();
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+  const Eigen::Vector3f origin = inliers.empty() ? Eigen::Vector3f(Eigen::Vector3f::Zero()) : Eigen::Vector3f(inliers.points[0].getVector3fMap());
+  for (const auto& p : inliers.points) {
+    const Eigen::Vector3d q = (p.getVector3fMap() - origin).cast<double>();
     sum += q;
-    outer += q * q.transpose();
+    xx += q.x() * q.x(), xy += q.x() * q.y(), xz += q.x() * q.z();
+    yy += q.y() * q.y(), yz += q.y() * q.z(), zz += q.z() * q.z();
   }
+  Eigen::Matrix3d outer;
+  outer << xx, xy, xz, xy, yy, yz, xz, yz, zz;
   if (inliers.size() < 3) return plane;
-  const Eigen::Vector3d mean = sum / static_cast<double>(inliers.size());
-  const Eigen::Matrix3d cov = outer / static_cast<double>(inliers.size()) - mean * mean.transpose();
+  const Eigen::Vector3d local_mean = sum / static_cast<double>(inliers.size());
+  const Eigen::Matrix3d cov = outer / static_cast<double>(inliers.size()) - local_mean * local_mean.transpose();
+  const Eigen::Vector3d mean = local_mean + origin.cast<double>();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   Eigen::Vector3d normal = eig.eigenvectors().col(0);
   if (normal.dot(plane.head<3>()) < 0) normal = -normal;
@@ -96,7 +104,7 @@ TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::Cons
     sac.setEpsAngle(prior.max_angle);
     sac.setDistanceThreshold(params.sac_distance_threshold);
     sac.setMaxIterations(params.sac_max_iterations);
-    sac.setOptimizeCoefficients(true);
+    sac.setOptimizeCoefficients(false);  // Refit fits every inlier of the full cloud
     sac.setInputCloud(sample);
     pcl::PointIndices sample_inliers;
     pcl::ModelCoefficients coefficients;

@@ -81,7 +81,7 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   result.method = cloud.width() >= 3 && cloud.height() >= 3 ? "organized" : "unorganized";
   result.prior = ResolveUp(sensor_to_world, up_in_sensor, params);
   const auto t_start = Clock::now();
-  if (CountFinitePoints(*cloud.xyz) == 0) {
+  if (!HasFinitePoint(*cloud.xyz)) {
     result.status = SegmentStatus::kNoValidPoints;
     result.message = "the cloud has no finite point (every point is NaN or infinite)";
     return result;

@@ -170,8 +170,12 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   const double min_cos = std::cos(prior.max_angle);
   for (const auto& group : groups) {
     /* The group's plane is its largest region's; its support is every member's. */
-    PlaneCandidate c{UnitSensorSide(regions[group.front()].getCoefficients()), 0, 0};
-    for (int r : group) c.support += static_cast<int>(regions[r].getCount());
+    PlaneCandidate c{UnitSensorSide(regions[group.front()].getCoefficients()), 0, 0, Eigen::Vector3d::Zero()};
+    for (int r : group) {
+      c.support += static_cast<int>(regions[r].getCount());
+      c.centroid += regions[r].getCentroid().cast<double>() * static_cast<double>(regions[r].getCount());
+    }
+    c.centroid /= std::max(1, c.support);
     /* Only a plane inside the cone can win; counting what stands on it is one pass over the
        decimated cloud. */
     if (c.coefficients.head<3>().dot(prior.up) >= min_cos) c.above = CountPointsAbove(*cloud, c.coefficients, params);

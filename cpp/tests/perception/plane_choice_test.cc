@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 namespace sati::perception {
@@ -19,6 +20,7 @@ PlaneCandidate Plane(const Eigen::Vector3d& normal, double d, int support) {
   PlaneCandidate c;
   c.coefficients << normal.normalized(), d;
   c.support = support;
+  c.centroid = -d * normal.normalized();  // the plane's point nearest the sensor
   return c;
 }
 
@@ -53,11 +55,44 @@ TEST(PlaneChoiceTest, FloorQualifiesWithEitherSignButCeilingNever) {
 }
 
 TEST(PlaneChoiceTest, ConfidenceDropsWhenTwoPlanesAreAlike) {
+  /* Two level surfaces 20 cm apart (a bench beside a table): neither is furniture over the
+     other, the score decides. */
   const std::vector<PlaneCandidate> candidates = {Plane(Eigen::Vector3d(0, -1, 0), 1.0, 10000),
-                                                  Plane(Eigen::Vector3d(0, -1, 0), 0.3, 9000)};
+                                                  Plane(Eigen::Vector3d(0, -1, 0), 0.8, 9000)};
   const PlaneChoice dut = ChooseSupportPlane(candidates, Up(45), 40000, 10, SegmentParams{});
   ASSERT_EQ(dut.index, 0);
   EXPECT_NEAR(dut.confidence, 0.1, 1e-9);
+}
+
+TEST(PlaneChoiceTest, BareTableAboveALargerFloorWins) {
+  /* The floor 1.5 m below the camera with five times the points of a bare table 0.72 m above
+     it (its centroid beside the floor's, not over it), tilted 5 deg from it by noise: the table
+     is higher above the floor than any object is tall, so it is the work surface. A third,
+     smaller floor piece does not change that; without the table the floor wins. */
+  const Eigen::Vector3d up(0, -1, 0);
+  PlaneCandidate table = Plane(Eigen::AngleAxisd(0.087, Eigen::Vector3d::UnitZ()) * up, 0.78, 6000);
+  table.centroid = Eigen::Vector3d(0.3, 0.78, 1.2);
+  const std::vector<PlaneCandidate> candidates = {Plane(up, 1.5, 30000), table, Plane(up, 1.52, 4000)};
+  const PlaneChoice dut = ChooseSupportPlane(candidates, Up(45), 60000, 10, SegmentParams{});
+  ASSERT_EQ(dut.index, 1) << dut.message;
+  EXPECT_DOUBLE_EQ(dut.confidence, 1.0);  // no other plane at the table's level
+  const PlaneChoice floor = ChooseSupportPlane({candidates[0], candidates[2]}, Up(45), 60000, 10, SegmentParams{});
+  EXPECT_EQ(floor.index, 0);
+}
+
+TEST(PlaneChoiceTest, BoxTopOverTheFloorIsNotATable) {
+  /* A crate's top 30 cm above the floor, i.e. inside the floor's object band, with more points
+     than the floor (a crop): no level above the floor, the score decides between them, and
+     the points standing on the floor (the crate's sides) count for the floor. A plane that
+     is not parallel (a 30 deg ramp) is not above the floor either. */
+  const Eigen::Vector3d up(0, -1, 0);
+  PlaneCandidate floor = Plane(up, 1.2, 9000);
+  floor.above = 5000;
+  const PlaneCandidate crate = Plane(up, 0.9, 10000);
+  const PlaneCandidate ramp = Plane(Eigen::AngleAxisd(0.52, Eigen::Vector3d::UnitX()) * up, 0.2, 3000);
+  const PlaneChoice dut = ChooseSupportPlane({floor, crate, ramp}, Up(45), 30000, 10, SegmentParams{});
+  EXPECT_EQ(dut.index, 0) << dut.message;
+  EXPECT_LT(dut.confidence, 0.5);  // the crate and the ramp share the floor's level
 }
 
 TEST(PlaneChoiceTest, NoneQualifiesSaysWhy) {

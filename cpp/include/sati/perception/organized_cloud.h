@@ -36,6 +36,9 @@ OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const 
 /// \throws std::invalid_argument if a size is zero.
 void AssignOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb, OrganizedCloud& out);
 
+/// Whether any point has finite x, y and z (stops at the first one).
+bool HasFinitePoint(const pcl::PointCloud<pcl::PointXYZ>& cloud);
+
 /// Number of points with finite x, y and z.
 std::size_t CountFinitePoints(const pcl::PointCloud<pcl::PointXYZ>& cloud);
 

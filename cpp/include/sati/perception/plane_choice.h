@@ -24,7 +24,12 @@ struct PlaneCandidate {
   /// (on its up side): what would stand on it. A floor under a table has none of the table's
   /// objects in its band; the table does.
   int above = 0;
+  /// A point of the plane's region (its centroid), to measure one plane's height above another.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
 };
+
+/// Two support candidates are parallel (one can stand over the other) within this angle.
+inline constexpr double kParallelMaxAngle = 0.1745;  // 10 deg
 
 /// The chosen plane, or why none qualifies.
 struct PlaneChoice {
@@ -38,9 +43,15 @@ struct PlaneChoice {
   std::string message;  ///< why index is -1, for a person
 };
 
-/// Scores each candidate by (support + above) x cos(angle to up) and returns the best one whose
-/// sensor-side normal lies within prior.max_angle of up and whose support is at least
-/// params.table_min_support x valid_points and min_support.
+/// Returns the support plane among the qualifying candidates: those whose sensor-side normal
+/// lies within prior.max_angle of up and whose support is at least params.table_min_support x
+/// valid_points and min_support.
+/// A qualifying plane that lies more than params.object_max_height above another qualifying
+/// one, parallel to it within kParallelMaxAngle (its centroid's height over the other plane),
+/// is furniture over a floor - a table, a counter - and no object could stand that tall on the
+/// lower plane: the higher plane wins (the work surface is the elevated one). Among the
+/// planes of the highest such level the score (support + above) x cos(angle to up) wins.
+/// confidence compares the winner with the runner-up of its own level.
 /// \param[in] candidates planes with unit normals.
 /// \param[in] valid_points finite points of the cloud the planes were found in.
 /// \param[in] min_support the smallest support in absolute points (>= 0).

@@ -59,7 +59,7 @@ struct SegmentParams {
   /// Unorganized path: SAC iterations, and points the SAC samples from (a seeded random
   /// subset; the plane is then refitted to every inlier of the full cloud).
   int sac_max_iterations = 200;
-  int sac_sample_points = 20000;
+  int sac_sample_points = 5000;
   ClusteringMethod clustering = ClusteringMethod::kOrganized;
   /// Organized clouds: an object with a pixel within this many pixels of the edge of the
   /// image's valid region (the rows and columns that hold finite points) is cut by the field
