@@ -47,6 +47,14 @@ class DepthScaledComparator : public pcl::EuclideanClusterComparator<pcl::PointX
   bool scaled_;
 };
 
+/* The smallest object at mean depth z: min_cluster_size at up to 1 m, and min_cluster_size /
+   z^2 beyond with cluster_depth_scaled (an object's pixel count falls as 1 / z^2, as its
+   points' spacing grows as z: the same rule as the tolerance's). */
+double MinPointsAt(double z, const SegmentParams& params) {
+  const double scale = params.cluster_depth_scaled && z > 1.0 ? z * z : 1.0;
+  return params.min_cluster_size / scale;
+}
+
 void SortClusters(std::vector<std::vector<int>>& clusters) {
   for (auto& c : clusters) std::sort(c.begin(), c.end());
   std::sort(clusters.begin(), clusters.end(), [](const auto& a, const auto& b) {
@@ -89,7 +97,12 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
   std::vector<std::vector<int>> clusters;
   for (const auto& comp : components) {
     const int n = static_cast<int>(comp.indices.size());
-    if (n < params.min_cluster_size || n > params.max_cluster_size) continue;
+    if (n > params.max_cluster_size || n < 3) continue;
+    if (n < params.min_cluster_size) {
+      double z = 0.0;
+      for (int i : comp.indices) z += crop->points[static_cast<std::size_t>(i)].z;
+      if (n < MinPointsAt(z / n, params)) continue;
+    }
     std::vector<int> cluster;
     cluster.reserve(comp.indices.size());
     for (int i : comp.indices) cluster.push_back((i / cw + r0) * width + (i % cw + c0));
@@ -236,14 +249,18 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
   }
   /* Points per root voxel, then each cluster's points in the order of indices. */
   std::vector<int> cluster_of(voxels.size(), -1), sizes;
+  std::vector<double> depth_sum;
   for (std::size_t i = 0; i < voxels.size(); ++i) {
     const auto root = static_cast<std::size_t>(Root(parent, static_cast<int>(i)));
-    if (cluster_of[root] < 0) cluster_of[root] = static_cast<int>(sizes.size()), sizes.push_back(0);
+    if (cluster_of[root] < 0)
+      cluster_of[root] = static_cast<int>(sizes.size()), sizes.push_back(0), depth_sum.push_back(0.0);
     sizes[static_cast<std::size_t>(cluster_of[root])] += voxels[i].count;
+    depth_sum[static_cast<std::size_t>(cluster_of[root])] += voxels[i].sum.z();
   }
   std::vector<std::vector<int>> points_of(sizes.size());
   for (std::size_t c = 0; c < sizes.size(); ++c)
-    if (sizes[c] >= params.min_cluster_size && sizes[c] <= params.max_cluster_size)
+    if (sizes[c] >= 3 && sizes[c] >= MinPointsAt(depth_sum[c] / sizes[c], params) &&
+        sizes[c] <= params.max_cluster_size)
       points_of[c].reserve(static_cast<std::size_t>(sizes[c]));
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const auto root = static_cast<std::size_t>(Root(parent, voxel_of[k]));

@@ -68,12 +68,15 @@ struct SegmentParams {
   /// Largest distance between neighbouring points of one object, at 1 m depth. Must stay
   /// below the gap between objects that should be told apart (2 cm at 1 m in the tests).
   double cluster_tolerance = 0.01;
-  /// Organized clustering only: scale the tolerance with depth^2 beyond 1 m (sensor noise
-  /// and pixel spacing grow with depth), i.e. tolerance * max(1, z^2), z in metres.
+  /// Organized clustering: scale the tolerance with depth^2 beyond 1 m (sensor noise and
+  /// pixel spacing grow with depth), i.e. tolerance * max(1, z^2), z in metres. Both
+  /// clusterings: the smallest object is min_cluster_size / max(1, z^2) at mean depth z.
   bool cluster_depth_scaled = true;
   /// Smallest and largest object, in full-resolution points. 300 drops the thin "veils" of
-  /// mixed points that stereo and ToF sensors leave along silhouettes; a 5 cm cube 1.5 m
-  /// from a VGA sensor still has ~400 points (lower it for smaller or farther objects).
+  /// mixed points that stereo and ToF sensors leave along silhouettes. With
+  /// cluster_depth_scaled the smallest is min_cluster_size / z^2 for an object at mean depth
+  /// z > 1 m (its pixel count falls as 1 / z^2): the stacking scene's 3.5 cm cube, 1.18 m
+  /// from the simulated head camera, has 260 points in the band, above its 215.
   int min_cluster_size = 300;
   int max_cluster_size = 300000;
   /// Grid cell for the boxes' 2D PCA (FitPseudo2dBox); 0 = plain PCA of all points.
