@@ -124,3 +124,41 @@ def test_the_operator_selects_the_mug_and_is_offered_pick(page) -> None:
         assert "wide" in page.get_by_test_id("menu-reason-pick").inner_text()
     else:
         assert pick.get_attribute("data-disabled") is None
+
+
+#: The viewer's cloud points compared with the recorded cloud (a prefix of the drawn subset).
+CLOUD_SAMPLE = 300
+_VIEWER_CLOUD_JS = """(n) => {
+  const node = window.sati.view.node(["meshcat", "sati", "cloud"]);
+  let points = null;
+  if (node && node.object) node.object.traverse((c) => { if (c.isPoints) points = c; });
+  if (!points) return null;
+  const p = points.geometry.attributes.position.array, c = points.geometry.attributes.color.array;
+  return {count: p.length / 3, xyz: Array.from(p.slice(0, 3 * n)), rgb: Array.from(c.slice(0, 3 * n))};
+}"""
+
+
+@pytest.fixture(scope="module")
+def recorded_world_cloud(real_mug_box) -> tuple[np.ndarray, np.ndarray]:
+    """The recorded cloud in the simulated world, as ``sati run --cloud`` maps it."""
+    from sati.core import CoreProcess
+    from sati.perception.recorded_scene import recorded_scene
+
+    with CoreProcess() as core:
+        return recorded_scene(core, MUG).world_cloud()
+
+
+def test_the_viewer_shows_the_recorded_cloud_in_its_colours(page, recorded_world_cloud) -> None:
+    """Each drawn point is a point of the recorded file (within 1 mm, mapped into the world)
+    with that point's colour: the operator sees the real scene, not the simulated camera's."""
+    page.wait_for_function(f"() => ({_VIEWER_CLOUD_JS})(1) !== null", timeout=60_000)
+    drawn = page.evaluate(_VIEWER_CLOUD_JS, CLOUD_SAMPLE)
+    world, rgb = recorded_world_cloud
+    assert drawn["count"] >= min(20000, len(world) // 2), drawn["count"]
+    xyz = np.asarray(drawn["xyz"], dtype=np.float64).reshape(-1, 3)
+    colours = np.asarray(drawn["rgb"], dtype=np.float64).reshape(-1, 3)
+    for p, c in zip(xyz, colours, strict=True):
+        d = np.linalg.norm(world - p, axis=1)
+        k = int(np.argmin(d))
+        assert d[k] < 1e-3, f"drawn point {p} is {d[k]:.3f} m from every recorded point"
+        assert np.allclose(c * 255.0, rgb[k], atol=2.0), (c * 255.0, rgb[k])

@@ -37,10 +37,10 @@ def _run(args: argparse.Namespace) -> int:
     from sati.gui import GuiParams, GuiServer
     from sati.gui.session_bridge import BridgeParams
 
-    scene, core = args.scene, args.core
+    scene, core, recorded_cloud = args.scene, args.core, None
     if args.cloud is not None:
         try:
-            scene, core = _cloud_scene(args)
+            scene, core, recorded_cloud = _cloud_scene(args)
         except Exception as e:  # noqa: BLE001 - any reason the cloud cannot be used is one line
             print(f"sati run: {args.cloud}: {e}", file=sys.stderr)
             return 2
@@ -54,7 +54,7 @@ def _run(args: argparse.Namespace) -> int:
         raise
     try:
         params = GuiParams(host=args.host, port=args.port, token=os.environ.get(TOKEN_ENV) or None,
-                           bridge=BridgeParams(scene=args.scene))
+                           bridge=BridgeParams(scene=args.scene, recorded_cloud=recorded_cloud))
         server = GuiServer(session, params).start_in_thread()
         try:
             url = server.url
@@ -80,7 +80,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _cloud_scene(args: argparse.Namespace) -> tuple:
-    """The scene of ``--cloud`` and the core that perceived it (kept for the session)."""
+    """The scene of ``--cloud``, the core that perceived it (kept for the session) and the
+    recorded cloud in the world, for the viewer."""
     from sati.core import Core, CoreProcess
     from sati.perception.recorded_scene import parse_sensor_pose, recorded_scene
 
@@ -94,4 +95,4 @@ def _cloud_scene(args: argparse.Namespace) -> tuple:
     names = ", ".join(f"{o.shape} {o.size[0] * 100:.0f} x {o.size[1] * 100:.0f} x {o.size[2] * 100:.0f} cm"
                       for o in built.scene.objects) or "no object"
     print(f"sati: {args.cloud}: {names} on the table", flush=True)
-    return built.scene, core
+    return built.scene, core, built.world_cloud()

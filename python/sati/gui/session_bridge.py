@@ -79,6 +79,8 @@ class BridgeParams:
         log_history: log lines kept for browsers that connect later.
         scene: the scene name, used to draw the table when the session does not expose it.
         style: drawing settings.
+        recorded_cloud: (world points (N, 3), uint8 colours (N, 3)) of a recorded cloud
+            (``sati run --cloud``), drawn instead of the session's simulated camera cloud.
     """
 
     joint_rate_hz: float = 30.0
@@ -89,6 +91,7 @@ class BridgeParams:
     log_history: int = 200
     scene: str = "default"
     style: sc.SceneStyle = field(default_factory=sc.SceneStyle)
+    recorded_cloud: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class SessionBridge:
@@ -391,7 +394,7 @@ class SessionBridge:
 
     async def _refresh_cloud(self) -> None:
         try:
-            xyz, rgb = await self._call(self.session.cloud)
+            xyz, rgb = self.params.recorded_cloud or await self._call(self.session.cloud)
             table = await self._call(self.session.table)
         except Exception as e:  # noqa: BLE001 - no perception yet: draw nothing
             log.info("no cloud to draw yet: %s", e)

@@ -49,11 +49,28 @@ class RecordedScene:
         scene: the simulated table and the objects' twins (randomisation off).
         sensor_to_world: 4x4 pose of the recorded sensor in the simulated world.
         segmentation: the core's result on the recorded cloud (sensor frame).
+        sensor_xyz: the recorded points, sensor frame (the file's layout; NaN for no return).
+        sensor_rgb: their colours, uint8, or None when the file has none.
     """
 
     scene: SceneSpec
     sensor_to_world: np.ndarray
     segmentation: Segmentation
+    sensor_xyz: np.ndarray
+    sensor_rgb: np.ndarray | None = None
+
+    def world_cloud(self) -> tuple[np.ndarray, np.ndarray]:
+        """The recorded cloud as the operator should see it: its finite points in the simulated
+        world, (N, 3) float32 metres, and their (N, 3) uint8 colours (the file's, or grey when it
+        has none)."""
+        pts = self.sensor_xyz.reshape(-1, 3)
+        finite = np.isfinite(pts).all(axis=1)
+        world = pts[finite].astype(np.float64) @ self.sensor_to_world[:3, :3].T + self.sensor_to_world[:3, 3]
+        if self.sensor_rgb is None:
+            rgb = np.full((len(world), 3), 160, np.uint8)
+        else:
+            rgb = np.asarray(self.sensor_rgb, dtype=np.uint8).reshape(-1, 3)[finite]
+        return world.astype(np.float32), rgb
 
 
 def parse_sensor_pose(text: str | None) -> np.ndarray | None:
@@ -152,7 +169,8 @@ def recorded_scene(core: Any, path: str | Path, *, sensor_pose: np.ndarray | Non
     scene = SceneSpec(name=f"cloud {Path(path).name}",
                       description=f"the objects perceived in {Path(path).name}, as simulated twins",
                       table=table, objects=objects, randomise=RandomiseSpec(enabled=False), source=str(path))
-    return RecordedScene(scene=scene, sensor_to_world=pose, segmentation=seg)
+    return RecordedScene(scene=scene, sensor_to_world=pose, segmentation=seg, sensor_xyz=cloud.xyz,
+                         sensor_rgb=cloud.rgb)
 
 
 def _up(cloud: Any, sensor_pose: np.ndarray | None) -> list[float] | None:
