@@ -174,15 +174,15 @@ int Root(std::vector<int>& parent, int i) {
 
 /* Euclidean clustering (pcl::EuclideanClusterExtraction's rule: join points within the
    tolerance) over voxel centroids instead of every point, on a hash grid instead of a
-   kd-tree. The voxels are tolerance / 2 wide, so the points of one voxel lie within 0.87
-   tolerance of each other and belong together anyway; two voxels join when their centroids
-   are within the tolerance, which puts them in the same or adjacent cells of a coarse grid
-   one tolerance wide: each coarse cell is compared with itself and the 13 neighbours after
-   it, and union-find merges.
+   kd-tree. The voxels are tolerance / sqrt(3) wide, so the points of one voxel lie within
+   the tolerance of each other and belong together anyway; two voxels join when their
+   centroids are within the tolerance, which puts them in the same or adjacent cells of a
+   coarse grid 2 / sqrt(3) = 1.15 tolerances wide: each coarse cell is compared with itself
+   and the 13 neighbours after it, and union-find merges.
    Size limits count the original points. */
 std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                             const std::vector<int>& indices, const SegmentParams& params) {
-  const float inv_leaf = static_cast<float>(2.0 / params.cluster_tolerance);
+  const float inv_leaf = static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance);
   CellSlots slot(indices.size() / 2 + 16);
   std::vector<Voxel> voxels;
   std::vector<int> voxel_of(indices.size());  // per point of indices
@@ -203,7 +203,7 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
     centroid[i] = voxels[i].sum / static_cast<float>(voxels[i].count);
     parent[i] = static_cast<int>(i);
   }
-  /* The voxels by coarse cell (2 x 2 x 2 voxels, one tolerance wide): centroids within the
+  /* The voxels by coarse cell (2 x 2 x 2 voxels, 1.15 tolerances wide): centroids within the
      tolerance are in the same or adjacent coarse cells. Each coarse cell's voxels are one
      run of `members` (counting sort by cell). */
   CellSlots coarse(voxels.size() / 2 + 16);
