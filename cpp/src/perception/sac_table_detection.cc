@@ -18,6 +18,9 @@ namespace sati::perception {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+/* qhull on every inlier costs tens of ms for a VGA floor; a stride keeps <= 5000 of them (the
+   outline moves inwards by at most the point spacing times the stride). */
+constexpr std::size_t kMaxOutlinePoints = 5000;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 /* Up to `count` finite points, drawn without replacement by a fixed-seed generator: the same
@@ -43,37 +46,51 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const pcl::PointCloud<pcl::Poin
   return out;
 }
 
-/* Least-squares plane (PCA) of the full cloud's points within threshold of plane; keeps the
-   orientation of plane. Returns the inliers' count and fills inliers. */
-Eigen::Vector4d Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane, double threshold,
-                      pcl::PointCloud<pcl::PointXYZ>& inliers) {
+/* The least-squares plane (PCA) of the full cloud's points within a distance of a RANSAC
+   plane, their count and mean, and every stride-th of them for the outline (<= max_outline). */
+struct Refitted {
+  Eigen::Vector4d plane;
+  int count = 0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  pcl::PointCloud<pcl::PointXYZ> outline;
+};
+
+/* Keeps the orientation of plane. Two passes over the cloud instead of a copy of the inliers
+   (a VGA floor's are megabytes, allocated and faulted in per frame). */
+Refitted Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane, double threshold,
+               std::size_t max_outline) {
   const Eigen::Vector3f n = plane.head<3>().cast<float>();
   const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
-  inliers.reserve(cloud.size());
-  for (const auto& p : cloud.points)
-    if (std::abs(n.dot(p.getVector3fMap()) + d) <= t) inliers.push_back(p);  // NaN fails
+  auto inlier = [&](const pcl::PointXYZ& p) { return std::abs(n.dot(p.getVector3fMap()) + d) <= t; };  // NaN fails
   /* The moments about the first inlier, in double: no cancellation for clouds far from the
      origin, and only the 6 distinct second moments. */
+  Refitted out;
+  out.plane = plane;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
-  const Eigen::Vector3f origin = inliers.empty() ? Eigen::Vector3f(Eigen::Vector3f::Zero()) : Eigen::Vector3f(inliers.points[0].getVector3fMap());
-  for (const auto& p : inliers.points) {
+  Eigen::Vector3f origin = Eigen::Vector3f::Zero();
+  for (const auto& p : cloud.points) {
+    if (!inlier(p)) continue;
+    if (out.count++ == 0) origin = p.getVector3fMap();
     const Eigen::Vector3d q = (p.getVector3fMap() - origin).cast<double>();
     sum += q;
     xx += q.x() * q.x(), xy += q.x() * q.y(), xz += q.x() * q.z();
     yy += q.y() * q.y(), yz += q.y() * q.z(), zz += q.z() * q.z();
   }
+  if (out.count < 3) return out;
+  const std::size_t stride = std::max<std::size_t>(1, static_cast<std::size_t>(out.count) / max_outline);
+  std::size_t k = 0;
+  for (const auto& p : cloud.points)
+    if (inlier(p) && k++ % stride == 0) out.outline.push_back(p);
   Eigen::Matrix3d outer;
   outer << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-  if (inliers.size() < 3) return plane;
-  const Eigen::Vector3d local_mean = sum / static_cast<double>(inliers.size());
-  const Eigen::Matrix3d cov = outer / static_cast<double>(inliers.size()) - local_mean * local_mean.transpose();
-  const Eigen::Vector3d mean = local_mean + origin.cast<double>();
+  const Eigen::Vector3d local_mean = sum / static_cast<double>(out.count);
+  const Eigen::Matrix3d cov = outer / static_cast<double>(out.count) - local_mean * local_mean.transpose();
+  out.mean = local_mean + origin.cast<double>();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   Eigen::Vector3d normal = eig.eigenvectors().col(0);
   if (normal.dot(plane.head<3>()) < 0) normal = -normal;
-  Eigen::Vector4d out;
-  out << normal, -normal.dot(mean);
+  out.plane << normal, -normal.dot(out.mean);
   return out;
 }
 
@@ -94,7 +111,7 @@ TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::Cons
      ahead of a camera pitched down) is removed and the search repeats, up to kRounds planes. */
   constexpr int kRounds = 3;
   std::vector<PlaneCandidate> candidates;
-  pcl::PointCloud<pcl::PointXYZ> inliers;
+  Refitted support;
   const double min_cos = std::cos(prior.max_angle);
   for (int round = 0; round < kRounds && sample->size() >= 3; ++round) {
     pcl::SACSegmentation<pcl::PointXYZ> sac;
@@ -116,8 +133,10 @@ TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::Cons
     const auto scale = static_cast<double>(finite) / static_cast<double>(sample->size());
     PlaneCandidate candidate{c, static_cast<int>(sample_inliers.indices.size() * scale), 0};
     if (c.head<3>().dot(prior.up) >= min_cos) {
-      candidate.coefficients = Refit(*cloud, c, params.sac_distance_threshold, inliers);
-      candidate.support = static_cast<int>(inliers.size());
+      support = Refit(*cloud, c, params.sac_distance_threshold, kMaxOutlinePoints);
+      candidate.coefficients = support.plane;
+      candidate.support = support.count;
+      candidate.centroid = support.mean;
       candidates.push_back(candidate);
       break;
     }
@@ -145,15 +164,8 @@ TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::Cons
   table.angle_to_up = choice.angle_to_up;
   table.confidence = choice.confidence;
   table.inlier_count = candidates[static_cast<std::size_t>(choice.index)].support;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& p : inliers.points) sum += p.getVector3fMap().cast<double>();
-  table.centroid = sum / static_cast<double>(inliers.size());
-  /* qhull on every inlier costs tens of ms for a VGA floor; a stride keeps <= 5k of them
-     (the outline moves inwards by at most the point spacing times the stride). */
-  const std::size_t stride = std::max<std::size_t>(1, inliers.size() / 5000);
-  pcl::PointCloud<pcl::PointXYZ> outline;
-  for (std::size_t i = 0; i < inliers.size(); i += stride) outline.push_back(inliers.points[i]);
-  table.hull = ProjectedHull(outline, table.coefficients);
+  table.centroid = support.mean;
+  table.hull = ProjectedHull(support.outline, table.coefficients);
   out.hull_ms = MsSince(t0);
   if (table.hull.size() < 3) {
     out.message = "the support plane has a degenerate outline";
