@@ -3,7 +3,6 @@ the simulator's truth for judging what the tasks did."""
 
 from __future__ import annotations
 
-
 import pytest
 
 from sati.engine import Session
@@ -15,10 +14,10 @@ from session_fixtures import ready, session  # noqa: F401 - fixtures offered to 
 class Judge:
     """The simulator's true poses under the perceived ids (taken when the judge is made)."""
 
-    def __init__(self, session: Session) -> None:
-        self.session = session
-        self.start, _ = perceived(session)
-        self.bodies = match_bodies(session, self.start)
+    def __init__(self, engine: Session) -> None:
+        self.session = engine
+        self.start, _ = perceived(engine)
+        self.bodies = match_bodies(engine, self.start)
 
     def truth(self) -> Layout:
         return true_layout(self.session, self.bodies, self.start)
@@ -31,6 +30,6 @@ class Judge:
 
 
 @pytest.fixture()
-def judge(ready: Session) -> Judge:
+def judge(ready: Session) -> Judge:  # noqa: F811 - the fixture imported above
     """A judge of the ready session's truth, matched to what is perceived now."""
     return Judge(ready)

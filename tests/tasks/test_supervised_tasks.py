@@ -3,10 +3,10 @@ move first, nothing moves before a confirmation, a displaced object repairs the 
 
 from __future__ import annotations
 
-import pytest
-
 import math
 import threading
+
+import pytest
 
 from sati.engine import Session, State
 from sati.tasks import ObjectPose, TargetPoses, TaskRunner, stack, suggest

@@ -46,10 +46,13 @@ def page(session) -> Iterator:
 
 
 def _status(page, status: str, timeout_ms: int = 90_000) -> None:
-    page.wait_for_selector(f'[data-testid=task-status][data-status="{status}"]', timeout=timeout_ms)
+    try:
+        page.wait_for_selector(f'[data-testid=task-status][data-status="{status}"]', timeout=timeout_ms)
+    except Exception as e:  # noqa: BLE001 -- the timeout, told with what the panel shows instead
+        shown = page.inner_text("[data-testid=task-status]")
+        raise AssertionError(f"the task panel never showed {status!r}; it shows {shown!r}") from e
 
 
-@pytest.mark.xfail(reason="open (issue 13): after Stop during the stack the panel sometimes never returns to awaiting_confirmation (fresh-clone run, commit a2700d3)", strict=False)
 def test_state_review_confirm_stop_and_undo_a_goal(page, session) -> None:
     layout, _ = perceived(session)
     ids = {o.name: o.id for o in layout.objects.values()}
@@ -68,16 +71,30 @@ def test_state_review_confirm_stop_and_undo_a_goal(page, session) -> None:
     assert page.evaluate("window.sati.tasks.ghosts.length") == 1, "no ghost of the stacked state"
     assert session.history == [], "something moved before the confirmation"
 
-    stacking = threading.Event()
-    unsubscribe = session.subscribe(
-        lambda e: stacking.set() if e.kind == "progress" and e.data.get("action") == "stack" else None)
+    # The stack is held still at its first progress report until the runner has taken the Stop
+    # (its "stopping" event), so that Stop lands mid-stack however slowly the page answers the
+    # click (a software-rendered page under load took longer than the whole stack).
+    stacking, stopping = threading.Event(), threading.Event()
+
+    def on_event(e) -> None:
+        if e.kind == "task" and str(e.data.get("note", "")).startswith("stopping"):
+            stopping.set()
+        elif e.kind == "progress" and e.data.get("action") == "stack" and not stacking.is_set():
+            stacking.set()
+            stopping.wait(180)
+
+    unsubscribe = session.subscribe(on_event)
     try:
         page.click("[data-testid=task-confirm-all]")
         assert stacking.wait(120), "the second step never started"
         page.click("[data-testid=task-stop]")
+        assert stopping.wait(180), "the Stop click never reached the task runner"
     finally:
+        stopping.set()
         unsubscribe()
-    _status(page, "awaiting_confirmation")
+    # the Stop ends when the engine has reverted the stack (the arm moves back at half speed),
+    # so the repaired plan comes as late as the reverted state (same allowance)
+    _status(page, "awaiting_confirmation", timeout_ms=240_000)
     assert "stopped by the operator" in page.inner_text("[data-testid=task-status]")
     wait_state(page, "tooled", timeout_ms=240_000)  # the stopped stack was reverted: the red cube is in the hand again
     assert [e.action for e in session.history] == ["pick"]

@@ -18,7 +18,7 @@ import threading
 from typing import Any
 
 from sati.tasks.goal_spec import goal_from_spec
-from sati.tasks.runner import TaskRunner
+from sati.tasks.runner import RUNNING, TaskRunner, next_revision
 from sati.tasks.suggest import suggest
 
 #: The commands the panel understands (the GUI's message schema reads this list).
@@ -43,13 +43,17 @@ class TaskPanel:
             return _error(str(e.args[0]) if e.args else str(e))
 
     def _suggest(self, _: Any) -> dict[str, Any]:
+        if self.runner is not None and self.runner.status == RUNNING:
+            # nothing can be done by hand while the sequence runs; answering at once keeps the
+            # GUI's workers free for Stop and Undo (the GUI asks again when the sequence ends)
+            return {"type": "suggestions", "items": []}
         goal = self.runner.goal if self.runner is not None and self.runner.status != "done" else None
         return {"type": "suggestions", "items": [s.as_dict() for s in suggest(self.session, goal=goal, k=5)]}
 
     def _goal(self, spec: Any) -> dict[str, Any]:
         goal = goal_from_spec(spec)
         with self._lock:
-            if self.runner is not None and self.runner.status == "running":
+            if self.runner is not None and self.runner.status == RUNNING:
                 raise RuntimeError("a sequence is running; stop it before stating a new goal")
             self.runner = TaskRunner(self.session, goal)
         return self.view()
@@ -72,11 +76,11 @@ class TaskPanel:
 
     def _cancel(self, _: Any) -> dict[str, Any]:
         runner = self.runner
-        if runner is not None and runner.status == "running":
+        if runner is not None and runner.status == RUNNING:
             runner.stop()
         self.runner = None
         return {"type": "task", "status": "none", "plan": {"steps": [], "feasible": True, "reason": ""},
-                "executed": [], "ghosts": []}
+                "executed": [], "ghosts": [], "revision": next_revision()}
 
     def _current(self) -> TaskRunner:
         if self.runner is None:

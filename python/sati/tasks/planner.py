@@ -122,7 +122,8 @@ class _Search:
         return Move(obj.id, f"the goal: {req.describe(layout)}", req.x, req.y, yaw)
 
     def _into_region(self, layout: Layout, obj: Placed, req: InRegion) -> Move | None:
-        spots = free_spots(layout, obj, params=self.params.spots, inside=req.region, extra=self._targets(layout, obj))
+        spots = free_spots(layout, obj, params=self.params.spots, inside=req.region, extra=self._targets(layout, obj),
+                           near=self._packing_corner(layout, obj, req))
         if not spots:
             squatters = [o for o in layout.objects.values() if o.id != obj.id and req.region.touches(o)
                          and not self._wanted_in(o, req)]
@@ -135,6 +136,17 @@ class _Search:
         if spot is None:
             return None
         return Move(obj.id, f"the goal: {req.describe(layout)}", spot[0], spot[1], 0.0)
+
+    def _packing_corner(self, layout: Layout, obj: Placed, req: InRegion) -> tuple[float, float] | None:
+        """Where in the region to put ``obj``: when more objects still have to go into the same
+        region, the corner nearest to it (packed into a corner, the object leaves the rest of
+        the region in one piece for the others); else None (the region's centre)."""
+        more = [r for r in self.goal.unmet(layout)
+                if isinstance(r, InRegion) and r.region == req.region and r.object_id != obj.id]
+        if not more:
+            return None
+        corners = [(float(cx), float(cy)) for cx, cy in req.region.polygon()]
+        return min(corners, key=lambda c: math.dist(c, (obj.x, obj.y)))
 
     def _wanted_in(self, obj: Placed, req: InRegion) -> bool:
         return any(isinstance(r, InRegion) and r.object_id == obj.id and r.region == req.region
@@ -257,12 +269,11 @@ def plan(layout: Layout, goal: Goal, checks: Checks, *, held: Placed | None = No
     missing = [i for i in goal.object_ids() if i not in layout and (held is None or held.id != i)]
     if missing:
         return Plan((), False, f"the goal names {', '.join(missing)}, which is not on the table", layout)
-    search = _Search(goal, checks, params, layout, held.id if held else None, _keep_clear(goal, layout))
-    start = layout
+    # the held object is in the air: every object the goal names is in the layout searched
+    start = layout if held is None else layout.with_object(held.moved(held.x, held.y, layout.table_z + 1.0, held.yaw))
+    search = _Search(goal, checks, params, start, held.id if held else None, _keep_clear(goal, start))
     first: list[Move] = []
     if held is not None:
-        start = layout.with_object(held.moved(held.x, held.y, layout.table_z + 1.0, held.yaw))  # in the air
-        search.start = start
         in_goal = [m for m in search.candidates(start) if m.object_id == held.id]
         move = in_goal[0] if in_goal else search._park(start, start[held.id], f"{held.name} is in the hand")
         if move is None:

@@ -9,6 +9,8 @@ is repaired from what is seen and waits for a new confirmation. Stop and Undo wo
 
 from __future__ import annotations
 
+import itertools
+import logging
 import threading
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,8 +24,21 @@ from sati.tasks.planner import PlannerParams, plan
 from sati.tasks.verify import VerifyParams, changes, outcome
 from sati.tasks.view import perceived
 
+_log = logging.getLogger(__name__)
+
 #: Runner statuses: the plan waits for a confirmation, runs, is finished, or cannot be reached.
 AWAITING, RUNNING, DONE, UNREACHABLE = "awaiting_confirmation", "running", "done", "unreachable"
+
+#: One count for every task view of the process: a view with a higher revision was taken later
+#: (the GUI ignores a view older than the one it shows: replies and events may cross).
+_REVISIONS = itertools.count(1)
+_REVISION_LOCK = threading.Lock()
+
+
+def next_revision() -> int:
+    """The revision number of the next task view (increasing over the whole process)."""
+    with _REVISION_LOCK:
+        return next(_REVISIONS)
 
 
 @dataclass(frozen=True)
@@ -77,7 +92,14 @@ class TaskRunner:
         self.note = ""
         self._stop = threading.Event()
         self._worker: threading.Thread | None = None
+        #: set by a confirmation, cleared by the worker *before* its last event, so that the
+        #: last event already shows the state the operator is left in (not "running")
+        self._running = False
         self._lock = threading.Lock()
+        #: held while deciding to start a step and starting it, and while Stop is taken, so that
+        #: a Stop either prevents the step or finds it running (and stops it)
+        self._starting = threading.Lock()
+        self._view = threading.Lock()
         self._seen: Layout | None = None  #: the last layout planned from (to re-find lost objects)
         self.plan = self._replan("")
         self._emit()
@@ -86,7 +108,7 @@ class TaskRunner:
 
     @property
     def status(self) -> str:
-        if self._worker is not None and self._worker.is_alive():
+        if self._running:
             return RUNNING
         if not self.plan.feasible:
             return UNREACHABLE
@@ -97,22 +119,24 @@ class TaskRunner:
 
     def as_dict(self) -> dict[str, Any]:
         """The state for the GUI: status, the proposed plan, what ran, the interactions."""
-        layout = self._seen or self.plan.start  # with the held object: every name known
+        with self._view:  # the revision and the state it numbers are taken together
+            revision = next_revision()
+            layout = self._seen or self.plan.start  # with the held object: every name known
+            status, plan_now, executed = self.status, self.plan, list(self.executed)
         try:
             goal = self.goal.describe(layout)
         except KeyError:  # the goal names an object that is not seen
             goal = self.goal.kind.replace("_", " ")
-        return {"status": self.status, "note": self.note, "goal": goal, "plan": self.plan.as_dict(),
+        return {"status": status, "note": self.note, "goal": goal, "plan": plan_now.as_dict(),
                 "executed": [{"text": e.step.describe(layout), "ok": e.ok, "verified": e.verified,
-                              "message": e.message, "confirmation": e.confirmation} for e in self.executed],
-                "interactions": self.interactions, "repairs": self.repairs, "ghosts": self.ghosts()}
+                              "message": e.message, "confirmation": e.confirmation} for e in executed],
+                "interactions": self.interactions, "repairs": self.repairs, "ghosts": _ghosts(plan_now),
+                "revision": revision}
 
     def ghosts(self) -> list[dict[str, Any]]:
         """Where each placing step of the shown plan leaves its object (the GUI's ghosts of the
         intermediate states): step index, object id, pose (world frame) and box size (m)."""
-        return [{"step": i, "object_id": s.object_id, "x": s.expect.x, "y": s.expect.y, "z": s.expect.z,
-                 "yaw": s.expect.yaw, "size": list(s.expect.size)}
-                for i, s in enumerate(self.plan.steps) if s.expect is not None]
+        return _ghosts(self.plan)
 
     # -- the operator's commands -----------------------------------------------------------------
 
@@ -128,6 +152,7 @@ class TaskRunner:
             self.interactions += 1
             self.confirmations += 1
             self._stop.clear()
+            self._running = True
             self._worker = threading.Thread(target=self._run, args=(self.confirmations, all_steps, self.plan),
                                             daemon=True, name="sati-task")
             self._worker.start()
@@ -155,7 +180,11 @@ class TaskRunner:
         """Stops the sequence: the running action stops (the engine reverts it) and no further
         step starts. The plan is then repaired from what is seen and waits for confirmation."""
         self.interactions += 1
-        self._stop.set()
+        with self._starting:
+            self._stop.set()
+        if self._running:  # told at once: the arm may take a while to stop and return
+            self.note = "stopping: the arm stops and returns"
+            self._emit()
         self.session.stop()
         return self.wait()
 
@@ -164,7 +193,8 @@ class TaskRunner:
         what is seen; the repaired plan waits for a confirmation."""
         self.interactions += 1
         if self.status == RUNNING:
-            self._stop.set()
+            with self._starting:
+                self._stop.set()
             self.session.undo()
             self.wait()
             why = "undone by the operator"
@@ -178,6 +208,19 @@ class TaskRunner:
     # -- the worker ----------------------------------------------------------------------------
 
     def _run(self, confirmation: int, all_steps: bool, shown: Plan) -> None:
+        try:
+            self._steps(confirmation, all_steps, shown)
+        except Exception:  # noqa: BLE001 -- a broken invariant: logged loudly; nothing more runs on a stale plan
+            _log.exception("the task worker failed")
+            self.plan = Plan((), False, "the task stopped on an internal error (details in the log); "
+                                        "state the goal again", shown.start)
+        finally:
+            self._running = False
+            self._emit()
+
+    def _steps(self, confirmation: int, all_steps: bool, shown: Plan) -> None:
+        """Runs the shown plan's steps until one needs a new confirmation; leaves the next plan
+        (the rest of the shown one, or a repaired one) in ``self.plan``."""
         seen = shown.start
         for index, step in enumerate(shown.steps):
             if self._stop.is_set():
@@ -192,6 +235,9 @@ class TaskRunner:
                 self.plan = self._replan(f"the scene changed ({'; '.join(moved)})")
                 break
             done = self._execute(step, confirmation, shown.start)
+            if done is None:  # stopped before the step started
+                self.plan = self._replan("stopped by the operator")
+                break
             if not (done.ok and done.verified):
                 why = "stopped by the operator" if self._stop.is_set() else f"{step.describe(shown.start)} failed: {done.message}"
                 self.plan = self._replan(why)
@@ -203,10 +249,14 @@ class TaskRunner:
                 break
         else:
             self.plan = self._replan("")
-        self._emit()
 
-    def _execute(self, step: Step, confirmation: int, names: Layout) -> Executed:
-        result = self.session.start(step.action, **step.args).result()
+    def _execute(self, step: Step, confirmation: int, names: Layout) -> Executed | None:
+        """Runs one step and checks its outcome; None when Stop came before it started."""
+        with self._starting:
+            if self._stop.is_set():
+                return None
+            handle = self.session.start(step.action, **step.args)
+        result = handle.result()
         if not result.ok:
             message = result.error.message if result.error else "failed"
             done = Executed(step, confirmation, False, False, message, result.arm)
@@ -247,3 +297,9 @@ class TaskRunner:
 
     def _emit(self) -> None:
         self.session.events.emit("task", **self.as_dict())
+
+
+def _ghosts(shown: Plan) -> list[dict[str, Any]]:
+    return [{"step": i, "object_id": s.object_id, "x": s.expect.x, "y": s.expect.y, "z": s.expect.z,
+             "yaw": s.expect.yaw, "size": list(s.expect.size)}
+            for i, s in enumerate(shown.steps) if s.expect is not None]

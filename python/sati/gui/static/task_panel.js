@@ -25,6 +25,7 @@ export class TaskPanel {
   constructor(host, view, send, review) {
     this.view = view; this.send = send; this.review = review;
     this.objects = []; this.chosen = []; this.ghosts = []; this.task = null; this.suggestions = [];
+    this.revision = 0; // of the task view shown (sati.tasks.runner.next_revision)
     this.box = el("fieldset", { id: "task-panel", "data-testid": "task-panel" });
     this.box.append(el("legend", {}, "Suggestions and goals"));
     this.suggestList = el("ol", { "data-testid": "suggestions" });
@@ -119,6 +120,10 @@ export class TaskPanel {
   }
 
   setTask(t) {
+    // replies and events may cross on the way: a view older than the one shown is stale
+    if (t.revision !== undefined && t.revision < this.revision) return;
+    if (t.revision !== undefined) this.revision = t.revision;
+    const wasRunning = this.task && this.task.status === "running";
     this.task = t.status === "none" ? null : t;
     this.status.textContent = this.task
       ? `${t.goal}: ${t.status.replace(/_/g, " ")}${t.note ? ` (${t.note})` : ""}${t.plan.feasible ? "" : `: ${t.plan.reason}`}`
@@ -132,6 +137,7 @@ export class TaskPanel {
     }
     this._drawGhosts(this.task ? t.ghosts || [] : []);
     this._updateButtons();
+    if (wasRunning && t.status !== "running") this.refresh(); // suggestions wait while it runs
   }
 
   showError(message) { this.status.textContent = message; this.status.dataset.status = "error"; }
