@@ -21,6 +21,7 @@ from sati.tasks import (
     stack,
 )
 from sati.tasks.spots import SpotParams, free_spots
+from sati.tasks.truth import as_perceived
 
 TABLE = Table(normal=(0.0, 0.0, 1.0), centroid=(0.625, 0.0, 0.75),
               hull=((0.35, -0.5, 0.75), (0.9, -0.5, 0.75), (0.9, 0.5, 0.75), (0.35, 0.5, 0.75)),
@@ -89,6 +90,22 @@ def test_line_up_places_the_row_along_the_edge_in_order() -> None:
     assert ys == sorted(ys) and ys[1] - ys[0] == pytest.approx(0.08) and sum(ys) == pytest.approx(0.0)
     done = layout(*(box(t.object_id, t.x + 0.01, t.y) for t in targets))
     assert LineUp(("a", "b", "c"), edge="near", inset=0.12, gap=0.03).satisfied(done)
+
+
+def test_the_judge_describes_a_box_as_perception_does_whichever_axis_the_body_calls_x() -> None:
+    # a 10 x 4 cm box whose body calls its short side x, turned a quarter and a bit: perception
+    # calls the long side x, so the same box is (0.10, 0.04) turned by the bit only
+    size, yaw = as_perceived((0.04, 0.10, 0.05), math.pi / 2 + 0.05)
+    assert size == (0.10, 0.04, 0.05) and yaw == pytest.approx(0.05)
+    assert as_perceived((0.10, 0.04, 0.05), 3.0)[1] == pytest.approx(3.0 - math.pi)  # yaw in [-pi/2, pi/2)
+    as_body = Placed("a", "red box", 0.6, 0.0, 0.775, math.pi / 2 + 0.05, (0.04, 0.10, 0.05), "red")
+    seen = Placed("a", "red box", 0.6, 0.0, 0.775, yaw, size, "red")
+    assert all(min(math.dist(c, d) for d in as_body.footprint()) < 1e-9 for c in seen.footprint()), "not the same box"
+    # a line along the near edge reads the box's length along the edge (4 cm) from the truth as
+    # from perception: the row is the same
+    others = (box("b", 0.6, 0.2), box("c", 0.7, -0.2))
+    line = LineUp(("b", "a", "c"), edge="near", gap=0.03)
+    assert [t.y for t in line.requirements(layout(seen, *others))] == pytest.approx([-0.075, 0.0, 0.075], abs=1e-3)
 
 
 def test_sort_by_colour_and_target_poses() -> None:

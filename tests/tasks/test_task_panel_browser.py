@@ -46,9 +46,11 @@ def page(session) -> Iterator:
 
 
 def _status(page, status: str, timeout_ms: int = 90_000) -> None:
+    from playwright.sync_api import TimeoutError as PageTimeout  # the page fixture skips without it
+
     try:
         page.wait_for_selector(f'[data-testid=task-status][data-status="{status}"]', timeout=timeout_ms)
-    except Exception as e:  # noqa: BLE001 -- the timeout, told with what the panel shows instead
+    except PageTimeout as e:  # told with what the panel shows instead
         shown = page.inner_text("[data-testid=task-status]")
         raise AssertionError(f"the task panel never showed {status!r}; it shows {shown!r}") from e
 
