@@ -70,6 +70,8 @@ class Plan:
         """The goal holds already: nothing to do."""
         return self.feasible and not self.steps
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self, names: Layout | None = None) -> dict[str, Any]:
+        """The plan as a map; steps named from ``names`` (default: the start, which lacks an
+        object held in the hand)."""
         return {"feasible": self.feasible, "reason": self.reason,
-                "steps": [s.as_dict(self.start) for s in self.steps]}
+                "steps": [s.as_dict(names or self.start) for s in self.steps]}

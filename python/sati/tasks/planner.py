@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sati.engine.footprint import footprint
+from sati.engine.footprint import footprint, separation
 from sati.tasks.checks import Checks
 from sati.tasks.goals import AtPose, Goal, InRegion, OnTop, OutOfRegion, Requirement
 from sati.tasks.layout import Layout, Placed
@@ -70,17 +70,37 @@ class _Search:
     keep_clear: list[np.ndarray]
     nodes: int = 0
     reasons: list[str] = field(default_factory=list)
+    why_none: str | None = None  #: at the last node expanded: why its first choices failed
 
     # -- candidate moves -----------------------------------------------------------------------
 
     def candidates(self, layout: Layout) -> list[Move]:
         unmet = self.goal.unmet(layout)
+        mark = len(self.reasons)
+        firsts = [self._candidate(layout, req, unmet) for req in unmet]
+        # why nothing works here: what stopped the first choices, before any second one
+        self.why_none = self.reasons[-1] if len(self.reasons) > mark else None
+        seconds = [self._second_choice(layout, req) for req in unmet]
         out: list[Move] = []
-        for req in unmet:
-            move = self._candidate(layout, req, unmet)
+        for move in (*firsts, *seconds):  # every first choice before any second one
             if move is not None and move not in out:
                 out.append(move)
         return out
+
+    def _second_choice(self, layout: Layout, req: Requirement) -> Move | None:
+        """What the search tries when the first choices fail: for a region that something not
+        wanted there still touches, moving that squatter out first (filled around it, the
+        region may leave it boxed in, too close to grasp)."""
+        if not isinstance(req, InRegion):
+            return None
+        squatters = self._squatters(layout, layout[req.object_id], req)
+        if not squatters:
+            return None
+        return self._park(layout, squatters[0], f"{squatters[0].name} stands in {req.region.name}")
+
+    def _squatters(self, layout: Layout, obj: Placed, req: InRegion) -> list[Placed]:
+        return [o for o in layout.objects.values() if o.id != obj.id and req.region.touches(o)
+                and not self._wanted_in(o, req)]
 
     def _candidate(self, layout: Layout, req: Requirement, unmet: list[Requirement]) -> Move | None:
         obj = layout[req.object_id]
@@ -125,17 +145,29 @@ class _Search:
         spots = free_spots(layout, obj, params=self.params.spots, inside=req.region, extra=self._targets(layout, obj),
                            near=self._packing_corner(layout, obj, req))
         if not spots:
-            squatters = [o for o in layout.objects.values() if o.id != obj.id and req.region.touches(o)
-                         and not self._wanted_in(o, req)]
+            squatters = self._squatters(layout, obj, req)
             if not squatters:
                 self.reasons.append(f"{obj.name} does not fit in {req.region.name}")
                 return None
             return self._park(layout, squatters[0], f"{squatters[0].name} takes the room {obj.name} needs in "
                                                     f"{req.region.name}")
+        spots = self._not_boxing_in(layout, obj, spots)
         spot = first_reachable(spots, lambda x, y: self._movable(layout, obj, x, y), self.params.spots.reach_tries)
         if spot is None:
             return None
         return Move(obj.id, f"the goal: {req.describe(layout)}", spot[0], spot[1], 0.0)
+
+    def _not_boxing_in(self, layout: Layout, obj: Placed, spots: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        """``spots`` with those that keep the free-spot clearance from every object the goal
+        still has to move first (one put closer may leave it too boxed in to grasp)."""
+        to_move = {r.object_id for r in self.goal.unmet(layout)} - {obj.id}
+        others = [layout[i].footprint() for i in to_move if i in layout]
+
+        def clear(spot: tuple[float, float]) -> bool:
+            fp = footprint(spot[0], spot[1], 0.0, obj.size[0], obj.size[1])
+            return all(separation(fp, o) >= self.params.spots.clearance for o in others)
+
+        return sorted(spots, key=lambda p: not clear(p))  # stable: nearest first within each group
 
     def _packing_corner(self, layout: Layout, obj: Placed, req: InRegion) -> tuple[float, float] | None:
         """Where in the region to put ``obj``: when more objects still have to go into the same
@@ -180,6 +212,10 @@ class _Search:
         """Whether the engine can grasp ``obj`` and carry it to (x, y); records why not."""
         perceived = self.start.objects.get(obj.id)
         if obj.id != self.held and perceived is not None and (perceived.x, perceived.y, perceived.z) == (obj.x, obj.y, obj.z):
+            crowding = self._moved_close(layout, obj)
+            if crowding is not None:  # the engine checks grasps in the scene as it is now, not as planned
+                self.reasons.append(f"{crowding.name} would stand too close to {obj.name} to grasp it")
+                return False
             grasp = self.checks.pick(obj, layout)
             if not grasp.ok:
                 self.reasons.append(grasp.reason)
@@ -190,6 +226,16 @@ class _Search:
                 self.reasons.append(f"{obj.name} cannot be carried to ({x:.2f}, {y:.2f}): out of reach")
                 return False
         return True
+
+    def _moved_close(self, layout: Layout, obj: Placed) -> Placed | None:
+        """An object the plan has put nearer to ``obj`` than the free-spot clearance, if any."""
+        for o in layout.objects.values():
+            before = self.start.objects.get(o.id)
+            if o.id == obj.id or before is None or (before.x, before.y, before.z) == (o.x, o.y, o.z):
+                continue
+            if separation(o.footprint(), obj.footprint()) < self.params.spots.clearance:
+                return o
+        return None
 
     # -- the search ------------------------------------------------------------------------------
 
@@ -207,7 +253,7 @@ class _Search:
                 failure = failure or e
         if failure is not None:
             raise failure
-        raise _Dead(self.reasons[-1] if self.reasons else "no move brings the goal closer")
+        raise _Dead(self.why_none or (self.reasons[-1] if self.reasons else "no move brings the goal closer"))
 
 
 def apply(layout: Layout, move: Move) -> Layout:

@@ -127,7 +127,7 @@ class TaskRunner:
             goal = self.goal.describe(layout)
         except KeyError:  # the goal names an object that is not seen
             goal = self.goal.kind.replace("_", " ")
-        return {"status": status, "note": self.note, "goal": goal, "plan": plan_now.as_dict(),
+        return {"status": status, "note": self.note, "goal": goal, "plan": plan_now.as_dict(layout),
                 "executed": [{"text": e.step.describe(layout), "ok": e.ok, "verified": e.verified,
                               "message": e.message, "confirmation": e.confirmation} for e in executed],
                 "interactions": self.interactions, "repairs": self.repairs, "ghosts": _ghosts(plan_now),
@@ -222,6 +222,7 @@ class TaskRunner:
         """Runs the shown plan's steps until one needs a new confirmation; leaves the next plan
         (the rest of the shown one, or a repaired one) in ``self.plan``."""
         seen = shown.start
+        names = shown.start if self._seen is None else self._seen  # with the held object
         for index, step in enumerate(shown.steps):
             if self._stop.is_set():
                 self.plan = self._replan("stopped by the operator")
@@ -234,12 +235,12 @@ class TaskRunner:
             if moved:
                 self.plan = self._replan(f"the scene changed ({'; '.join(moved)})")
                 break
-            done = self._execute(step, confirmation, shown.start)
+            done = self._execute(step, confirmation, names)
             if done is None:  # stopped before the step started
                 self.plan = self._replan("stopped by the operator")
                 break
             if not (done.ok and done.verified):
-                why = "stopped by the operator" if self._stop.is_set() else f"{step.describe(shown.start)} failed: {done.message}"
+                why = "stopped by the operator" if self._stop.is_set() else f"{step.describe(names)} failed: {done.message}"
                 self.plan = self._replan(why)
                 break
             seen, _ = self._look(again=False)
