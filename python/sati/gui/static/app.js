@@ -112,6 +112,7 @@ const HANDLERS = {
   welcome(m) {
     app.clientId = m.client_id;
     app.connected = true;
+    tasks.connected();
     document.body.dataset.connected = "yes";
     $("log-panel").innerHTML = "";
     document.body.dataset.clientId = String(m.client_id);

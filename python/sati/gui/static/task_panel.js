@@ -140,6 +140,9 @@ export class TaskPanel {
     if (wasRunning && t.status !== "running") this.refresh(); // suggestions wait while it runs
   }
 
+  // a new connection may be to a restarted server, whose revisions count from 1 again
+  connected() { this.revision = 0; }
+
   showError(message) { this.status.textContent = message; this.status.dataset.status = "error"; }
 
   _updateButtons() {
