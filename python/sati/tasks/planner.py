@@ -11,7 +11,7 @@ no candidate works the plan says why, with the object names.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -142,8 +142,15 @@ class _Search:
         return Move(obj.id, f"the goal: {req.describe(layout)}", req.x, req.y, yaw)
 
     def _into_region(self, layout: Layout, obj: Placed, req: InRegion) -> Move | None:
-        spots = free_spots(layout, obj, params=self.params.spots, inside=req.region, extra=self._targets(layout, obj),
-                           near=self._packing_corner(layout, obj, req))
+        spots: list[tuple[float, float]] = []
+        # with the table's clearance while the region has room (objects set that far apart stay
+        # apart in perception and leave the fingers room); packed tighter only when it has not
+        for clearance in (self.params.spots.clearance, self.params.spots.region_clearance):
+            spots = free_spots(layout, obj, params=replace(self.params.spots, region_clearance=clearance),
+                               inside=req.region, extra=self._targets(layout, obj),
+                               near=self._packing_corner(layout, obj, req))
+            if spots:
+                break
         if not spots:
             squatters = self._squatters(layout, obj, req)
             if not squatters:
@@ -297,7 +304,7 @@ def _keep_clear(goal: Goal, layout: Layout) -> list[np.ndarray]:
 
 
 def plan(layout: Layout, goal: Goal, checks: Checks, *, held: Placed | None = None,
-         params: PlannerParams | None = None) -> Plan:
+         params: PlannerParams | None = None, known: Layout | None = None) -> Plan:
     """A sequence of engine actions that reaches ``goal`` from ``layout``, or why there is none.
 
     Args:
@@ -306,6 +313,7 @@ def plan(layout: Layout, goal: Goal, checks: Checks, *, held: Placed | None = No
         checks: the engine's feasibility checks (cached between calls).
         held: the object in the hand (its last perceived pose), if any.
         params: planner settings (defaults when None).
+        known: a layout seen before, to name objects the goal names that are not seen now.
 
     Returns:
         A Plan; ``feasible`` False with the reason in plain words when the goal cannot be reached.
@@ -314,7 +322,8 @@ def plan(layout: Layout, goal: Goal, checks: Checks, *, held: Placed | None = No
     before = checks.calls
     missing = [i for i in goal.object_ids() if i not in layout and (held is None or held.id != i)]
     if missing:
-        return Plan((), False, f"the goal names {', '.join(missing)}, which is not on the table", layout)
+        named = [known.name(i) if known is not None and i in known else i for i in missing]
+        return Plan((), False, f"the goal names {', '.join(named)}, which is not on the table", layout)
     # the held object is in the air: every object the goal names is in the layout searched
     start = layout if held is None else layout.with_object(held.moved(held.x, held.y, layout.table_z + 1.0, held.yaw))
     search = _Search(goal, checks, params, start, held.id if held else None, _keep_clear(goal, start))

@@ -293,8 +293,8 @@ class TaskRunner:
         if why:
             self.repairs += 1
         self.note = why
-        self._seen = layout if held is None else layout.with_object(held)
-        return plan(layout, self.goal, self.checks, held=held, params=self.planner)
+        before, self._seen = self._seen, layout if held is None else layout.with_object(held)
+        return plan(layout, self.goal, self.checks, held=held, params=self.planner, known=before)
 
     def _emit(self) -> None:
         self.session.events.emit("task", **self.as_dict())
