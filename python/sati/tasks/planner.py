@@ -11,7 +11,7 @@ no candidate works the plan says why, with the object names.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -142,15 +142,8 @@ class _Search:
         return Move(obj.id, f"the goal: {req.describe(layout)}", req.x, req.y, yaw)
 
     def _into_region(self, layout: Layout, obj: Placed, req: InRegion) -> Move | None:
-        spots: list[tuple[float, float]] = []
-        # with the table's clearance while the region has room (objects set that far apart stay
-        # apart in perception and leave the fingers room); packed tighter only when it has not
-        for clearance in (self.params.spots.clearance, self.params.spots.region_clearance):
-            spots = free_spots(layout, obj, params=replace(self.params.spots, region_clearance=clearance),
-                               inside=req.region, extra=self._targets(layout, obj),
-                               near=self._packing_corner(layout, obj, req))
-            if spots:
-                break
+        spots = free_spots(layout, obj, params=self.params.spots, inside=req.region, extra=self._targets(layout, obj),
+                           near=self._packing_corner(layout, obj, req))
         if not spots:
             squatters = self._squatters(layout, obj, req)
             if not squatters:
