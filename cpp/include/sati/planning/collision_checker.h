@@ -81,9 +81,10 @@ class CollisionChecker {
   /// Does not check a and b themselves, only the motion between them.
   bool MotionCollides(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
                       const Group* group = nullptr) const;
-  /// The same for the straight motion through states (full states in order, each step a
-  /// straight joint-space motion): true unless every step is certified free. Cheaper than one
-  /// call per step: each state's sphere gaps are computed once and shared by its two steps.
+  /// The same for one straight joint-space motion given by states along it (full states in
+  /// order, first and last its ends): true unless it is certified free. Each state's sphere
+  /// gaps are computed once and shared by its two steps; a pair they do not prove free is
+  /// advanced conservatively once, over the stretch where they did not.
   /// Past deadline the motion is refused (true) at the next step.
   bool MotionCollides(const std::vector<Eigen::VectorXd>& states, const Group* group = nullptr,
                       std::chrono::steady_clock::time_point deadline =

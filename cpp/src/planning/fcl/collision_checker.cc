@@ -530,10 +530,13 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
   for (const auto& [x, r] : lists.attached_robot) pairs.emplace_back(&m.attached[x], &m.robot[r]);
   if (pairs.empty() || states.size() < 2) return false;
   // Sphere gaps at every given state, one forward kinematics each: a pair whose gaps at both
-  // ends of a step add up to more than it can close over the step is free along it. Only the
-  // other pairs are advanced conservatively over that step (PairMotionCollides).
+  // ends of a step add up to more than it can close over the step is free along it. Each
+  // other pair is advanced conservatively once (PairMotionCollides), over the stretch from its
+  // first to its last unproven step.
   const double contact = m.params.contact_distance;
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
   std::vector<double> before(pairs.size()), after(pairs.size());
+  std::vector<std::size_t> first(pairs.size(), kNone), last(pairs.size(), kNone);
   auto gaps = [&](std::size_t k, double enough, std::vector<double>& out) {
     m.Update(states[k]);
     for (std::size_t p = 0; p < pairs.size(); ++p) {
@@ -559,10 +562,19 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
       if (before[p] > contact && after[p] > contact && before[p] + after[p] >= rate + contact) {
         continue;
       }
-      if (m.PairMotionCollides(*x, *y, states[k], states[k + 1])) return true;
+      if (first[p] == kNone) first[p] = k;
+      last[p] = k;
     }
     before.swap(after);
     step_reach = next_reach;
+  }
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    if (first[p] == kNone) continue;
+    if (std::chrono::steady_clock::now() >= deadline) return true;
+    if (m.PairMotionCollides(*pairs[p].first, *pairs[p].second, states[first[p]],
+                             states[last[p] + 1])) {
+      return true;
+    }
   }
   return false;
 }
