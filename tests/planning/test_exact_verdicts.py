@@ -102,6 +102,8 @@ def test_goal_with_three_millimetre_clearance_is_accepted(core: CoreProcess, pan
 
 
 def test_same_seed_gives_the_same_path(core: CoreProcess, panda: dict) -> None:
+    # A seed repeats a plan that the time limit does not cut short (its first half, with the
+    # clearance, included): a generous limit keeps a loaded machine from cutting it.
     rng = np.random.default_rng(3)
     core.set_state(named_state="ready")
     for _ in range(50):  # a problem that needs RRTConnect (the straight motion collides)
@@ -109,14 +111,15 @@ def test_same_seed_gives_the_same_path(core: CoreProcess, panda: dict) -> None:
         core.set_scene(clear=True, objects=boxes)
         try:
             goal = core.ik("panda_arm", goal_position, FORWARD, timeout=0.1, link="panda_hand")
-            first = core.plan("panda_arm", goal_positions=goal["positions"], seed=11)
+            first = core.plan("panda_arm", goal_positions=goal["positions"], seed=11, timeout=10.0)
         except CoreError:
             continue
         if first.method == "rrtconnect":
             break
     else:
         pytest.fail("no cubby problem needed RRTConnect")
-    again = core.plan("panda_arm", goal_positions=goal["positions"], seed=11)
+    again = core.plan("panda_arm", goal_positions=goal["positions"], seed=11, timeout=10.0)
+    assert first.clearance_applied == again.clearance_applied
     assert np.array_equal(first.path, again.path)
-    other = core.plan("panda_arm", goal_positions=goal["positions"], seed=12)
+    other = core.plan("panda_arm", goal_positions=goal["positions"], seed=12, timeout=10.0)
     assert other.path.shape != first.path.shape or not np.array_equal(other.path, first.path)
