@@ -117,6 +117,17 @@ class CertifiedMotionValidator : public ob::MotionValidator {
   const GroupContext* ctx_;
 };
 
+/* True when every edge of path is certified free (the context is left certifying, with no
+   budget of motion checks). */
+bool Certified(GroupContext& ctx, const og::PathGeometric& path) {
+  ctx.certify = true;
+  ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
+  for (std::size_t k = 1; k < path.getStateCount(); ++k) {
+    if (!ctx.si->checkMotion(path.getState(k - 1), path.getState(k))) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 struct MotionPlanner::Impl {
@@ -249,8 +260,8 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   pdef->setGoal(goal_states);
   ctx.deadline = deadline;
   // Lazy first: the search checks sampled states only; its path is then certified edge by
-  // edge. Only if an edge fails (rare: it must slip between states 0.02 rad apart) does the
-  // search run again with every motion certified.
+  // edge. Only if an edge fails (rare: it must slip between states motion_resolution apart)
+  // does the search run again with every motion certified.
   ob::PlannerStatus st;
   ctx.motion_checks = 0;
   ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
@@ -264,17 +275,10 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
         ob::PlannerTerminationCondition([deadline] { return Clock::now() >= deadline; });
     st = ctx.planner->solve(ptc);
     if (st != ob::PlannerStatus::EXACT_SOLUTION || certify) break;
-    ctx.certify = true;
-    const auto* raw = pdef->getSolutionPath()->as<og::PathGeometric>();
-    bool certified = true;
-    for (std::size_t k = 1; certified && k < raw->getStateCount(); ++k) {
-      certified = ctx.si->checkMotion(raw->getState(k - 1), raw->getState(k));
-    }
-    if (certified) break;
+    if (Certified(ctx, *pdef->getSolutionPath()->as<og::PathGeometric>())) break;
   }
-  ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
+  ctx.certify = true;
   if (st != ob::PlannerStatus::EXACT_SOLUTION) {
-    ctx.certify = true;
     std::ostringstream ss;
     ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000) << " ms ("
        << st.asString() << ")";
@@ -298,16 +302,8 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
       if (!simplifier.shortcutPath(*geometric, 25, 10)) break;
     }
     if (Clock::now() < deadline) simplifier.reduceVertices(*geometric, states);
-    ctx.certify = true;
-    ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
-    for (std::size_t k = 1; k < geometric->getStateCount(); ++k) {
-      if (!ctx.si->checkMotion(geometric->getState(k - 1), geometric->getState(k))) {
-        *geometric = certified;
-        break;
-      }
-    }
+    if (!Certified(ctx, *geometric)) *geometric = certified;
   }
-  ctx.certify = true;
   for (std::size_t k = 0; k < geometric->getStateCount(); ++k) {
     const auto* rv = geometric->getState(k)->as<ob::RealVectorStateSpace::StateType>();
     path.emplace_back(Eigen::Map<const Eigen::VectorXd>(rv->values, n));
