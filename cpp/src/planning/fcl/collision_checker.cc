@@ -543,29 +543,33 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
       out[p] = m.SphereGap(*pairs[p].first, *pairs[p].second, enough);
     }
   };
-  auto reach = [&](std::size_t k) {  // the most any pair can close over step k
+  // How far each pair can close over step k (its approach rate over that step); returns the
+  // largest.
+  auto closing = [&](std::size_t k, std::vector<double>& out) {
     const Eigen::VectorXd dq = states[k + 1] - states[k];
     double most = 0.0;
-    for (const auto& [x, y] : pairs) most = std::max(most, m.Rate(*x, dq) + m.Rate(*y, dq));
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      out[p] = m.Rate(*pairs[p].first, dq) + m.Rate(*pairs[p].second, dq);
+      most = std::max(most, out[p]);
+    }
     return most;
   };
-  double step_reach = reach(0);
+  std::vector<double> rate(pairs.size()), next_rate(pairs.size());
+  double step_reach = closing(0, rate);
   gaps(0, step_reach + contact, before);
   for (std::size_t k = 0; k + 1 < states.size(); ++k) {
     if (std::chrono::steady_clock::now() >= deadline) return true;
-    const double next_reach = k + 2 < states.size() ? reach(k + 1) : 0.0;
+    const double next_reach = k + 2 < states.size() ? closing(k + 1, next_rate) : 0.0;
     gaps(k + 1, std::max(step_reach, next_reach) + contact, after);
-    const Eigen::VectorXd dq = states[k + 1] - states[k];
     for (std::size_t p = 0; p < pairs.size(); ++p) {
-      const auto& [x, y] = pairs[p];
-      const double rate = m.Rate(*x, dq) + m.Rate(*y, dq);
-      if (before[p] > contact && after[p] > contact && before[p] + after[p] >= rate + contact) {
+      if (before[p] > contact && after[p] > contact && before[p] + after[p] >= rate[p] + contact) {
         continue;
       }
       if (first[p] == kNone) first[p] = k;
       last[p] = k;
     }
     before.swap(after);
+    rate.swap(next_rate);
     step_reach = next_reach;
   }
   for (std::size_t p = 0; p < pairs.size(); ++p) {
