@@ -1,5 +1,7 @@
 #include "sati/perception/object_extraction.h"
 
+#include "sati/perception/convex_outline.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -338,25 +340,11 @@ std::vector<std::vector<int>> DropCutByImageEdge(const pcl::PointCloud<pcl::Poin
 std::vector<std::vector<int>> KeepObjectsOnTable(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                                  std::vector<std::vector<int>> clusters, const Table& table) {
   if (table.hull.size() < 3) throw std::invalid_argument("KeepObjectsOnTable needs a hull of >= 3 vertices");
-  /* A point projects inside a convex counter-clockwise hull iff it lies left of every edge:
-     ((b - a) x (p - a)) . n >= 0 for each edge (a, b). */
-  const Eigen::Vector3d n = table.normal;
-  std::vector<Eigen::Vector3d> edge_normals, origins;
-  for (std::size_t i = 0; i < table.hull.size(); ++i) {
-    const Eigen::Vector3d& a = table.hull[i];
-    const Eigen::Vector3d& b = table.hull[(i + 1) % table.hull.size()];
-    edge_normals.push_back(n.cross(b - a));  // points into the hull
-    origins.push_back(a);
-  }
-  auto inside = [&](const Eigen::Vector3d& p) {
-    for (std::size_t e = 0; e < edge_normals.size(); ++e)
-      if (edge_normals[e].dot(p - origins[e]) < 0) return false;
-    return true;
-  };
+  const ConvexOutline outline(table.hull, table.normal);
   std::vector<std::vector<int>> out;
   for (auto& c : clusters) {
     const bool on_table = std::any_of(c.begin(), c.end(), [&](int i) {
-      return inside(cloud.points[static_cast<std::size_t>(i)].getVector3fMap().cast<double>());
+      return outline.Contains(cloud.points[static_cast<std::size_t>(i)].getVector3fMap().cast<double>());
     });
     if (on_table) out.push_back(std::move(c));
   }

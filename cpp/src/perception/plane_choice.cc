@@ -1,5 +1,7 @@
 #include "sati/perception/plane_choice.h"
 
+#include "sati/perception/convex_outline.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -39,19 +41,46 @@ std::string NoneQualifies(const std::vector<PlaneCandidate>& candidates, const U
 
 namespace {
 
-/* How many qualifying planes each qualifying plane stands over by more than the tallest
-   object (its "level": 0 for a floor, 1 for a table above it, ...). */
+/* The qualifying candidates (up-facing within the cone, large enough) and the support needed. */
+std::vector<bool> Qualifying(const std::vector<PlaneCandidate>& candidates, const UpPrior& prior, int needed) {
+  const double min_cos = std::cos(prior.max_angle);
+  std::vector<bool> qualifies(candidates.size());
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    qualifies[i] = candidates[i].support >= needed &&
+                   SensorSide(candidates[i].coefficients).head<3>().dot(prior.up) >= min_cos;
+  return qualifies;
+}
+
+int Needed(int valid_points, int min_support, const SegmentParams& params) {
+  return std::max(min_support, static_cast<int>(std::ceil(params.table_min_support * valid_points)));
+}
+
+/* Height of upper's centroid above lower's plane when the two are parallel (NaN if not). */
+double RiseOver(const PlaneCandidate& upper, const PlaneCandidate& lower) {
+  const Eigen::Vector4d l = SensorSide(lower.coefficients);
+  if (SensorSide(upper.coefficients).head<3>().dot(l.head<3>()) < std::cos(kParallelMaxAngle)) return std::nan("");
+  return l.head<3>().dot(upper.centroid) + l[3];
+}
+
+/* Whether the raised candidate carries at least the smallest object (see ChooseSupportPlane). */
+bool CarriesObjects(const PlaneCandidate& c, double point_share, const SegmentParams& params) {
+  const double z2 = c.centroid.squaredNorm();
+  const double scale = params.cluster_depth_scaled && z2 > 1.0 ? z2 : 1.0;
+  return c.carried > 0 && c.carried >= params.min_cluster_size / scale * point_share;
+}
+
+/* How many qualifying planes each qualifying plane stands over as a work surface (its
+   "level": 0 for a floor, 1 for a table above it, ...). */
 std::vector<int> Levels(const std::vector<PlaneCandidate>& candidates, const std::vector<bool>& qualifies,
-                        double min_height) {
+                        double point_share, const SegmentParams& params) {
   std::vector<int> level(candidates.size(), 0);
-  const double min_cos = std::cos(kParallelMaxAngle);
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     if (!qualifies[i]) continue;
+    const bool carries = CarriesObjects(candidates[i], point_share, params);
     for (std::size_t j = 0; j < candidates.size(); ++j) {
       if (j == i || !qualifies[j]) continue;
-      const Eigen::Vector4d lower = SensorSide(candidates[j].coefficients);
-      if (SensorSide(candidates[i].coefficients).head<3>().dot(lower.head<3>()) < min_cos) continue;
-      if (lower.head<3>().dot(candidates[i].centroid) + lower[3] > min_height) ++level[i];
+      const double rise = RiseOver(candidates[i], candidates[j]);
+      if (rise > params.object_max_height || (rise > kSupportMinRise && carries)) ++level[i];
     }
   }
   return level;
@@ -59,16 +88,28 @@ std::vector<int> Levels(const std::vector<PlaneCandidate>& candidates, const std
 
 }  // namespace
 
+std::vector<int> RaisedCandidates(const std::vector<PlaneCandidate>& candidates, const UpPrior& prior,
+                                  int valid_points, int min_support, const SegmentParams& params) {
+  const std::vector<bool> qualifies = Qualifying(candidates, prior, Needed(valid_points, min_support, params));
+  std::vector<int> raised;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (!qualifies[i]) continue;
+    for (std::size_t j = 0; j < candidates.size(); ++j)
+      if (j != i && qualifies[j] && RiseOver(candidates[i], candidates[j]) > kSupportMinRise) {
+        raised.push_back(static_cast<int>(i));
+        break;
+      }
+  }
+  return raised;
+}
+
 PlaneChoice ChooseSupportPlane(const std::vector<PlaneCandidate>& candidates, const UpPrior& prior,
-                               int valid_points, int min_support, const SegmentParams& params) {
+                               int valid_points, int min_support, double point_share,
+                               const SegmentParams& params) {
   PlaneChoice out;
-  const int needed = std::max(min_support, static_cast<int>(std::ceil(params.table_min_support * valid_points)));
-  const double min_cos = std::cos(prior.max_angle);
-  std::vector<bool> qualifies(candidates.size());
-  for (std::size_t i = 0; i < candidates.size(); ++i)
-    qualifies[i] = candidates[i].support >= needed &&
-                   SensorSide(candidates[i].coefficients).head<3>().dot(prior.up) >= min_cos;
-  const std::vector<int> level = Levels(candidates, qualifies, params.object_max_height);
+  const int needed = Needed(valid_points, min_support, params);
+  const std::vector<bool> qualifies = Qualifying(candidates, prior, needed);
+  const std::vector<int> level = Levels(candidates, qualifies, point_share, params);
   int top = -1;
   for (std::size_t i = 0; i < candidates.size(); ++i)
     if (qualifies[i]) top = std::max(top, level[i]);
@@ -97,8 +138,12 @@ PlaneChoice ChooseSupportPlane(const std::vector<PlaneCandidate>& candidates, co
   return out;
 }
 
-int CountPointsAbove(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane,
-                     const SegmentParams& params) {
+namespace {
+
+/* Points of cloud in the object band above plane (on its sensor side) for which keep(p) holds. */
+template <typename Keep>
+int CountInBand(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane, const SegmentParams& params,
+                Keep keep) {
   const Eigen::Vector4d c = SensorSide(plane);
   const Eigen::Vector3f n = c.head<3>().cast<float>();
   const float d = static_cast<float>(c[3]);
@@ -106,9 +151,24 @@ int CountPointsAbove(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::V
   int count = 0;
   for (const auto& p : cloud.points) {
     const float h = n.dot(p.getVector3fMap()) + d;  // NaN fails both tests
-    if (h >= lo && h <= hi) ++count;
+    if (h >= lo && h <= hi && keep(p)) ++count;
   }
   return count;
+}
+
+}  // namespace
+
+int CountPointsAbove(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane,
+                     const SegmentParams& params) {
+  return CountInBand(cloud, plane, params, [](const pcl::PointXYZ&) { return true; });
+}
+
+int CountPointsOver(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane,
+                    const std::vector<Eigen::Vector3d>& hull, const SegmentParams& params) {
+  if (hull.size() < 3) return 0;
+  const ConvexOutline outline(hull, SensorSide(plane).head<3>());
+  return CountInBand(cloud, plane, params,
+                     [&outline](const pcl::PointXYZ& p) { return outline.Contains(p.getVector3fMap().cast<double>()); });
 }
 
 }  // namespace sati::perception

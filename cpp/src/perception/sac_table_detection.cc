@@ -13,6 +13,7 @@
 
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
+#include "sati/perception/up_prior.h"
 
 namespace sati::perception {
 namespace {
@@ -94,6 +95,80 @@ Refitted Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4
   return out;
 }
 
+/* The planes RANSAC finds in the sample, and the sample's inliers of each. */
+struct SampledPlanes {
+  std::vector<PlaneCandidate> candidates;
+  std::vector<pcl::PointCloud<pcl::PointXYZ>> inliers;
+};
+
+/* RANSAC finds planes whose normal lies in the cone either way. One seen from behind (a wall
+   ahead of a camera pitched down) is dropped with its inliers; an up-facing one is kept with
+   its support, centroid and `above` (scaled from the sample to the cloud by scale), and it is
+   dropped with its object-band foot (a second, noisier copy of the same floor is not a new
+   plane). The search repeats, up to kRounds planes, while what is left could still be a
+   support (table_min_support of the sample). */
+SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const UpPrior& prior,
+                         const SegmentParams& params, double scale) {
+  constexpr int kRounds = 4;
+  SampledPlanes out;
+  const double min_cos = std::cos(prior.max_angle);
+  const auto needed = std::max<std::size_t>(3, static_cast<std::size_t>(std::ceil(params.table_min_support * all->size())));
+  pcl::PointCloud<pcl::PointXYZ>::Ptr rest = all;
+  for (int round = 0; round < kRounds && rest->size() >= needed; ++round) {
+    pcl::SACSegmentation<pcl::PointXYZ> sac;
+    sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);  // normal along the axis, within eps
+    sac.setMethodType(pcl::SAC_RANSAC);
+    sac.setAxis(prior.up.cast<float>());
+    sac.setEpsAngle(prior.max_angle);
+    sac.setDistanceThreshold(params.sac_distance_threshold);
+    sac.setMaxIterations(params.sac_max_iterations);
+    sac.setOptimizeCoefficients(false);  // Refit fits every inlier of the full cloud
+    sac.setInputCloud(rest);
+    pcl::PointIndices sample_inliers;
+    pcl::ModelCoefficients coefficients;
+    sac.segment(sample_inliers, coefficients);
+    if (coefficients.values.size() != 4 || sample_inliers.indices.size() < 3) break;
+    Eigen::Vector4d c(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
+    c /= c.head<3>().norm();
+    if (c[3] < 0) c = -c;  // the sensor's side
+    PlaneCandidate candidate;
+    candidate.coefficients = c;
+    candidate.support = static_cast<int>(sample_inliers.indices.size() * scale);
+    pcl::PointCloud<pcl::PointXYZ> inliers;
+    std::vector<bool> drop(rest->size(), false);
+    for (int k : sample_inliers.indices) drop[static_cast<std::size_t>(k)] = true;
+    /* A plane of the cone can cut a wall in a strip of inliers; their least-squares plane
+       is then the wall's, outside the cone. */
+    Refitted fit;
+    if (c.head<3>().dot(prior.up) >= min_cos) {
+      for (int k : sample_inliers.indices) inliers.push_back(rest->points[static_cast<std::size_t>(k)]);
+      fit = Refit(inliers, c, params.sac_distance_threshold, inliers.size());
+      if (fit.count >= 3) c = fit.plane;
+    }
+    if (fit.count >= 3 && c.head<3>().dot(prior.up) >= min_cos) {
+      candidate.coefficients = c;
+      candidate.centroid = fit.mean;
+      inliers = std::move(fit.outline);
+      candidate.above = static_cast<int>(CountPointsAbove(*all, c, params) * scale);
+      const Eigen::Vector3f n = c.head<3>().cast<float>();
+      const float d = static_cast<float>(c[3]);
+      const float foot = static_cast<float>(std::max(params.sac_distance_threshold, params.object_min_height));
+      for (std::size_t k = 0; k < rest->size(); ++k)
+        if (std::abs(n.dot(rest->points[k].getVector3fMap()) + d) <= foot) drop[k] = true;
+    } else {
+      candidate.coefficients = c;
+      inliers.clear();
+    }
+    out.candidates.push_back(candidate);
+    out.inliers.push_back(std::move(inliers));
+    pcl::PointCloud<pcl::PointXYZ>::Ptr next(new pcl::PointCloud<pcl::PointXYZ>);
+    for (std::size_t k = 0; k < rest->size(); ++k)
+      if (!drop[k]) next->push_back(rest->points[k]);
+    rest = next;
+  }
+  return out;
+}
+
 }  // namespace
 
 TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const UpPrior& prior,
@@ -107,63 +182,38 @@ TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::Cons
   out.normals_ms = MsSince(t0);  // the unorganized path has no normals: this is the sampling
 
   t0 = Clock::now();
-  /* RANSAC finds planes whose normal lies in the cone either way; one seen from behind (a wall
-     ahead of a camera pitched down) is removed and the search repeats, up to kRounds planes. */
-  constexpr int kRounds = 3;
-  std::vector<PlaneCandidate> candidates;
-  Refitted support;
-  const double min_cos = std::cos(prior.max_angle);
-  for (int round = 0; round < kRounds && sample->size() >= 3; ++round) {
-    pcl::SACSegmentation<pcl::PointXYZ> sac;
-    sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);  // normal along the axis, within eps
-    sac.setMethodType(pcl::SAC_RANSAC);
-    sac.setAxis(prior.up.cast<float>());
-    sac.setEpsAngle(prior.max_angle);
-    sac.setDistanceThreshold(params.sac_distance_threshold);
-    sac.setMaxIterations(params.sac_max_iterations);
-    sac.setOptimizeCoefficients(false);  // Refit fits every inlier of the full cloud
-    sac.setInputCloud(sample);
-    pcl::PointIndices sample_inliers;
-    pcl::ModelCoefficients coefficients;
-    sac.segment(sample_inliers, coefficients);
-    if (coefficients.values.size() != 4 || sample_inliers.indices.size() < 3) break;
-    Eigen::Vector4d c(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
-    c /= c.head<3>().norm();
-    if (c[3] < 0) c = -c;  // the sensor's side
-    const auto scale = static_cast<double>(finite) / static_cast<double>(sample->size());
-    PlaneCandidate candidate{c, static_cast<int>(sample_inliers.indices.size() * scale), 0};
-    if (c.head<3>().dot(prior.up) >= min_cos) {
-      support = Refit(*cloud, c, params.sac_distance_threshold, kMaxOutlinePoints);
-      candidate.coefficients = support.plane;
-      candidate.support = support.count;
-      candidate.centroid = support.mean;
-      candidates.push_back(candidate);
-      break;
-    }
-    candidates.push_back(candidate);
-    pcl::PointCloud<pcl::PointXYZ>::Ptr rest(new pcl::PointCloud<pcl::PointXYZ>);
-    std::vector<bool> drop(sample->size(), false);
-    for (int k : sample_inliers.indices) drop[static_cast<std::size_t>(k)] = true;
-    for (std::size_t k = 0; k < sample->size(); ++k)
-      if (!drop[k]) rest->push_back(sample->points[k]);
-    sample = rest;
-  }
+  const SampledPlanes planes = FindPlanes(sample, prior, params, static_cast<double>(finite) / sample->size());
+  std::vector<PlaneCandidate> candidates = planes.candidates;
   out.planes_found = static_cast<int>(candidates.size());
   out.planes_ms = MsSince(t0);
 
   t0 = Clock::now();
-  const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(finite), 3, params);
+  /* What a raised plane carries decides whether it is the work surface, counted on the sample. */
+  const double scale = static_cast<double>(finite) / sample->size();
+  for (int i : RaisedCandidates(candidates, prior, static_cast<int>(finite), 3, params)) {
+    PlaneCandidate& c = candidates[static_cast<std::size_t>(i)];
+    const auto hull = ProjectedHull(planes.inliers[static_cast<std::size_t>(i)], c.coefficients);
+    c.carried = static_cast<int>(CountPointsOver(*sample, c.coefficients, hull, params) * scale);
+  }
+  const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(finite), 3, 1.0, params);
   if (choice.index < 0) {
     out.message = choice.message;
     out.hull_ms = MsSince(t0);
     return out;
   }
+  const Refitted support = Refit(*cloud, choice.coefficients, params.sac_distance_threshold, kMaxOutlinePoints);
+  if (support.count < 3 || AngleToUp(support.plane.head<3>(), prior) > prior.max_angle) {
+    out.message = support.count < 3 ? "the support plane has a degenerate outline"
+                                    : "the support plane tilts out of the cone around up once fitted to every point";
+    out.hull_ms = MsSince(t0);
+    return out;
+  }
   Table table;
-  table.coefficients = choice.coefficients;
+  table.coefficients = support.plane;
   table.normal = table.coefficients.head<3>();
-  table.angle_to_up = choice.angle_to_up;
+  table.angle_to_up = AngleToUp(table.normal, prior);
   table.confidence = choice.confidence;
-  table.inlier_count = candidates[static_cast<std::size_t>(choice.index)].support;
+  table.inlier_count = support.count;
   table.centroid = support.mean;
   table.hull = ProjectedHull(support.outline, table.coefficients);
   out.hull_ms = MsSince(t0);

@@ -104,6 +104,13 @@ std::vector<std::vector<int>> CoplanarGroups(const Regions& regions, const Segme
   return groups;
 }
 
+/* The inliers of a group's regions. */
+pcl::PointIndices GroupInliers(const std::vector<int>& group, const std::vector<pcl::PointIndices>& inliers) {
+  pcl::PointIndices members;
+  for (int r : group) members.indices.insert(members.indices.end(), inliers[r].indices.begin(), inliers[r].indices.end());
+  return members;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> ProjectedHull(const pcl::PointCloud<pcl::PointXYZ>& points, const Eigen::Vector4d& plane) {
@@ -181,8 +188,13 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
     if (c.coefficients.head<3>().dot(prior.up) >= min_cos) c.above = CountPointsAbove(*cloud, c.coefficients, params);
     candidates.push_back(c);
   }
-  const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(CountFinitePoints(*cloud)),
-                                                std::max(3, params.plane_min_inliers / k2), params);
+  const int valid = static_cast<int>(CountFinitePoints(*cloud)), min_support = std::max(3, params.plane_min_inliers / k2);
+  /* What a raised plane carries decides whether it is the work surface (ChooseSupportPlane). */
+  for (int i : RaisedCandidates(candidates, prior, valid, min_support, params)) {
+    PlaneCandidate& c = candidates[static_cast<std::size_t>(i)];
+    c.carried = CountPointsOver(*cloud, c.coefficients, PlaneHull(*cloud, GroupInliers(groups[static_cast<std::size_t>(i)], inliers), c.coefficients), params);
+  }
+  const PlaneChoice choice = ChooseSupportPlane(candidates, prior, valid, min_support, 1.0 / k2, params);
   if (choice.index < 0) {
     out.message = choice.message;
     out.hull_ms = MsSince(t0);
@@ -196,13 +208,9 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   table.normal = table.coefficients.head<3>();
   table.inlier_count = candidates[static_cast<std::size_t>(choice.index)].support;
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-  pcl::PointIndices members;
-  for (int r : best) {
-    weighted += regions[r].getCentroid().cast<double>() * static_cast<double>(regions[r].getCount());
-    members.indices.insert(members.indices.end(), inliers[r].indices.begin(), inliers[r].indices.end());
-  }
+  for (int r : best) weighted += regions[r].getCentroid().cast<double>() * static_cast<double>(regions[r].getCount());
   table.centroid = weighted / static_cast<double>(table.inlier_count);
-  table.hull = PlaneHull(*cloud, members, table.coefficients);
+  table.hull = PlaneHull(*cloud, GroupInliers(best, inliers), table.coefficients);
   out.hull_ms = MsSince(t0);
   if (table.hull.size() < 3) {
     out.message = "the largest plane has a degenerate outline";

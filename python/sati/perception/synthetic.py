@@ -79,6 +79,8 @@ class Scene:
     camera: Camera = field(default_factory=Camera)
     boxes: tuple[SceneBox, ...] = ()
     cylinders: tuple[SceneCylinder, ...] = ()
+    #: Boxes standing on the floor (beside the table: not counted as its objects).
+    floor_boxes: tuple[SceneBox, ...] = ()
     table_half_x: float = 0.8
     table_half_y: float = 0.5
     floor_z: float = -0.72
@@ -137,10 +139,10 @@ def _plane_hit(o: np.ndarray, d: np.ndarray, z: float, half_x: float, half_y: fl
     return np.where(ok, t, np.inf)
 
 
-def _box_hit(o: np.ndarray, d: np.ndarray, b: SceneBox) -> np.ndarray:
+def _box_hit(o: np.ndarray, d: np.ndarray, b: SceneBox, base_z: float = 0.0) -> np.ndarray:
     c, s = math.cos(b.yaw), math.sin(b.yaw)
     r_t = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world -> box
-    lo = r_t @ (o - np.array([b.x, b.y, b.sz / 2]))
+    lo = r_t @ (o - np.array([b.x, b.y, base_z + b.sz / 2]))
     ld = d @ r_t.T
     half = np.array([b.sx, b.sy, b.sz]) / 2
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -188,6 +190,8 @@ def render(scene: Scene) -> RenderedScene:
     keep(_plane_hit(eye, d, scene.floor_z, scene.floor_half, scene.floor_half), (90, 90, 90))
     for b in scene.boxes:
         keep(_box_hit(eye, d, b), b.color)
+    for b in scene.floor_boxes:
+        keep(_box_hit(eye, d, b, scene.floor_z), b.color)
     for c in scene.cylinders:
         keep(_cylinder_hit(eye, d, c), c.color)
 
