@@ -58,7 +58,8 @@ double MinPointsAt(double z, const SegmentParams& params) {
 }
 
 void SortClusters(std::vector<std::vector<int>>& clusters) {
-  for (auto& c : clusters) std::sort(c.begin(), c.end());
+  for (auto& c : clusters)
+    if (!std::is_sorted(c.begin(), c.end())) std::sort(c.begin(), c.end());  // kd-tree clusters come sorted
   std::sort(clusters.begin(), clusters.end(), [](const auto& a, const auto& b) {
     if (a.size() != b.size()) return a.size() > b.size();
     return a.front() < b.front();
@@ -119,6 +120,13 @@ struct Voxel {
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
   int count = 0;
 };
+
+/* floor(v) as an int, for |v| < 2^31 (one conversion and a compare; plain SSE2 has no
+   rounding instruction). */
+inline int FloorToInt(float v) {
+  const int i = static_cast<int>(v);  // truncates towards zero
+  return i - (static_cast<float>(i) > v);
+}
 
 /* Packs voxel coordinates (21 bits each, wrapping) into one hash key. */
 std::uint64_t CellKey(const Eigen::Vector3i& c) {
@@ -188,12 +196,18 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
   CellSlots slot(indices.size() / 2 + 16);
   std::vector<Voxel> voxels;
   std::vector<int> voxel_of(indices.size());  // per point of indices
+  std::uint64_t last_key = ~std::uint64_t{0};
+  int s = -1;
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const auto& p = cloud.points[static_cast<std::size_t>(indices[k])];
-    const Eigen::Vector3i cell((p.getVector3fMap() * inv_leaf).array().floor().cast<int>());
-    bool fresh = false;
-    const int s = slot.FindOrInsert(CellKey(cell), static_cast<int>(voxels.size()), fresh);
-    if (fresh) voxels.push_back(Voxel{cell, Eigen::Vector3f::Zero(), 0});
+    const Eigen::Vector3i cell(FloorToInt(p.x * inv_leaf), FloorToInt(p.y * inv_leaf), FloorToInt(p.z * inv_leaf));
+    const std::uint64_t key = CellKey(cell);
+    if (key != last_key) {  // a sensor's points come in scan order: neighbours often share a voxel
+      bool fresh = false;
+      s = slot.FindOrInsert(key, static_cast<int>(voxels.size()), fresh);
+      if (fresh) voxels.push_back(Voxel{cell, Eigen::Vector3f::Zero(), 0});
+      last_key = key;
+    }
     Voxel& v = voxels[static_cast<std::size_t>(s)];
     v.sum += p.getVector3fMap();
     ++v.count;
@@ -228,6 +242,9 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
     members[static_cast<std::size_t>(fill[static_cast<std::size_t>(coarse_of[i])]++)] = static_cast<int>(i);
   const float tol2 = static_cast<float>(params.cluster_tolerance * params.cluster_tolerance);
   auto join = [&](int a, int b) {
+    /* Already one set, seen without walking to the roots: most neighbours after the first
+       joins of a surface. */
+    if (parent[static_cast<std::size_t>(a)] == parent[static_cast<std::size_t>(b)]) return;
     if ((centroid[static_cast<std::size_t>(a)] - centroid[static_cast<std::size_t>(b)]).squaredNorm() > tol2) return;
     const int ra = Root(parent, a), rb = Root(parent, b);
     if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
@@ -264,10 +281,15 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
     if (sizes[c] >= 3 && sizes[c] >= MinPointsAt(depth_sum[c] / sizes[c], params) &&
         sizes[c] <= params.max_cluster_size)
       points_of[c].reserve(static_cast<std::size_t>(sizes[c]));
+  /* Each voxel's kept cluster (-1: dropped by size), then one look-up per point. */
+  std::vector<int> kept_of(voxels.size());
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const int c = cluster_of[static_cast<std::size_t>(Root(parent, static_cast<int>(i)))];
+    kept_of[i] = points_of[static_cast<std::size_t>(c)].capacity() > 0 ? c : -1;
+  }
   for (std::size_t k = 0; k < indices.size(); ++k) {
-    const auto root = static_cast<std::size_t>(Root(parent, voxel_of[k]));
-    auto& m = points_of[static_cast<std::size_t>(cluster_of[root])];
-    if (m.capacity() > 0) m.push_back(indices[k]);
+    const int c = kept_of[static_cast<std::size_t>(voxel_of[k])];
+    if (c >= 0) points_of[static_cast<std::size_t>(c)].push_back(indices[k]);
   }
   std::vector<std::vector<int>> clusters;
   for (auto& m : points_of)

@@ -19,8 +19,8 @@ namespace sati::perception {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-/* qhull on every inlier costs tens of ms for a VGA floor; a stride keeps <= 5000 of them (the
-   outline moves inwards by at most the point spacing times the stride). */
+/* qhull on every inlier costs tens of ms for a VGA floor; a stride keeps about 5000 of them
+   (the outline moves inwards by at most the point spacing times the stride). */
 constexpr std::size_t kMaxOutlinePoints = 5000;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -48,7 +48,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const pcl::PointCloud<pcl::Poin
 }
 
 /* The least-squares plane (PCA) of the full cloud's points within a distance of a RANSAC
-   plane, their count and mean, and every stride-th of them for the outline (<= max_outline). */
+   plane, their count, and every stride-th of them for the outline, whose mean the plane
+   passes through. */
 struct Refitted {
   Eigen::Vector4d plane;
   int count = 0;
@@ -56,37 +57,40 @@ struct Refitted {
   pcl::PointCloud<pcl::PointXYZ> outline;
 };
 
-/* Keeps the orientation of plane. Two passes over the cloud instead of a copy of the inliers
-   (a VGA floor's are megabytes, allocated and faulted in per frame). */
+/* Keeps the orientation of plane. One pass over the cloud instead of a copy of the inliers (a
+   VGA floor's are megabytes, allocated and faulted in per frame): the stride comes from the
+   expected inlier count (the sample's, scaled), so about max_outline inliers are kept, and the
+   plane is fitted to those (thousands of points spread over the plane fit it to well under the
+   noise; the count is of every inlier). */
 Refitted Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane, double threshold,
-               std::size_t max_outline) {
+               std::size_t max_outline, std::size_t expected) {
   const Eigen::Vector3f n = plane.head<3>().cast<float>();
   const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
-  auto inlier = [&](const pcl::PointXYZ& p) { return std::abs(n.dot(p.getVector3fMap()) + d) <= t; };  // NaN fails
-  /* The moments about the first inlier, in double: no cancellation for clouds far from the
-     origin, and only the 6 distinct second moments. */
+  const std::size_t stride = std::max<std::size_t>(1, expected / std::max<std::size_t>(1, max_outline));
   Refitted out;
   out.plane = plane;
+  out.outline.reserve(expected / stride + 16);
+  std::size_t k = 0;
+  for (const auto& p : cloud.points)
+    if (std::abs(n.dot(p.getVector3fMap()) + d) <= t && k++ % stride == 0) out.outline.push_back(p);  // NaN fails
+  out.count = static_cast<int>(k);
+  if (out.outline.size() < 3) return out;
+  /* The moments about the first kept inlier, in double: no cancellation for clouds far from
+     the origin, and only the 6 distinct second moments. */
+  const Eigen::Vector3f origin = out.outline.points.front().getVector3fMap();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
-  Eigen::Vector3f origin = Eigen::Vector3f::Zero();
-  for (const auto& p : cloud.points) {
-    if (!inlier(p)) continue;
-    if (out.count++ == 0) origin = p.getVector3fMap();
+  for (const auto& p : out.outline.points) {
     const Eigen::Vector3d q = (p.getVector3fMap() - origin).cast<double>();
     sum += q;
     xx += q.x() * q.x(), xy += q.x() * q.y(), xz += q.x() * q.z();
     yy += q.y() * q.y(), yz += q.y() * q.z(), zz += q.z() * q.z();
   }
-  if (out.count < 3) return out;
-  const std::size_t stride = std::max<std::size_t>(1, static_cast<std::size_t>(out.count) / max_outline);
-  std::size_t k = 0;
-  for (const auto& p : cloud.points)
-    if (inlier(p) && k++ % stride == 0) out.outline.push_back(p);
+  const double kept = static_cast<double>(out.outline.size());
   Eigen::Matrix3d outer;
   outer << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-  const Eigen::Vector3d local_mean = sum / static_cast<double>(out.count);
-  const Eigen::Matrix3d cov = outer / static_cast<double>(out.count) - local_mean * local_mean.transpose();
+  const Eigen::Vector3d local_mean = sum / kept;
+  const Eigen::Matrix3d cov = outer / kept - local_mean * local_mean.transpose();
   out.mean = local_mean + origin.cast<double>();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   Eigen::Vector3d normal = eig.eigenvectors().col(0);
@@ -142,7 +146,7 @@ SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const U
     Refitted fit;
     if (c.head<3>().dot(prior.up) >= min_cos) {
       for (int k : sample_inliers.indices) inliers.push_back(rest->points[static_cast<std::size_t>(k)]);
-      fit = Refit(inliers, c, params.sac_distance_threshold, inliers.size());
+      fit = Refit(inliers, c, params.sac_distance_threshold, inliers.size(), inliers.size());
       if (fit.count >= 3) c = fit.plane;
     }
     if (fit.count >= 3 && c.head<3>().dot(prior.up) >= min_cos) {
@@ -201,7 +205,8 @@ TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::Cons
     out.hull_ms = MsSince(t0);
     return out;
   }
-  const Refitted support = Refit(*cloud, choice.coefficients, params.sac_distance_threshold, kMaxOutlinePoints);
+  const Refitted support = Refit(*cloud, choice.coefficients, params.sac_distance_threshold, kMaxOutlinePoints,
+                                 static_cast<std::size_t>(candidates[static_cast<std::size_t>(choice.index)].support));
   if (support.count < 3 || AngleToUp(support.plane.head<3>(), prior) > prior.max_angle) {
     out.message = support.count < 3 ? "the support plane has a degenerate outline"
                                     : "the support plane tilts out of the cone around up once fitted to every point";
