@@ -135,16 +135,12 @@ std::uint64_t CellKey(const Eigen::Vector3i& c) {
 }
 
 /* Cell key -> dense slot, open addressing with linear probing (std::unordered_map allocates a
-   node per cell and was most of the clustering time of a flattened VGA floor). */
+   node per cell and was most of the clustering time of a flattened VGA floor). The table grows
+   at half load, so it can start small and stay in cache (a floor's band has ~5 points per
+   voxel). */
 class CellSlots {
  public:
-  explicit CellSlots(std::size_t expected) {
-    std::size_t capacity = 16;
-    while (capacity < 2 * expected) capacity *= 2;
-    keys_.assign(capacity, kEmpty);
-    slots_.resize(capacity);
-    mask_ = capacity - 1;
-  }
+  explicit CellSlots(std::size_t expected) { Reset(std::max<std::size_t>(16, expected)); }
   /* The slot of key, inserted as next_slot (and fresh = true) when absent. Keys must be
      < 2^63 (CellKey uses 63 bits). */
   int FindOrInsert(std::uint64_t key, int next_slot, bool& fresh) {
@@ -152,6 +148,7 @@ class CellSlots {
       if (keys_[i] == key) return fresh = false, slots_[i];
       if (keys_[i] == kEmpty) {
         keys_[i] = key, slots_[i] = next_slot, fresh = true;
+        if (2 * ++size_ > keys_.size()) Grow();
         return next_slot;
       }
     }
@@ -169,9 +166,29 @@ class CellSlots {
   std::size_t Hash(std::uint64_t key) const {
     return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
   }
+  void Reset(std::size_t expected) {
+    std::size_t capacity = 16;
+    while (capacity < 2 * expected) capacity *= 2;
+    keys_.assign(capacity, kEmpty);
+    slots_.assign(capacity, -1);
+    mask_ = capacity - 1;
+    size_ = 0;
+  }
+  void Grow() {
+    const std::vector<std::uint64_t> keys = std::move(keys_);
+    const std::vector<int> slots = std::move(slots_);
+    Reset(keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      if (keys[i] == kEmpty) continue;
+      std::size_t j = Hash(keys[i]);
+      while (keys_[j] != kEmpty) j = (j + 1) & mask_;
+      keys_[j] = keys[i], slots_[j] = slots[i], ++size_;
+    }
+  }
   std::vector<std::uint64_t> keys_;
   std::vector<int> slots_;
   std::size_t mask_ = 0;
+  std::size_t size_ = 0;
 };
 
 int Root(std::vector<int>& parent, int i) {
@@ -193,7 +210,7 @@ int Root(std::vector<int>& parent, int i) {
 std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                             const std::vector<int>& indices, const SegmentParams& params) {
   const float inv_leaf = static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance);
-  CellSlots slot(indices.size() / 2 + 16);
+  CellSlots slot(indices.size() / 8);
   std::vector<Voxel> voxels;
   std::vector<int> voxel_of(indices.size());  // per point of indices
   std::uint64_t last_key = ~std::uint64_t{0};
@@ -222,7 +239,7 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
   /* The voxels by coarse cell (2 x 2 x 2 voxels, 1.15 tolerances wide): centroids within the
      tolerance are in the same or adjacent coarse cells. Each coarse cell's voxels are one
      run of `members` (counting sort by cell). */
-  CellSlots coarse(voxels.size() / 2 + 16);
+  CellSlots coarse(voxels.size());  // ~8 slots per coarse cell: the 13 look-ups per cell mostly miss, cheaply
   std::vector<Eigen::Vector3i> coarse_cells;
   std::vector<int> coarse_of(voxels.size()), start;
   for (std::size_t i = 0; i < voxels.size(); ++i) {

@@ -108,8 +108,8 @@ struct SampledPlanes {
 /* RANSAC finds planes whose normal lies in the cone either way. One seen from behind (a wall
    ahead of a camera pitched down) is dropped with its inliers; an up-facing one is kept with
    its support, centroid and `above` (scaled from the sample to the cloud by scale), and it is
-   dropped with its object-band foot (a second, noisier copy of the same floor is not a new
-   plane). The search repeats, up to kRounds planes, while what is left could still be a
+   dropped with every point within kSupportMinRise of it (the foot of what stands on it, a
+   second, noisier copy of the same floor: nothing there is another level). The search repeats, up to kRounds planes, while what is left could still be a
    support (table_min_support of the sample). */
 SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const UpPrior& prior,
                          const SegmentParams& params, double scale) {
@@ -156,7 +156,9 @@ SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const U
       candidate.above = static_cast<int>(CountPointsAbove(*all, c, params) * scale);
       const Eigen::Vector3f n = c.head<3>().cast<float>();
       const float d = static_cast<float>(c[3]);
-      const float foot = static_cast<float>(std::max(params.sac_distance_threshold, params.object_min_height));
+      /* Another support within kSupportMinRise of this one would be on its level (ChooseSupportPlane):
+         the next rounds look only farther away, on fewer points. */
+      const float foot = static_cast<float>(std::max(params.sac_distance_threshold, kSupportMinRise));
       for (std::size_t k = 0; k < rest->size(); ++k)
         if (std::abs(n.dot(rest->points[k].getVector3fMap()) + d) <= foot) drop[k] = true;
     } else {
