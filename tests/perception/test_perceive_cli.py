@@ -50,6 +50,21 @@ def test_json_output_is_the_op_result_with_file_and_track_ids(pcd_file: str) -> 
     np.testing.assert_allclose(sorted(obj["size"][:2], reverse=True), [0.12, 0.08], atol=0.015)
 
 
+def test_unorganized_file_takes_the_second_path(tmp_path) -> None:
+    """A HEIGHT 1 cloud (the finite points of a scene, as after filtering or merging scans) is
+    perceived by the unorganized path, named in the result, with the same box."""
+    scene = render(Scene(camera=Camera(distance=1.0), boxes=(SceneBox(0.0, 0.0, 0.3, 0.12, 0.08, 0.1),), seed=2))
+    ok = np.isfinite(scene.xyz).all(axis=-1)
+    path = tmp_path / "flat.pcd"
+    write_pcd(path, scene.xyz[ok].reshape(1, -1, 3), scene.rgb[ok].reshape(1, -1, 3), data="binary")
+    proc = _sati("perceive", str(path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    assert result["method"] == "unorganized" and len(result["objects"]) == 1
+    size = result["objects"][0]["size"]
+    np.testing.assert_allclose([*sorted(size[:2], reverse=True), size[2]], [0.12, 0.08, 0.1], atol=0.015)
+
+
 def test_summary_names_table_and_objects(pcd_file: str) -> None:
     proc = _sati("perceive", pcd_file)
     assert proc.returncode == 0, proc.stderr
