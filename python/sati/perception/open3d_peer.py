@@ -28,7 +28,7 @@ class Open3dParams:
     distance_threshold: float = 0.01   #: RANSAC plane inlier distance, m
     ransac_n: int = 3
     num_iterations: int = 1000
-    min_height: float = 0.005          #: object band above the plane, m (SATI's default)
+    min_height: float = 0.02           #: object band above the plane, m (SATI's object_min_height)
     max_height: float = 0.5
     eps: float = 0.01                  #: DBSCAN neighbourhood, m (SATI's cluster_tolerance)
     min_points: int = 10               #: DBSCAN core-point threshold
