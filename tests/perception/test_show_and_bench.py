@@ -10,6 +10,7 @@ import pytest
 
 from sati.core import CoreProcess
 from sati.perception.synthetic import Camera, Scene, SceneBox, render
+from testsupport import SHARED_DATA
 
 
 def test_show_draws_cloud_hull_and_labelled_boxes(core: CoreProcess) -> None:
@@ -42,3 +43,23 @@ def test_bench_runs_and_reports_both_sides() -> None:
     assert {"median", "p95"} <= set(first["sati"]["stages_ms"]["total"])
     assert first["sati_all_cores"]["frames"] >= 1
     assert "synthetic_1" in perception.format(result)
+
+
+def test_bench_has_each_real_cloud_organized_and_flattened_beside_the_peer() -> None:
+    """The issue's benchmark scenes: every shared real cloud as recorded (the organized path)
+    and flattened to its finite points (the unorganized path), each with the Open3D peer's
+    figures from the same run."""
+    pytest.importorskip("open3d", reason="the Open3D peer is not installed")
+    from sati.bench import perception
+
+    if not all((SHARED_DATA / f).is_file() for _, f, _ in perception.REAL_PCDS):
+        pytest.skip(f"the shared real clouds are absent ({SHARED_DATA} is not mounted)")
+    result = perception.run(argparse.Namespace(repeats=1, peer_repeats=1, objects="1", no_peer=False))
+    scenes = {s["name"]: s for s in result["scenes"]}
+    for name, _, _ in perception.REAL_PCDS:
+        assert scenes[f"{name}_org"]["sati"]["method"] == "organized"
+        assert scenes[f"{name}_flat"]["sati"]["method"] == "unorganized"
+        for layout in ("org", "flat"):
+            scene = scenes[f"{name}_{layout}"]
+            assert scene["open3d"]["threads_1"]["stages_ms"]["total"]["median"] > 0
+            assert scene["speedup_median"]["single_thread"] > 0
