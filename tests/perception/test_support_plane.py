@@ -126,10 +126,16 @@ def test_bare_table_wins_with_the_sensor_pose_too(core: CoreProcess) -> None:
     assert seg.table.confidence == pytest.approx(1.0)  # the floor is on another level
 
 
-def _low_table_scene(height: float) -> Scene:
-    """A 80 x 60 cm table `height` above a floor that fills most of the image, seen from 1.6 m,
-    with two boxes on it and a crate on the floor beside it (so the floor carries an object too)."""
-    return Scene(camera=Camera(distance=1.6, elevation=0.75), table_half_x=0.4, table_half_y=0.3,
+#: Two views of the low-table scenes: 1.6 m away 43 deg above the horizontal, and 2 m away
+#: 30 deg above it from another side (more floor, the table smaller in the image).
+LOW_TABLE_CAMERAS = {"near": Camera(distance=1.6, elevation=0.75),
+                     "far": Camera(distance=2.0, elevation=0.52, azimuth=0.6)}
+
+
+def _low_table_scene(height: float, camera: Camera) -> Scene:
+    """A 80 x 60 cm table `height` above a floor that fills most of the image, with two boxes on
+    it and a crate on the floor beside it (so the floor carries an object too)."""
+    return Scene(camera=camera, table_half_x=0.4, table_half_y=0.3,
                  floor_z=-height, floor_half=2.5,
                  boxes=(SceneBox(-0.1, 0.0, 0.3, 0.1, 0.07, 0.12),
                         SceneBox(0.15, 0.05, 1.0, 0.08, 0.08, 0.06, color=(40, 200, 40))),
@@ -137,18 +143,30 @@ def _low_table_scene(height: float) -> Scene:
 
 
 @pytest.fixture(scope="module")
-def low_tables() -> dict[float, object]:
-    return {h: render(_low_table_scene(h)) for h in (0.3, 0.4, 0.75)}
+def low_tables() -> dict[tuple[float, str], object]:
+    return {(h, view): render(_low_table_scene(h, camera)) for h in (0.3, 0.4, 0.75)
+            for view, camera in LOW_TABLE_CAMERAS.items()}
 
 
+def _assert_the_table_and_its_boxes(seg, to_world: np.ndarray, position: np.ndarray) -> None:
+    normal = to_world @ seg.table.normal
+    centroid = to_world @ seg.table.centroid + position
+    assert math.degrees(math.acos(min(1.0, normal[2]))) < 2.0
+    assert abs(centroid[2]) < 0.01, f"the chosen plane is at z = {centroid[2]:.3f} m, not the table top (0)"
+    heights = sorted(round(float(o.size[2]), 2) for o in seg.objects)
+    assert len(heights) == 2 and abs(heights[0] - 0.06) <= 0.015 and abs(heights[1] - 0.12) <= 0.015, heights
+
+
+@pytest.mark.parametrize("view", sorted(LOW_TABLE_CAMERAS))
 @pytest.mark.parametrize("height", [0.3, 0.4, 0.75])
 @pytest.mark.parametrize("roll_deg, thin", [(0.0, 0.0), (20.0, 0.0), (0.0, 0.3)])
 @pytest.mark.parametrize("layout", ["organized", "unorganized"])
-def test_table_carrying_objects_wins_over_the_floor_at_any_height(core: CoreProcess, low_tables, height: float,
-                                                                  roll_deg: float, thin: float, layout: str) -> None:
+def test_table_carrying_objects_wins_over_the_floor_at_any_height(core: CoreProcess, low_tables, view: str,
+                                                                  height: float, roll_deg: float, thin: float,
+                                                                  layout: str) -> None:
     """A table lower than the tallest object (30, 40 cm) stands in the floor's object band, yet it
     is the support: it carries the objects. The floor has several times its points."""
-    rendered = low_tables[height]
+    rendered = low_tables[(height, view)]
     table = _pixels(rendered, lambda w: np.abs(w[:, 2]) < 0.01)
     floor = _pixels(rendered, lambda w: np.abs(w[:, 2] + height) < 0.01)
     assert floor > 3 * table, f"the floor ({floor} px) must be much larger than the table ({table} px)"
@@ -158,9 +176,26 @@ def test_table_carrying_objects_wins_over_the_floor_at_any_height(core: CoreProc
         xyz = pts[np.isfinite(pts).all(axis=1)]
     seg = core.segment(xyz)  # no pose: the optical convention's up
     assert seg.method == layout
-    normal = to_world @ seg.table.normal
-    centroid = to_world @ seg.table.centroid + rendered.position
-    assert math.degrees(math.acos(min(1.0, normal[2]))) < 2.0
-    assert abs(centroid[2]) < 0.01, f"the chosen plane is at z = {centroid[2]:.3f} m, not the table top (0)"
-    heights = sorted(round(float(o.size[2]), 2) for o in seg.objects)
-    assert len(heights) == 2 and abs(heights[0] - 0.06) <= 0.015 and abs(heights[1] - 0.12) <= 0.015, heights
+    _assert_the_table_and_its_boxes(seg, to_world, rendered.position)
+
+
+@pytest.mark.parametrize("height", [0.3, 0.4])
+def test_low_table_wins_with_the_sensor_pose_too(core: CoreProcess, low_tables, height: float) -> None:
+    rendered = low_tables[(height, "near")]
+    seg = core.segment(rendered.xyz, rendered.rgb, sensor_position=rendered.position,
+                       sensor_orientation=rendered.orientation)
+    assert seg.up_source == "sensor_to_world"
+    _assert_the_table_and_its_boxes(seg, np.eye(3), np.zeros(3))
+
+
+@pytest.mark.parametrize("height", [0.3, 0.75])
+@pytest.mark.parametrize("roll_deg, thin", [(0.0, 0.0), (20.0, 0.0), (0.0, 0.3)])
+def test_distant_table_cut_into_fragments_by_its_boxes_is_still_the_support(core: CoreProcess, height: float,
+                                                                           roll_deg: float, thin: float) -> None:
+    """2.3 m away (8 mm depth noise) the boxes and their shadows cut the table's image into
+    planar pieces each smaller than plane_min_inliers; together they are the table."""
+    rendered = render(_low_table_scene(height, Camera(distance=2.3, elevation=0.52, azimuth=0.6)))
+    xyz, to_world = _rolled_and_thinned(rendered, roll_deg, thin)
+    seg = core.segment(xyz)
+    assert seg.method == "organized"
+    _assert_the_table_and_its_boxes(seg, to_world, rendered.position)

@@ -16,6 +16,12 @@ namespace sati::perception {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+/* A support's image is cut into fragments by the objects on it and their shadows (a table
+   2.3 m away with two boxes fell apart into pieces each below plane_min_inliers, and the floor
+   won); pieces down to plane_min_inliers / kFragmentsPerPlane are found and grouped
+   (CoplanarGroups), and a group must still hold plane_min_inliers to be a support. */
+constexpr int kFragmentsPerPlane = 4;
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -156,7 +162,7 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   t0 = Clock::now();
   const int k2 = params.plane_decimation * params.plane_decimation;
   pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
-  mps.setMinInliers(static_cast<unsigned>(std::max(3, params.plane_min_inliers / k2)));
+  mps.setMinInliers(static_cast<unsigned>(std::max(3, params.plane_min_inliers / k2 / kFragmentsPerPlane)));
   mps.setAngularThreshold(params.plane_angular_threshold);
   mps.setDistanceThreshold(params.plane_distance_threshold);
   mps.setMaximumCurvature(params.plane_max_curvature);
