@@ -105,12 +105,35 @@ struct SampledPlanes {
   std::vector<pcl::PointCloud<pcl::PointXYZ>> inliers;
 };
 
+/* One RANSAC plane of cloud within the cone around up, unit and on the sensor's side, and the
+   indices of its inliers; false when none is found. */
+bool SacPlane(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const UpPrior& prior, const SegmentParams& params,
+              Eigen::Vector4d& plane, pcl::PointIndices& inliers) {
+  pcl::SACSegmentation<pcl::PointXYZ> sac;
+  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);  // normal along the axis, within eps
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setAxis(prior.up.cast<float>());
+  sac.setEpsAngle(prior.max_angle);
+  sac.setDistanceThreshold(params.sac_distance_threshold);
+  sac.setMaxIterations(params.sac_max_iterations);
+  sac.setOptimizeCoefficients(false);  // Refit fits every inlier of the full cloud
+  sac.setInputCloud(cloud);
+  pcl::ModelCoefficients coefficients;
+  sac.segment(inliers, coefficients);
+  if (coefficients.values.size() != 4 || inliers.indices.size() < 3) return false;
+  plane = Eigen::Vector4d(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
+  plane /= plane.head<3>().norm();
+  if (plane[3] < 0) plane = -plane;  // the sensor's side
+  return true;
+}
+
 /* RANSAC finds planes whose normal lies in the cone either way. One seen from behind (a wall
    ahead of a camera pitched down) is dropped with its inliers; an up-facing one is kept with
    its support, centroid and `above` (scaled from the sample to the cloud by scale), and it is
    dropped with every point within kSupportMinRise of it (the foot of what stands on it, a
-   second, noisier copy of the same floor: nothing there is another level). The search repeats, up to kRounds planes, while what is left could still be a
-   support (table_min_support of the sample). */
+   second, noisier copy of the same floor: nothing there is another level). The search
+   repeats, up to kRounds planes, while what is left could still be a support
+   (table_min_support of the sample). */
 SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const UpPrior& prior,
                          const SegmentParams& params, double scale) {
   constexpr int kRounds = 4;
@@ -119,50 +142,35 @@ SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const U
   const auto needed = std::max<std::size_t>(3, static_cast<std::size_t>(std::ceil(params.table_min_support * all->size())));
   pcl::PointCloud<pcl::PointXYZ>::Ptr rest = all;
   for (int round = 0; round < kRounds && rest->size() >= needed; ++round) {
-    pcl::SACSegmentation<pcl::PointXYZ> sac;
-    sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);  // normal along the axis, within eps
-    sac.setMethodType(pcl::SAC_RANSAC);
-    sac.setAxis(prior.up.cast<float>());
-    sac.setEpsAngle(prior.max_angle);
-    sac.setDistanceThreshold(params.sac_distance_threshold);
-    sac.setMaxIterations(params.sac_max_iterations);
-    sac.setOptimizeCoefficients(false);  // Refit fits every inlier of the full cloud
-    sac.setInputCloud(rest);
-    pcl::PointIndices sample_inliers;
-    pcl::ModelCoefficients coefficients;
-    sac.segment(sample_inliers, coefficients);
-    if (coefficients.values.size() != 4 || sample_inliers.indices.size() < 3) break;
-    Eigen::Vector4d c(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
-    c /= c.head<3>().norm();
-    if (c[3] < 0) c = -c;  // the sensor's side
     PlaneCandidate candidate;
-    candidate.coefficients = c;
+    pcl::PointIndices sample_inliers;
+    if (!SacPlane(rest, prior, params, candidate.coefficients, sample_inliers)) break;
     candidate.support = static_cast<int>(sample_inliers.indices.size() * scale);
-    pcl::PointCloud<pcl::PointXYZ> inliers;
     std::vector<bool> drop(rest->size(), false);
-    for (int k : sample_inliers.indices) drop[static_cast<std::size_t>(k)] = true;
+    pcl::PointCloud<pcl::PointXYZ> inliers;
+    for (int k : sample_inliers.indices) {
+      drop[static_cast<std::size_t>(k)] = true;
+      inliers.push_back(rest->points[static_cast<std::size_t>(k)]);
+    }
     /* A plane of the cone can cut a wall in a strip of inliers; their least-squares plane
        is then the wall's, outside the cone. */
+    const bool facing = candidate.coefficients.head<3>().dot(prior.up) >= min_cos;
     Refitted fit;
-    if (c.head<3>().dot(prior.up) >= min_cos) {
-      for (int k : sample_inliers.indices) inliers.push_back(rest->points[static_cast<std::size_t>(k)]);
-      fit = Refit(inliers, c, params.sac_distance_threshold, inliers.size(), inliers.size());
-      if (fit.count >= 3) c = fit.plane;
-    }
-    if (fit.count >= 3 && c.head<3>().dot(prior.up) >= min_cos) {
-      candidate.coefficients = c;
+    if (facing) fit = Refit(inliers, candidate.coefficients, params.sac_distance_threshold, inliers.size(), inliers.size());
+    if (fit.count >= 3 && fit.plane.head<3>().dot(prior.up) >= min_cos) {
+      candidate.coefficients = fit.plane;
       candidate.centroid = fit.mean;
-      inliers = std::move(fit.outline);
-      candidate.above = static_cast<int>(CountPointsAbove(*all, c, params) * scale);
-      const Eigen::Vector3f n = c.head<3>().cast<float>();
-      const float d = static_cast<float>(c[3]);
-      /* Another support within kSupportMinRise of this one would be on its level (ChooseSupportPlane):
-         the next rounds look only farther away, on fewer points. */
-      const float foot = static_cast<float>(std::max(params.sac_distance_threshold, kSupportMinRise));
+      candidate.above = static_cast<int>(CountPointsAbove(*all, fit.plane, params) * scale);
+      /* Another support within kSupportMinRise of this one would be on its level
+         (ChooseSupportPlane): the next rounds look only farther away, on fewer points. */
+      const Eigen::Vector3f n = fit.plane.head<3>().cast<float>();
+      const auto d = static_cast<float>(fit.plane[3]);
+      const auto foot = static_cast<float>(std::max(params.sac_distance_threshold, kSupportMinRise));
       for (std::size_t k = 0; k < rest->size(); ++k)
         if (std::abs(n.dot(rest->points[k].getVector3fMap()) + d) <= foot) drop[k] = true;
+      inliers = std::move(fit.outline);
     } else {
-      candidate.coefficients = c;
+      if (fit.count >= 3) candidate.coefficients = fit.plane;
       inliers.clear();
     }
     out.candidates.push_back(candidate);

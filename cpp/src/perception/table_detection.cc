@@ -194,11 +194,13 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
     if (c.coefficients.head<3>().dot(prior.up) >= min_cos) c.above = CountPointsAbove(*cloud, c.coefficients, params);
     candidates.push_back(c);
   }
-  const int valid = static_cast<int>(CountFinitePoints(*cloud)), min_support = std::max(3, params.plane_min_inliers / k2);
+  const int valid = static_cast<int>(CountFinitePoints(*cloud));
+  const int min_support = std::max(3, params.plane_min_inliers / k2);
   /* What a raised plane carries decides whether it is the work surface (ChooseSupportPlane). */
   for (int i : RaisedCandidates(candidates, prior, valid, min_support, params)) {
     PlaneCandidate& c = candidates[static_cast<std::size_t>(i)];
-    c.carried = CountPointsOver(*cloud, c.coefficients, PlaneHull(*cloud, GroupInliers(groups[static_cast<std::size_t>(i)], inliers), c.coefficients), params);
+    const pcl::PointIndices members = GroupInliers(groups[static_cast<std::size_t>(i)], inliers);
+    c.carried = CountPointsOver(*cloud, c.coefficients, PlaneHull(*cloud, members, c.coefficients), params);
   }
   const PlaneChoice choice = ChooseSupportPlane(candidates, prior, valid, min_support, 1.0 / k2, params);
   if (choice.index < 0) {
