@@ -171,3 +171,28 @@ def test_floor_frames_report_no_cabinet_cut_by_the_image_edge(core: CoreProcess,
         [tuple(np.round(o.size, 3)) for o in solid]
     kept = core.segment(xyz, cloud.rgb, up=up, params={"edge_margin_px": 0})
     assert len([o for o in kept.objects if o.point_count >= SOLID_POINTS * 0.7]) > len(solid)
+
+
+@pytest.mark.parametrize("name", FRAMES)
+@pytest.mark.parametrize("layout", ["organized", "unorganized"])
+def test_crop_to_the_laptop_and_the_box_keeps_the_floor(core: CoreProcess, name: str, layout: str) -> None:
+    """The issue's crop (the image cut to the laptop and the box, 30 px around them): the box's
+    top is not the support, the floor under them is, and both objects are found. (Cut closer,
+    10 px, the crop's edge cuts the laptop, which is then dropped as cut by the field of view.)"""
+    cloud = _load(name)
+    up = viewpoint_up(cloud.viewpoint)
+    full = core.segment(cloud.xyz, cloud.rgb, up=up, params={"return_indices": True})
+    width = cloud.xyz.shape[1]
+    pixels = np.concatenate([np.asarray(o.indices) for o in _by_height(full).values()])
+    rows, cols = pixels // width, pixels % width
+    keep = np.zeros(cloud.xyz.shape[:2], bool)
+    keep[max(0, rows.min() - 30):rows.max() + 31, max(0, cols.min() - 30):cols.max() + 31] = True
+    xyz = np.where(keep[..., None], cloud.xyz, np.nan).astype(np.float32)
+    if layout == "unorganized":
+        xyz = xyz[np.isfinite(xyz).all(axis=-1)].reshape(1, -1, 3)
+    seg = core.segment(xyz, up=up)
+    assert seg.method == layout
+    assert angle_deg(seg.table.coefficients, full.table.coefficients) < 2.0
+    offset = full.table.coefficients[:3] @ seg.table.centroid + full.table.coefficients[3]
+    assert abs(offset) < 0.01, f"the chosen plane is {offset:.3f} m above the floor"
+    assert set(_by_height(seg)) == set(FLOOR_OBJECTS), [tuple(np.round(o.size, 3)) for o in seg.objects]
