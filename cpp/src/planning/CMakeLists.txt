@@ -9,6 +9,10 @@ add_library(sati_planning STATIC
   allowed_collisions.cc
   collision_matrix.cc
   ik_solver.cc
+  blended_path.cc
+  time_optimal_profile.cc
+  rest_to_rest_profile.cc
+  corner_blends.cc
   time_parametrization.cc
   cartesian_path.cc
   fcl/mesh_loader.cc
