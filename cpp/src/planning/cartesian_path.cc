@@ -1,5 +1,6 @@
 #include "sati/planning/cartesian_path.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -22,6 +23,14 @@ double DistanceToSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
   const double len2 = ab.squaredNorm();
   const double f = len2 < 1e-18 ? 0.0 : std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
   return (p - (a + f * ab)).norm();
+}
+
+/* Distance from p to the nearest of the tool's straight lines. */
+double DistanceToLines(const Eigen::Vector3d& p,
+                       const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& lines) {
+  double best = lines.empty() ? 0.0 : 1e300;
+  for (const auto& [a, b] : lines) best = std::min(best, DistanceToSegment(p, a, b));
+  return best;
 }
 
 /* The poses of every interpolation step, and for each the index of its straight segment. */
@@ -115,12 +124,19 @@ CartesianResult ComputeCartesianPath(const RobotModel& model, const CollisionChe
       result.max_deviation = std::max(result.max_deviation, DistanceToSegment(p, a, b));
     }
   }
-  Eigen::VectorXd vmax(group.variables.size());
-  for (std::size_t i = 0; i < group.variables.size(); ++i) {
-    vmax[i] = model.variables()[group.variables[i]].max_velocity;
+  MotionCheck blend_free;  // blends are checked like the steps, when the steps are
+  if (params.avoid_collisions) {
+    blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+      return !MotionInCollision(checker, group, base, a, b, params.motion_resolution);
+    };
   }
-  result.trajectory = TimeParametrize(result.path, vmax, params.time);
+  result.trajectory = TimeParametrize(result.path, VelocityLimits(model, group), params.time, blend_free);
   result.trajectory.variables = group.variables;
+  lines.erase(std::unique(lines.begin(), lines.end()), lines.end());
+  for (const auto& q : result.trajectory.positions) {
+    const Eigen::Vector3d p = model.LinkPose(WithGroup(base, group, q), tool_link).translation();
+    result.max_deviation = std::max(result.max_deviation, DistanceToLines(p, lines));
+  }
   return finish();
 }
 

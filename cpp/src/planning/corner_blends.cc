@@ -6,8 +6,9 @@ namespace {
 
 /* Share of a corner's deviation left to the chords that replace its arc. */
 constexpr double kChordShare = 0.1;
-/* Longest chord along a blend, rad: keeps the waypoints of a blend close in time. */
-constexpr double kMaxChord = 0.1;
+/* Longest chord along a blend, rad. Every chord is collision-checked, so they are few: a
+   blend of 0.1 rad deviation turning by 30-60 degrees gets 3-4 (the sagitta decides). */
+constexpr double kMaxChord = 0.5;
 /* Times a blend that is not free is halved before the corner becomes a stop. */
 constexpr int kShrinkSteps = 4;
 

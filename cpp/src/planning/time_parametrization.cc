@@ -256,6 +256,14 @@ Trajectory TimeParametrize(const std::vector<Eigen::VectorXd>& raw,
   return out;
 }
 
+Eigen::VectorXd VelocityLimits(const RobotModel& model, const Group& group) {
+  Eigen::VectorXd vmax(group.variables.size());
+  for (std::size_t i = 0; i < group.variables.size(); ++i) {
+    vmax[i] = model.variables()[group.variables[i]].max_velocity;
+  }
+  return vmax;
+}
+
 Eigen::VectorXd Interpolate(const Trajectory& trajectory, double t) {
   const auto& times = trajectory.times;
   if (t <= times.front()) return trajectory.positions.front();

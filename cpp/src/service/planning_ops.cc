@@ -144,6 +144,7 @@ class PlanningService {
   Value Ik(const View& args);
   Value Plan(const View& args);
   Value PlanCartesian(const View& args);
+  Value TimePath(const View& args);
   Value CheckState(const View& args);
   Value Fk(const View& args);
 
@@ -157,7 +158,7 @@ class PlanningService {
   Eigen::Isometry3d ReadPose(const View& pose, const Eigen::VectorXd& q);
   void Attach(const View& spec);
   pl::SceneBox ReadObject(const View& o);
-  pl::TimeParams ReadTiming(const View& args);
+  pl::TimeParams ReadTiming(const View& args, const pl::Group& group, pl::TimeParams defaults);
   void ReadGoal(const View& goal, const pl::Group& group, pl::PlanRequest& req);
 
   std::unique_ptr<LoadedRobot> robot_;
@@ -244,11 +245,26 @@ Eigen::Isometry3d PlanningService::ReadPose(const View& pose, const Eigen::Vecto
   return model.LinkPose(q, FindLink(frame, pose.path() + ".frame")) * t;
 }
 
-pl::TimeParams PlanningService::ReadTiming(const View& args) {
-  pl::TimeParams p;
+pl::TimeParams PlanningService::ReadTiming(const View& args, const pl::Group& group,
+                                           pl::TimeParams p) {
   p.velocity_scaling = args.get_or("velocity_scaling", p.velocity_scaling);
   p.max_acceleration = args.get_or("max_acceleration", p.max_acceleration);
+  p.max_deviation = args.get_or("max_deviation", p.max_deviation);
   p.sample_dt = args.get_or("sample_dt", p.sample_dt);
+  if (auto limits = args.find("joint_accelerations")) {
+    const pl::RobotModel& model = *Robot().model;
+    p.joint_accelerations =
+        Eigen::VectorXd::Constant(static_cast<int>(group.variables.size()), p.max_acceleration);
+    ForEachEntry(*limits, [&](const std::string& name, const View& value) {
+      const int v = model.FindVariable(name);
+      const auto it = std::find(group.variables.begin(), group.variables.end(), v);
+      if (v < 0 || it == group.variables.end()) {
+        throw protocol::InvalidArgument("field '" + value.path() + "': '" + name +
+                                        "' is not a moving joint of group '" + group.name + "'");
+      }
+      p.joint_accelerations[it - group.variables.begin()] = value.as_double();
+    });
+  }
   return p;
 }
 
@@ -533,7 +549,7 @@ Value PlanningService::Plan(const View& args) {
   params.try_direct = args.get_bool_or("direct", params.try_direct);
   params.seed = static_cast<unsigned>(args.get_int_or("seed", params.seed));
   params.use_clearance = args.get_bool_or("use_clearance", params.use_clearance);
-  params.time = ReadTiming(args);
+  params.time = ReadTiming(args, group, params.time);
   pl::PlanResult res;
   try {
     res = r.planner->Plan(req, params);
@@ -549,6 +565,8 @@ Value PlanningService::Plan(const View& args) {
   out.set("duration", res.trajectory.duration()).set("method", res.method);
   out.set("goal_candidates", res.goal_candidates);
   out.set("clearance_applied", res.clearance_applied);
+  out.set("blend_deviation", res.trajectory.max_deviation);
+  out.set("corner_stops", res.trajectory.stops);
   return out;
 }
 
@@ -567,7 +585,7 @@ Value PlanningService::PlanCartesian(const View& args) {
   params.max_joint_jump = args.get_or("max_joint_jump", params.max_joint_jump);
   params.avoid_collisions = args.get_bool_or("avoid_collisions", params.avoid_collisions);
   params.motion_resolution = args.get_or("motion_resolution", params.motion_resolution);
-  params.time = ReadTiming(args);
+  params.time = ReadTiming(args, group, params.time);
   pl::CartesianResult res;
   try {
     res = pl::ComputeCartesianPath(*r.model, *r.checker, *r.ik, start, group, link, waypoints,
@@ -579,6 +597,48 @@ Value PlanningService::PlanCartesian(const View& args) {
   Value out = Value::MakeMap();
   out.set("trajectory", TrajectoryValue(*r.model, res.trajectory)).set("fraction", res.fraction);
   out.set("max_deviation", res.max_deviation).set("planning_time", res.planning_time);
+  out.set("blend_deviation", res.trajectory.max_deviation);
+  out.set("corner_stops", res.trajectory.stops);
+  return out;
+}
+
+Value PlanningService::TimePath(const View& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LoadedRobot& r = Robot();
+  const pl::Group& group = FindGroup(args["group"]);
+  const Eigen::VectorXd base = RequestState(args);
+  const std::size_t n = group.variables.size();
+  std::vector<Eigen::VectorXd> path;
+  const View rows = args["path"];
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::vector<double> row = rows.at(i).as_doubles();
+    if (row.size() != n) {
+      throw protocol::InvalidArgument("field '" + rows.at(i).path() + "' has " +
+                                      std::to_string(row.size()) + " numbers; group '" +
+                                      group.name + "' has " + std::to_string(n) + " joints");
+    }
+    path.push_back(Eigen::Map<const Eigen::VectorXd>(row.data(), static_cast<int>(n)));
+  }
+  const pl::TimeParams params = ReadTiming(args, group, pl::TimeParams{});
+  const double resolution = args.get_or("motion_resolution", pl::PlannerParams{}.motion_resolution);
+  pl::MotionCheck blend_free;
+  if (args.get_bool_or("check_collisions", true)) {
+    blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+      return !pl::MotionInCollision(*r.checker, group, base, a, b, resolution);
+    };
+  }
+  pl::Trajectory t;
+  try {
+    t = pl::TimeParametrize(path, pl::VelocityLimits(*r.model, group), params, blend_free);
+  } catch (const std::invalid_argument& e) {
+    throw protocol::InvalidArgument(e.what());
+  }
+  t.variables = group.variables;
+  Value out = Value::MakeMap();
+  out.set("trajectory", TrajectoryValue(*r.model, t)).set("duration", t.duration());
+  out.set("blend_deviation", t.max_deviation).set("corner_stops", t.stops);
+  out.set("time_seconds",
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return out;
 }
 
@@ -637,6 +697,7 @@ void RegisterPlanningOps(OpRegistry& registry) {
   add("ik", &PlanningService::Ik);
   add("plan", &PlanningService::Plan);
   add("plan_cartesian", &PlanningService::PlanCartesian);
+  add("time_path", &PlanningService::TimePath);
   add("check_state", &PlanningService::CheckState);
   add("fk", &PlanningService::Fk);
 }

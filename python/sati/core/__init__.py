@@ -10,7 +10,7 @@ from typing import Self
 
 from sati.core.client import Transport
 from sati.core.perception_api import PerceptionApi
-from sati.core.planning_api import CartesianResult, PlanningApi, PlanResult, Trajectory
+from sati.core.planning_api import CartesianResult, PlanningApi, PlanResult, TimingResult, Trajectory
 from sati.core.process import CoreProcess as _CoreProcessBase
 from sati.core.process import find_core_binary
 from sati.core.service_api import ServiceApi
@@ -51,4 +51,4 @@ class CoreProcess(ServiceApi, PerceptionApi, PlanningApi, _CoreProcessBase):
     """A ``sati-core`` subprocess owned by this process, with every op as a method."""
 
 
-__all__ = ["CartesianResult", "Core", "CoreProcess", "PlanResult", "Trajectory", "find_core_binary"]
+__all__ = ["CartesianResult", "Core", "CoreProcess", "PlanResult", "TimingResult", "Trajectory", "find_core_binary"]

@@ -119,6 +119,9 @@ class PlanResult:
         goal_candidates: goal states offered to the planner.
         clearance_applied: the path keeps the scene's padding at its checked states (it is
             free under the exact shapes either way).
+        blend_deviation: largest joint-space deviation from ``path`` allowed at a corner the
+            trajectory passes at speed, rad (0 when it blends none).
+        corner_stops: interior vertices of ``path`` where the trajectory comes to rest.
     """
 
     trajectory: Trajectory
@@ -128,6 +131,8 @@ class PlanResult:
     method: str
     goal_candidates: int
     clearance_applied: bool = False
+    blend_deviation: float = 0.0
+    corner_stops: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,14 +142,36 @@ class CartesianResult:
     Attributes:
         trajectory: the timed trajectory of the achieved part.
         fraction: share of the path achieved, 0..1.
-        max_deviation: largest tool distance from the straight lines, m.
+        max_deviation: largest tool distance from the straight lines, m (the trajectory's
+            waypoints included).
         planning_time: s, measured in the core.
+        blend_deviation: largest joint-space deviation allowed at a blended corner, rad.
+        corner_stops: interior path vertices where the trajectory comes to rest.
     """
 
     trajectory: Trajectory
     fraction: float
     max_deviation: float
     planning_time: float
+    blend_deviation: float = 0.0
+    corner_stops: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class TimingResult:
+    """Reply of :meth:`PlanningApi.time_path`.
+
+    Attributes:
+        trajectory: the timed trajectory.
+        blend_deviation: largest joint-space deviation allowed at a blended corner, rad.
+        corner_stops: interior path vertices where the trajectory comes to rest.
+        time_seconds: s the core spent on the request.
+    """
+
+    trajectory: Trajectory
+    blend_deviation: float
+    corner_stops: int
+    time_seconds: float
 
 
 def _vec(value: ArrayLike, n: int, name: str) -> list[float]:
@@ -347,6 +374,8 @@ class PlanningApi:
         direct: bool | None = None,
         velocity_scaling: float | None = None,
         max_acceleration: float | None = None,
+        joint_accelerations: Mapping[str, float] | None = None,
+        max_deviation: float | None = None,
         sample_dt: float | None = None,
         seed: int | None = None,
         use_clearance: bool | None = None,
@@ -356,6 +385,9 @@ class PlanningApi:
         (``goal_position`` + ``goal_orientation`` in ``frame``, optionally any of
         ``yaw_offsets`` about the tool z axis). ``seed`` makes the plan repeatable;
         ``use_clearance=False`` plans on the exact shapes only (the scene's padding ignored).
+        The trajectory is time-optimal under the URDF velocity limits (× ``velocity_scaling``)
+        and ``max_acceleration`` (rad/s², per joint by ``joint_accelerations``), passing
+        corners on collision-checked blends within ``max_deviation`` (rad) of the path.
 
         Raises:
             ValueError: not exactly one goal.
@@ -378,7 +410,8 @@ class PlanningApi:
                     motion_resolution=motion_resolution, range=range, goal_candidates=goal_candidates,
                     simplify=simplify, direct=direct, velocity_scaling=velocity_scaling,
                     max_acceleration=max_acceleration, sample_dt=sample_dt, seed=seed,
-                    use_clearance=use_clearance)
+                    use_clearance=use_clearance, max_deviation=max_deviation,
+                    joint_accelerations=_state(joint_accelerations))
         reply = self.request("plan", args, timeout=(timeout or 1.0) + 30.0)
         return PlanResult(
             trajectory=Trajectory.from_wire(reply["trajectory"]),
@@ -388,6 +421,8 @@ class PlanningApi:
             method=str(reply["method"]),
             goal_candidates=int(reply["goal_candidates"]),
             clearance_applied=bool(reply.get("clearance_applied", False)),
+            blend_deviation=float(reply.get("blend_deviation", 0.0)),
+            corner_stops=int(reply.get("corner_stops", 0)),
         )
 
     def plan_cartesian(
@@ -406,6 +441,8 @@ class PlanningApi:
         motion_resolution: float | None = None,
         velocity_scaling: float | None = None,
         max_acceleration: float | None = None,
+        joint_accelerations: Mapping[str, float] | None = None,
+        max_deviation: float | None = None,
         sample_dt: float | None = None,
     ) -> CartesianResult:
         """A straight-line tool path through ``waypoints`` ((position, orientation) pairs in
@@ -420,13 +457,55 @@ class PlanningApi:
                     jump_threshold=jump_threshold, max_joint_jump=max_joint_jump,
                     avoid_collisions=avoid_collisions, motion_resolution=motion_resolution,
                     velocity_scaling=velocity_scaling, max_acceleration=max_acceleration,
-                    sample_dt=sample_dt)
+                    sample_dt=sample_dt, max_deviation=max_deviation,
+                    joint_accelerations=_state(joint_accelerations))
         reply = self.request("plan_cartesian", args)
         return CartesianResult(
             trajectory=Trajectory.from_wire(reply["trajectory"]),
             fraction=float(reply["fraction"]),
             max_deviation=float(reply["max_deviation"]),
             planning_time=float(reply["planning_time"]),
+            blend_deviation=float(reply.get("blend_deviation", 0.0)),
+            corner_stops=int(reply.get("corner_stops", 0)),
+        )
+
+    def time_path(
+        self,
+        group: str,
+        path: ArrayLike,
+        *,
+        state: Mapping[str, float] | None = None,
+        check_collisions: bool | None = None,
+        motion_resolution: float | None = None,
+        velocity_scaling: float | None = None,
+        max_acceleration: float | None = None,
+        joint_accelerations: Mapping[str, float] | None = None,
+        max_deviation: float | None = None,
+        sample_dt: float | None = None,
+    ) -> TimingResult:
+        """Times a (K, J) joint path of ``group`` as :meth:`plan` times its paths: time-optimal
+        under the URDF velocity limits and the acceleration limits, corners passed on blends
+        within ``max_deviation`` (rad), each checked against the scene unless
+        ``check_collisions`` is false.
+
+        Raises:
+            ValueError: path is not a non-empty finite (K, J) array.
+            CoreError: ``invalid_argument`` (rows of the wrong length, bad limits).
+        """
+        rows = np.asarray(path, dtype=float)
+        if rows.ndim != 2 or len(rows) == 0 or not np.all(np.isfinite(rows)):
+            raise ValueError(f"path must be a non-empty finite (K, J) array, got shape {rows.shape}")
+        args = _put({"group": group, "path": rows.tolist()}, state=_state(state),
+                    check_collisions=check_collisions, motion_resolution=motion_resolution,
+                    velocity_scaling=velocity_scaling, max_acceleration=max_acceleration,
+                    joint_accelerations=_state(joint_accelerations), max_deviation=max_deviation,
+                    sample_dt=sample_dt)
+        reply = self.request("time_path", args)
+        return TimingResult(
+            trajectory=Trajectory.from_wire(reply["trajectory"]),
+            blend_deviation=float(reply["blend_deviation"]),
+            corner_stops=int(reply["corner_stops"]),
+            time_seconds=float(reply["time_seconds"]),
         )
 
     def check_state(self, state: Mapping[str, float] | None = None, *,
@@ -451,4 +530,4 @@ class PlanningApi:
                 for name, p in poses.items()}
 
 
-__all__ = ["CartesianResult", "PlanResult", "PlanningApi", "Trajectory"]
+__all__ = ["CartesianResult", "PlanResult", "PlanningApi", "TimingResult", "Trajectory"]

@@ -27,7 +27,16 @@ struct CartesianParams {
   bool avoid_collisions = true;
   /// Collision-check resolution of the motion between waypoints, rad (joint-space distance).
   double motion_resolution = 0.02;
-  TimeParams time;
+  /// Timing. The tool must follow its lines, so corners get blends of at most 1 mrad of
+  /// joint-space deviation (about a millimetre at the tool): the dense steps of a line are
+  /// passed at speed, a corner between waypoints is taken almost at rest.
+  TimeParams time = CartesianTiming();
+
+  static TimeParams CartesianTiming() {
+    TimeParams t;
+    t.max_deviation = 1e-3;
+    return t;
+  }
 };
 
 struct CartesianResult {
@@ -38,8 +47,8 @@ struct CartesianResult {
   double fraction = 0.0;
   Trajectory trajectory;              ///< the group's variables
   std::vector<Eigen::VectorXd> path;  ///< the IK waypoints (group variables)
-  /// Largest distance of the tool from the straight line, checked at the waypoints and midway
-  /// between them, m.
+  /// Largest distance of the tool from the straight line, checked at the IK waypoints and
+  /// midway between them, and at the trajectory's waypoints (blends included), m.
   double max_deviation = 0.0;
   double planning_time = 0.0;  ///< s
 };

@@ -6,6 +6,8 @@
 #include <functional>
 #include <vector>
 
+#include "sati/planning/robot_model.h"
+
 namespace sati::planning {
 
 /// Waypoints of a group's variables with timestamps. Consecutive waypoints are joined by
@@ -66,6 +68,9 @@ using MotionCheck = std::function<bool(const Eigen::VectorXd& a, const Eigen::Ve
 Trajectory TimeParametrize(const std::vector<Eigen::VectorXd>& path,
                            const Eigen::VectorXd& max_velocity, const TimeParams& params,
                            const MotionCheck& motion_free = {});
+
+/// The URDF velocity limits of the group's variables, rad/s (or m/s), in the group's order.
+Eigen::VectorXd VelocityLimits(const RobotModel& model, const Group& group);
 
 /// Position at time t (clamped to the trajectory's span), linear between waypoints.
 Eigen::VectorXd Interpolate(const Trajectory& trajectory, double t);

@@ -430,11 +430,15 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   result.path = path;
   result.path_length = PathLength(path);
   result.goal_state = WithGroup(start_full, group, path.back());
-  Eigen::VectorXd vmax(group.variables.size());
-  for (std::size_t i = 0; i < group.variables.size(); ++i) {
-    vmax[i] = model.variables()[group.variables[i]].max_velocity;
-  }
-  result.trajectory = TimeParametrize(path, vmax, params.time);
+  // Blended corners leave the certified path: each blend's chords get the same motion check
+  // (with the clearance the path kept), and one that fails is shrunk, at worst to a stop.
+  const CollisionChecker& checker = *impl_->checker;
+  const bool keep = result.clearance_applied;
+  const MotionCheck blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return !MotionInCollision(checker, group, start_full, a, b, params.motion_resolution, keep,
+                              true, deadline);
+  };
+  result.trajectory = TimeParametrize(path, VelocityLimits(model, group), params.time, blend_free);
   result.trajectory.variables = group.variables;
   result.planning_time = Since(t0);
   return result;
