@@ -10,7 +10,13 @@ from typing import Self
 
 from sati.core.client import Transport
 from sati.core.perception_api import PerceptionApi
-from sati.core.planning_api import CartesianResult, PlanningApi, PlanResult, TimingResult, Trajectory
+from sati.core.planning_api import (
+    CartesianResult,
+    PlanningApi,
+    PlanResult,
+    TimingResult,
+    Trajectory,
+)
 from sati.core.process import CoreProcess as _CoreProcessBase
 from sati.core.process import find_core_binary
 from sati.core.service_api import ServiceApi
