@@ -7,6 +7,7 @@ trajectories alike.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +70,7 @@ def rest_to_rest_duration(path: np.ndarray, max_velocity: np.ndarray,
     whose speed and acceleration bounds are the largest that keep every joint within its
     limits (SATI's profile before TOTG), s."""
     total = 0.0
-    for a, b in zip(path[:-1], path[1:], strict=True):
+    for a, b in itertools.pairwise(np.asarray(path, dtype=float)):
         length = float(np.linalg.norm(b - a))
         if length < 1e-12:
             continue

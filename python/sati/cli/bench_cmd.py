@@ -9,7 +9,7 @@ import sys
 
 #: Benchmark modules under sati.bench; each exposes add_arguments(parser) (optional),
 #: run(args) -> dict and format(result) -> str.
-BENCHMARKS = ("bridge", "perception", "planning", "actions", "gui", "tasks")
+BENCHMARKS = ("bridge", "perception", "planning", "timing", "actions", "gui", "tasks")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
