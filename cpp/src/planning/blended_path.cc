@@ -8,9 +8,10 @@ namespace sati::planning::internal {
 
 namespace {
 
-/* Directions closer than this (cosine of the turn) pass straight through; as close to
-   opposite, the path reverses. A turn of 1.4 mrad at 2 rad/s is a 3 mrad/s velocity step. */
-constexpr double kStraightCosine = 1.0 - 1e-6;
+/* Directions closer than this (cosine of the turn, 1.4 urad) pass straight through; as close
+   to opposite, the path reverses. Even a turn of 1 mrad gets a blend: passed straight at
+   2 rad/s it is a velocity step that a 10 ms waypoint spacing reads as 0.2 rad/s^2. */
+constexpr double kStraightCosine = 1.0 - 1e-12;
 /* Shorter segments count as a repeated waypoint, rad. */
 constexpr double kMinSegment = 1e-9;
 

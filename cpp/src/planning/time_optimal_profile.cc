@@ -17,9 +17,10 @@ constexpr double kVelocitySearchStep = 1e-3;
 /* A profile needing more integration steps than this is given up (a speed creeping towards
    zero); the caller then stops at the corners. */
 constexpr std::size_t kMaxSteps = 2'000'000;
-/* Share of the acceleration limits the integration plans for: each step takes the bounds at
-   its start, and the curvature changes within the step cost up to 1 % (1 ms steps, blends of
-   a few centimetres' radius in random 7-joint paths). */
+/* Share of the acceleration limits the integration plans for: a step takes the bounds at one
+   end (backward steps at both), and the steps that join a backward curve to the forward one
+   or cross a segment boundary overshoot by up to 1 % (1 ms steps, random 7-joint paths with
+   blends of a few centimetres' radius). */
 constexpr double kAccelerationMargin = 0.99;
 
 /* The phase plane (s, v) of one path: the limit curves and the integration. */
@@ -61,10 +62,15 @@ class PhasePlane {
   /* Integrates forward from steps.back() at the largest acceleration; true when the path's
      end is passed (or on failure), false when the limit curve stops it. */
   bool Forward(std::vector<PhaseStep>& steps, double accel);
+  /* One backward step from `from` at path acceleration accel, to (s, v); returns the
+     smallest acceleration allowed there. */
+  double StepBack(const PhaseStep& from, double accel, double& s, double& v) const;
   /* Integrates backward from (s, v) until it meets steps, which it then joins. */
   void Backward(std::vector<PhaseStep>& steps, double s, double v, double accel);
-  /* The first curvature discontinuity after s, or the path's length. */
+  /* The first curvature discontinuity after s (infinity when none). */
   double NextDiscontinuity(double s) const;
+  /* The last one before s (minus infinity when none). */
+  double PrevDiscontinuity(double s) const;
 
   const BlendedPath& path_;
   const Eigen::VectorXd& vmax_;
@@ -129,11 +135,33 @@ double PhasePlane::VelLimitSlope(double s) const {
   return -(vmax_[active] * ddq_[active]) / (dq_[active] * std::abs(dq_[active]));
 }
 
+double PhasePlane::StepBack(const PhaseStep& from, double accel, double& s, double& v) const {
+  v = from.v - dt_ * accel;
+  s = from.s - dt_ * 0.5 * (v + from.v);
+  // Land on a curvature discontinuity, as forward steps do, so that no step straddles two
+  // segments' bounds; the next step leaves it into the earlier segment.
+  const double disc = PrevDiscontinuity(from.s);
+  const bool land = s < disc - kEps;
+  if (land) {
+    v = from.v + (disc - from.s) * (v - from.v) / (s - from.s);
+    s = disc;
+  }
+  return Accel(land ? s - kEps : s, v, false);
+}
+
 double PhasePlane::NextDiscontinuity(double s) const {
   for (const auto& [at, boundary] : path_.switching_points()) {
     if (boundary && at > s) return at;
   }
   return kInf;
+}
+
+double PhasePlane::PrevDiscontinuity(double s) const {
+  const auto& points = path_.switching_points();
+  for (auto it = points.rbegin(); it != points.rend(); ++it) {
+    if (it->second && it->first < s) return it->first;
+  }
+  return -kInf;
 }
 
 bool PhasePlane::NextAccelSwitch(double s, Switch& out) const {
@@ -277,9 +305,11 @@ void PhasePlane::Backward(std::vector<PhaseStep>& steps, double s, double v, dou
     if (back.size() > kMaxSteps) break;
     if (steps[i1].s <= s) {
       back.push_back({s, v, 0.0});
-      v -= dt_ * accel;
-      s -= dt_ * 0.5 * (v + back.back().v);
-      accel = Accel(s, v, false);
+      // The step's deceleration must be feasible at both of its ends: where the bounds change
+      // fast (near a discontinuity) the one at its upper end alone overshoots by a few %.
+      double next = StepBack(back.back(), accel, s, v);
+      if (next > accel) next = StepBack(back.back(), next, s, v);
+      accel = next;
       slope = (back.back().v - v) / (back.back().s - s);
       if (v < 0.0) {
         failed_ = true;

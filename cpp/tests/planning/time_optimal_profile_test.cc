@@ -33,8 +33,8 @@ Peaks PeakRatios(const BlendedPath& path, const TimeOptimalProfile& dut,
   return p;
 }
 
-std::vector<Eigen::VectorXd> RandomPath(std::mt19937& rng, int dims, int n) {
-  std::uniform_real_distribution<double> u(-1.5, 1.5);
+std::vector<Eigen::VectorXd> RandomPath(std::mt19937& rng, int dims, int n, double scale = 1.5) {
+  std::uniform_real_distribution<double> u(-scale, scale);
   std::vector<Eigen::VectorXd> w;
   for (int k = 0; k < n; ++k) {
     Eigen::VectorXd q(dims);
@@ -61,8 +61,10 @@ TEST(TimeOptimalProfileTest, RandomBlendedPathsKeepTheLimits) {
   Eigen::VectorXd vmax(7), amax(7);
   vmax << 2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61;
   amax << 3, 3, 3, 3, 5, 5, 5;
-  for (int trial = 0; trial < 30; ++trial) {
-    const auto w = RandomPath(rng, 7, 2 + trial % 6);
+  for (int trial = 0; trial < 60; ++trial) {
+    // Every other path is small: its blends use whole segments and meet, arc against arc,
+    // where the curvature jumps (an MBM path first showed a backward step across one).
+    const auto w = RandomPath(rng, 7, 2 + trial % 6, trial % 2 ? 0.15 : 1.5);
     std::vector<std::optional<Blend>> blends;
     for (std::size_t k = 1; k + 1 < w.size(); ++k) blends.push_back(MakeBlend(w[k - 1], w[k], w[k + 1], 0.1));
     const BlendedPath path(w, blends);
@@ -72,7 +74,7 @@ TEST(TimeOptimalProfileTest, RandomBlendedPathsKeepTheLimits) {
     EXPECT_LE(peaks.velocity, 1.0 + 1e-3) << "trial " << trial;
     // Tolerance: 0.5 % of the limit (1 ms steps, each taking the bounds at its start).
     EXPECT_LE(peaks.acceleration, 1.005) << "trial " << trial;
-    EXPECT_GT(peaks.velocity, 0.3) << "trial " << trial;  // not needlessly slow
+    if (trial % 2 == 0) EXPECT_GT(peaks.velocity, 0.3) << "trial " << trial;  // not needlessly slow
     EXPECT_EQ(dut->steps().front().v, 0.0);
     EXPECT_EQ(dut->steps().back().v, 0.0);
     EXPECT_NEAR(dut->steps().back().s, path.length(), 1e-9);

@@ -242,6 +242,18 @@ TEST(TimeParametrizationTest, StraightThroughAndReversedVertices) {
   EXPECT_NEAR(reversed.duration(), 2 * internal::RestToRestProfile(1.0, 1.0, 3.0).duration(), 1e-9);
 }
 
+TEST(TimeParametrizationTest, NearlyStraightVerticesAreBlendedToo) {
+  // A 1 mrad turn passed straight would be a velocity step (RRT paths have many).
+  TimeParams p;
+  p.sample_dt = 0.01;
+  const std::vector<Eigen::VectorXd> path = {V({0, 0}), V({1, 0}), V({2, 0.001}), V({3, 0.001})};
+  const Trajectory dut = TimeParametrize(path, V({2, 2}), p);
+  EXPECT_EQ(dut.stops, 0);
+  const Rates rates = PeakRates(dut, V({2, 2}), V({3, 3}));
+  EXPECT_LE(rates.acceleration, 1.01);
+  EXPECT_LE(Deviation(dut, path), p.max_deviation);
+}
+
 TEST(TimeParametrizationTest, SlowJointsLimitTheSpeed) {
   TimeParams p;
   p.max_acceleration = 100.0;
