@@ -12,9 +12,12 @@ constexpr double kMaxChord = 0.5;
 /* Times a blend that is not free is halved before the corner becomes a stop. */
 constexpr int kShrinkSteps = 4;
 
+/* Every chord quickly first (a blend into an obstacle usually fails there), then certified. */
 bool ChordsFree(const std::vector<Eigen::VectorXd>& points, const MotionCheck& motion_free) {
-  for (std::size_t i = 1; i < points.size(); ++i) {
-    if (!motion_free(points[i - 1], points[i])) return false;
+  for (bool certify : {false, true}) {
+    for (std::size_t i = 1; i < points.size(); ++i) {
+      if (!motion_free(points[i - 1], points[i], certify)) return false;
+    }
   }
   return true;
 }

@@ -623,8 +623,8 @@ Value PlanningService::TimePath(const View& args) {
   const double resolution = args.get_or("motion_resolution", pl::PlannerParams{}.motion_resolution);
   pl::MotionCheck blend_free;
   if (args.get_bool_or("check_collisions", true)) {
-    blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-      return !pl::MotionInCollision(*r.checker, group, base, a, b, resolution);
+    blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool certify) {
+      return !pl::MotionInCollision(*r.checker, group, base, a, b, resolution, false, certify);
     };
   }
   pl::Trajectory t;

@@ -200,7 +200,7 @@ TEST(TimeParametrizationTest, ABlendThatIsNotFreeShrinksThenStops) {
   auto near_path = [&](const Eigen::VectorXd& q) {
     return std::min(std::abs(q[1]), std::abs(q[0] - 1.0)) <= 0.03;
   };
-  const MotionCheck obstacle = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const MotionCheck obstacle = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool) {
     for (double f = 0; f <= 1.0; f += 0.01) {
       if (!near_path(a + f * (b - a))) return false;
     }
@@ -212,7 +212,7 @@ TEST(TimeParametrizationTest, ABlendThatIsNotFreeShrinksThenStops) {
   EXPECT_GT(shrunk.max_deviation, 0.0);
   EXPECT_LE(shrunk.max_deviation, 0.03);
   for (const auto& q : shrunk.positions) EXPECT_TRUE(near_path(q));
-  const MotionCheck wall = [](const Eigen::VectorXd&, const Eigen::VectorXd&) { return false; };
+  const MotionCheck wall = [](const Eigen::VectorXd&, const Eigen::VectorXd&, bool) { return false; };
   const Trajectory stopped = TimeParametrize(path, V({1, 1}), p, wall);
   EXPECT_EQ(stopped.stops, 1);
   EXPECT_EQ(stopped.max_deviation, 0.0);

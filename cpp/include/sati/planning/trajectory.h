@@ -49,8 +49,11 @@ struct TimeParams {
 };
 
 /// True when the straight joint-space motion between two states of the path's joints is free
-/// (e.g. the planner's certified motion check with the rest of the robot fixed).
-using MotionCheck = std::function<bool(const Eigen::VectorXd& a, const Eigen::VectorXd& b)>;
+/// (e.g. the planner's certified motion check with the rest of the robot fixed). With
+/// certify false a quick check suffices (sampled states only): its true is provisional, its
+/// false final; the motions it passes are asked again with certify true.
+using MotionCheck =
+    std::function<bool(const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool certify)>;
 
 /// Times a piecewise-linear joint path time-optimally under per-joint velocity and
 /// acceleration limits (Kunz and Stilman 2012, "TOTG"): each corner is replaced by a circular

@@ -434,9 +434,10 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   // (with the clearance the path kept), and one that fails is shrunk, at worst to a stop.
   const CollisionChecker& checker = *impl_->checker;
   const bool keep = result.clearance_applied;
-  const MotionCheck blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const MotionCheck blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                     bool certify) {
     return !MotionInCollision(checker, group, start_full, a, b, params.motion_resolution, keep,
-                              true, deadline);
+                              certify, deadline);
   };
   result.trajectory = TimeParametrize(path, VelocityLimits(model, group), params.time, blend_free);
   result.trajectory.variables = group.variables;
