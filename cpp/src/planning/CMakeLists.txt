@@ -16,6 +16,7 @@ add_library(sati_planning STATIC
   motion_bound.cc
   sphere_model.cc
   shape_distance.cc
+  support.cc
   fcl/collision_checker.cc
   ompl/motion_planner.cc)
 target_include_directories(sati_planning PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)

@@ -3,6 +3,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
 #include <filesystem>
 
@@ -342,9 +343,23 @@ Eigen::Isometry3d JointTransform(const Joint& j, double value) {
   Eigen::Isometry3d t = j.origin;
   switch (j.type) {
     case JointType::kRevolute:
-    case JointType::kContinuous:
-      t.rotate(Eigen::AngleAxisd(value, j.axis));
+    case JointType::kContinuous: {
+      // Most joints turn about a frame axis: two columns of the rotation change.
+      const Eigen::Vector3d& u = j.axis;
+      const int axis = std::abs(u.x()) == 1.0 ? 0 : std::abs(u.y()) == 1.0 ? 1
+                       : std::abs(u.z()) == 1.0 ? 2 : -1;
+      if (axis < 0) {
+        t.rotate(Eigen::AngleAxisd(value, u));
+        break;
+      }
+      const double c = std::cos(value), s = std::sin(value) * u[axis];
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;  // the plane turned, right-handed
+      auto m = t.linear();
+      const Eigen::Vector3d ca = m.col(a), cb = m.col(b);
+      m.col(a) = c * ca + s * cb;
+      m.col(b) = c * cb - s * ca;
       break;
+    }
     case JointType::kPrismatic:
       t.translate(value * j.axis);
       break;

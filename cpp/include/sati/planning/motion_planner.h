@@ -34,7 +34,7 @@ struct PlannerParams {
   bool use_clearance = true;
   /// RRTConnect's maximum extension per step, rad (joint-space distance); 0 = OMPL's default
   /// (a fifth of the space's diameter).
-  double range = 1.5;
+  double range = 0.7;
   /// Try the straight joint-space motion to each goal before running RRTConnect.
   bool try_direct = true;
   /// Shortcut and drop redundant vertices of the RRTConnect path.

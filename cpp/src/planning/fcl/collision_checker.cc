@@ -14,6 +14,7 @@
 #include "motion_bound.h"
 #include "shape_distance.h"
 #include "sphere_model.h"
+#include "support.h"
 
 namespace sati::planning {
 
@@ -37,8 +38,13 @@ struct Body {
   // (internal::CoverHull); empty when none could be made (then every test is exact).
   std::vector<internal::Sphere> spheres;
   internal::Sphere bound;  // one sphere holding all of spheres (link frame)
-  // World shapes: distance from a point (the sphere tests' other side).
+  // The shape's support (its convex hull's), in the link frame (world shapes: the world
+  // frame), for separating-plane proofs; empty when it has none.
+  internal::Support support;
+  // World shapes: distance from a point (the sphere tests' other side), and the shape's world
+  // bounding box, a cheaper lower bound tried first.
   std::optional<internal::ShapeDistance> distance;
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
   // Lazily updated for the current state (Impl::generation): world sphere centres and the
   // FCL transforms.
   mutable std::vector<Eigen::Vector3d> centres;
@@ -48,12 +54,25 @@ struct Body {
   mutable std::uint64_t placed_generation = 0;
 };
 
-/* The pairs to test for one group (or for the whole robot). Indices into the body arrays. */
+/* Two bodies to test (indices into the body arrays) and the last axis that separated them:
+   consecutive states of a motion are alike, so it usually separates them again. */
+struct Separation {
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();  // from a to b; zero when none yet
+  int hint_a = 0, hint_b = 0;                       // where the support walks start
+};
+
+struct Pair {
+  int a = -1, b = -1;
+  mutable Separation last;
+  Pair(int a_, int b_) : a(a_), b(b_) {}
+};
+
+/* The pairs to test for one group (or for the whole robot). */
 struct PairLists {
-  std::vector<std::pair<int, int>> self;            // robot, robot
-  std::vector<std::pair<int, int>> robot_world;     // robot, world
-  std::vector<std::pair<int, int>> attached_world;  // attached, world
-  std::vector<std::pair<int, int>> attached_robot;  // attached, robot
+  std::vector<Pair> self;            // robot, robot
+  std::vector<Pair> robot_world;     // robot, world
+  std::vector<Pair> attached_world;  // attached, world
+  std::vector<Pair> attached_robot;  // attached, robot
 };
 
 GeometryPtr MakeConvex(const internal::TriangleMesh& mesh) {
@@ -103,6 +122,12 @@ double BodyRadius(const fcl::CollisionObjectd& obj, const Eigen::Isometry3d& loc
     r = std::max(r, (local * corner).norm());
   }
   return r;
+}
+
+/* Squared distance from p to the axis-aligned box [lo, hi] (zero inside). */
+inline double SquaredBoxGap(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
+                            const Eigen::Vector3d& hi) {
+  return (lo - p).cwiseMax(p - hi).cwiseMax(0.0).squaredNorm();
 }
 
 std::unique_ptr<fcl::CollisionObjectd> MakeBox(const Eigen::Vector3d& size) {
@@ -175,12 +200,15 @@ struct CollisionChecker::Impl {
   mutable std::vector<Eigen::Isometry3d> poses;
   mutable std::uint64_t generation = 1;  // bumped whenever poses change
   mutable std::uint64_t narrowphase_calls = 0;
+  mutable std::vector<int> near_b;  // SpheresTouch's scratch
   double padding = 0.0;  // the scene's clearance
 
   /* A link geometry for FCL and the spheres containing it (in the geometry's frame). */
   struct Shaped {
     GeometryPtr geometry;
     std::vector<internal::Sphere> spheres;
+    std::vector<Eigen::Vector3d> hull;  // meshes: the hull's vertices (or the mesh's)
+    std::vector<Eigen::Vector3i> hull_triangles;  // none when hull holds the mesh's vertices
   };
   Shaped MakeGeometry(const CollisionGeometry& g, std::map<std::string, Shaped>& meshes);
   const PairLists& Pairs(const Group* group) const;
@@ -226,11 +254,19 @@ struct CollisionChecker::Impl {
     if (a.spheres.empty()) return -INFINITY;
     double gap = INFINITY;
     if (b.distance) {
-      const double rough = (*b.distance)(BoundCentre(a)) - a.bound.radius;
+      const Eigen::Vector3d& c = BoundCentre(a);
+      const double boxed = std::sqrt(SquaredBoxGap(c, b.lo, b.hi)) - a.bound.radius;
+      if (boxed >= enough) return boxed;
+      const double rough = (*b.distance)(c) - a.bound.radius;
       if (rough >= enough) return rough;
       const auto& ca = Centres(a);
       for (std::size_t i = 0; i < ca.size(); ++i) {
-        gap = std::min(gap, (*b.distance)(ca[i]) - a.spheres[i].radius);
+        // The box's gap bounds the shape's from below: a sphere it keeps past the smallest gap
+        // so far cannot lower it.
+        const double r = a.spheres[i].radius;
+        const double reach = gap + r;
+        if (reach > 0 && SquaredBoxGap(ca[i], b.lo, b.hi) >= reach * reach) continue;
+        gap = std::min(gap, (*b.distance)(ca[i]) - r);
       }
       return gap;
     }
@@ -251,35 +287,115 @@ struct CollisionChecker::Impl {
   }
   /* False when the spheres prove a and b more than margin apart (a moves: a robot link or an
      attached box). */
+  /* False when the bounding spheres (a world shape: its box, then the shape) prove a and b more
+     than margin apart. */
+  bool BoundsTouch(const Body& a, const Body& b, double margin) const {
+    if (a.spheres.empty()) return true;
+    if (b.distance) {
+      const Eigen::Vector3d& c = BoundCentre(a);
+      const double far = a.bound.radius + margin;
+      return SquaredBoxGap(c, b.lo, b.hi) <= far * far && (*b.distance)(c) <= far;
+    }
+    if (b.spheres.empty()) return true;
+    const double far = a.bound.radius + b.bound.radius + margin;
+    return (BoundCentre(a) - BoundCentre(b)).squaredNorm() <= far * far;
+  }
+  /* False when the spheres prove a and b more than margin apart; their bounds must touch
+     (BoundsTouch). */
   bool SpheresTouch(const Body& a, const Body& b, double margin) const {
     if (a.spheres.empty()) return true;
     if (b.distance) {
-      if ((*b.distance)(BoundCentre(a)) > a.bound.radius + margin) return false;
       const auto& ca = Centres(a);
       for (std::size_t i = 0; i < ca.size(); ++i) {
-        if ((*b.distance)(ca[i]) <= a.spheres[i].radius + margin) return true;
+        const double reach = a.spheres[i].radius + margin;
+        if (SquaredBoxGap(ca[i], b.lo, b.hi) > reach * reach) continue;
+        if ((*b.distance)(ca[i]) <= reach) return true;
       }
       return false;
     }
     if (b.spheres.empty()) return true;
     const Eigen::Vector3d& bb = BoundCentre(b);
-    const double far = a.bound.radius + b.bound.radius + margin;
-    if ((BoundCentre(a) - bb).squaredNorm() > far * far) return false;
     const auto& ca = Centres(a);
     const auto& cb = Centres(b);
+    // Only b's spheres that reach a's bounding sphere can touch one of a's.
+    const Eigen::Vector3d& ba = BoundCentre(a);
+    near_b.clear();
+    for (std::size_t j = 0; j < cb.size(); ++j) {
+      const double reach = b.spheres[j].radius + a.bound.radius + margin;
+      if ((cb[j] - ba).squaredNorm() <= reach * reach) near_b.push_back(static_cast<int>(j));
+    }
+    if (near_b.empty()) return false;
     for (std::size_t i = 0; i < ca.size(); ++i) {
       const double near = a.spheres[i].radius + b.bound.radius + margin;
       if ((ca[i] - bb).squaredNorm() > near * near) continue;
-      for (std::size_t j = 0; j < cb.size(); ++j) {
+      for (const int j : near_b) {
         const double reach = a.spheres[i].radius + b.spheres[j].radius + margin;
         if ((ca[i] - cb[j]).squaredNorm() <= reach * reach) return true;
       }
     }
     return false;
   }
-  bool Collide(const Body& a, const Body& b, bool clearance = false) const {
+  /* The frame a body's support is in, at the current poses. */
+  const Eigen::Isometry3d& Frame(const Body& b) const {
+    static const Eigen::Isometry3d kWorld = Eigen::Isometry3d::Identity();
+    return b.link >= 0 ? poses[b.link] : kWorld;
+  }
+  /* A point inside the body's bounds at the current poses. */
+  Eigen::Vector3d Middle(const Body& b) const {
+    if (!b.spheres.empty()) return BoundCentre(b);
+    if (b.link < 0) return 0.5 * (b.lo + b.hi);
+    return Frame(b) * b.local.translation();
+  }
+  /* The largest gap a separating plane proves between a and b (-infinity when none is found):
+     the last axis that separated them (axis, updated), then the direction from a to b's
+     nearest bound. */
+  /* The gap along the last axis that separated a and b (-infinity when there is none). */
+  double LastGap(const Body& a, const Body& b, Separation& s) const {
+    if (s.axis.isZero() || a.support.empty() || b.support.empty()) return -INFINITY;
+    return internal::SeparationAlong(s.axis, a.support, Frame(a), b.support, Frame(b), &s.hint_a,
+                                     &s.hint_b);
+  }
+  /* The gap along the direction from a to b's nearest bound (-infinity when none); the axis is
+     kept when it separates them. */
+  double FreshGap(const Body& a, const Body& b, Separation& s) const {
+    if (a.support.empty() || b.support.empty()) return -INFINITY;
+    const Eigen::Isometry3d& fa = Frame(a);
+    const Eigen::Isometry3d& fb = Frame(b);
+    double best = -INFINITY;
+    const Eigen::Vector3d from = Middle(a);
+    Eigen::Vector3d n = (b.link < 0 ? from.cwiseMax(b.lo).cwiseMin(b.hi) : Middle(b)) - from;
+    if (n.squaredNorm() < 1e-18) n = Middle(b) - from;
+    const double length = n.norm();
+    if (length < 1e-9) return best;
+    n /= length;
+    const double gap = internal::SeparationAlong(n, a.support, fa, b.support, fb, &s.hint_a, &s.hint_b);
+    if (gap > best) {
+      best = gap;
+      if (gap > 0) s.axis = n;
+    }
+    return best;
+  }
+  /* The largest gap a separating plane proves between a and b (-infinity when none is found):
+     the last axis that separated them, then a fresh one. */
+  double SeparationGap(const Body& a, const Body& b, Separation* last) const {
+    Separation scratch;
+    Separation& s = last != nullptr ? *last : scratch;
+    const double kept = LastGap(a, b, s);
+    return kept > 0 ? kept : std::max(kept, FreshGap(a, b, s));
+  }
+  bool Collide(const Body& a, const Body& b, bool clearance = false,
+               Separation* last = nullptr) const {
     const double margin =
         clearance ? padding * ((a.padded ? 1 : 0) + (b.padded ? 1 : 0)) : 0.0;
+    // Cheapest first: the bounds, the plane that separated the pair at the last state (states
+    // checked in a row are alike), a fresh plane (kept for the next states), the spheres. A plane proving a micrometre is
+    // far beyond the exact check's tolerance: both agree.
+    const double proof = margin + 1e-6;
+    if (!BoundsTouch(a, b, margin)) return false;
+    Separation scratch;
+    Separation& s = last != nullptr ? *last : scratch;
+    if (LastGap(a, b, s) > proof) return false;
+    if (FreshGap(a, b, s) > proof) return false;
     if (!SpheresTouch(a, b, margin)) return false;
     const auto& sa = Placed(a, clearance);
     const auto& sb = Placed(b, clearance);
@@ -294,9 +410,9 @@ struct CollisionChecker::Impl {
     for (const auto& [v, c] : b.arms) rate += c * std::abs(dq[v]);
     return rate;
   }
-  double Distance(const Body& a, const Body& b, double enough) const;
+  double Distance(const Body& a, const Body& b, double enough, Separation* last) const;
   bool PairMotionCollides(const Body& a, const Body& b, const Eigen::VectorXd& qa,
-                          const Eigen::VectorXd& qb) const;
+                          const Eigen::VectorXd& qb, Separation* last) const;
 };
 
 CollisionChecker::Impl::Shaped CollisionChecker::Impl::MakeGeometry(
@@ -327,8 +443,11 @@ CollisionChecker::Impl::Shaped CollisionChecker::Impl::MakeGeometry(
   try {
     hull = internal::ConvexHull(mesh);
     shaped.spheres = internal::CoverHull(*hull);  // the hull contains the mesh too
+    shaped.hull = hull->vertices;
+    shaped.hull_triangles = hull->triangles;
   } catch (const std::runtime_error&) {
     shaped.spheres = internal::CoverPoints(mesh.vertices);  // flat or tiny mesh
+    shaped.hull = mesh.vertices;
   }
   if (params.shape == CollisionShape::kConvex) {
     // A flat or tiny mesh has no hull: GJK on the raw vertices is still exact.
@@ -351,6 +470,7 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
   impl_->request.gjk_solver_type =
       params.gjk == GjkSolver::kLibccd ? fcl::GST_LIBCCD : fcl::GST_INDEP;
   impl_->distance_request.gjk_solver_type = impl_->request.gjk_solver_type;
+  impl_->distance_request.enable_nearest_points = true;
   std::map<std::string, Impl::Shaped> meshes;
   for (std::size_t l = 0; l < links.size(); ++l) {
     for (const auto& g : links[l].collision) {
@@ -361,6 +481,20 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
       body.obj = std::make_unique<fcl::CollisionObjectd>(shaped.geometry);
       body.spheres = internal::Transformed(shaped.spheres, g.origin);
       body.bound = internal::Enclosing(body.spheres);
+      switch (g.type) {
+        case GeometryType::kBox:
+          body.support = internal::Support::Box(g.size, g.origin);
+          break;
+        case GeometryType::kSphere:
+          body.support = internal::Support::Sphere(g.size.x(), g.origin);
+          break;
+        case GeometryType::kCylinder:
+          body.support = internal::Support::Cylinder(g.size.x(), g.size.y(), g.origin);
+          break;
+        case GeometryType::kMesh:
+          body.support = internal::Support::Points(shaped.hull, g.origin, shaped.hull_triangles);
+          break;
+      }
       body.name = links[l].name;
       body.arms = internal::MotionArms(*impl_->model, body.link, BodyRadius(*body.obj, body.local));
       impl_->robot.push_back(std::move(body));
@@ -402,6 +536,9 @@ void CollisionChecker::SetScene(const Scene& scene) {
     body.local = box.pose;
     const fcl::AABBd& bounds = body.obj->getAABB();
     body.distance.emplace(box, bounds.min_, bounds.max_);
+    body.lo = bounds.min_;
+    body.hi = bounds.max_;
+    body.support = internal::Support::Of(box);
     body.name = "object '" + id + "'";
     impl_->world.push_back(std::move(body));
   }
@@ -415,6 +552,7 @@ void CollisionChecker::SetScene(const Scene& scene) {
     body.touch_links = box.touch_links;
     body.spheres = internal::Transformed(internal::CoverShape(box.shape), box.shape.pose);
     body.bound = internal::Enclosing(body.spheres);
+    body.support = internal::Support::Of(box.shape);  // its pose is in the link frame
     body.arms = internal::MotionArms(*impl_->model, box.link, BodyRadius(*body.obj, body.local));
     impl_->attached.push_back(std::move(body));
   }
@@ -460,24 +598,28 @@ bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group,
   const PairLists& lists = m.Pairs(group);
   m.Update(q);
   const bool c = with_clearance;
-  for (const auto& [r, w] : lists.robot_world) {
-    if (m.Collide(m.robot[r], m.world[w], c)) return true;
+  for (const Pair& p : lists.robot_world) {
+    if (m.Collide(m.robot[p.a], m.world[p.b], c, &p.last)) return true;
   }
-  for (const auto& [a, w] : lists.attached_world) {
-    if (m.Collide(m.attached[a], m.world[w], c)) return true;
+  for (const Pair& p : lists.attached_world) {
+    if (m.Collide(m.attached[p.a], m.world[p.b], c, &p.last)) return true;
   }
-  for (const auto& [i, j] : lists.self) {
-    if (m.Collide(m.robot[i], m.robot[j])) return true;
+  for (const Pair& p : lists.self) {
+    if (m.Collide(m.robot[p.a], m.robot[p.b], false, &p.last)) return true;
   }
-  for (const auto& [a, r] : lists.attached_robot) {
-    if (m.Collide(m.attached[a], m.robot[r], c)) return true;
+  for (const Pair& p : lists.attached_robot) {
+    if (m.Collide(m.attached[p.a], m.robot[p.b], c, &p.last)) return true;
   }
   return false;
 }
 
-double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double enough) const {
-  // The spheres' bound is cheap: use it while it advances by a fair share of what is left.
-  const double gap = SphereGap(a, b, enough);
+double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double enough,
+                                        Separation* last) const {
+  // The spheres' and a separating plane's bounds are cheap: use them while they advance by a
+  // fair share of what is left.
+  double gap = SphereGap(a, b, enough);
+  if (gap > params.contact_distance && gap >= 0.2 * enough) return gap;
+  gap = std::max(gap, SeparationGap(a, b, last));
   if (gap > params.contact_distance && gap >= 0.2 * enough) return gap;
   const auto& sa = Placed(a, false);
   const auto& sb = Placed(b, false);
@@ -486,13 +628,19 @@ double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double eno
   ++narrowphase_calls;
   fcl::DistanceResultd result;
   fcl::distance(&sa, &sb, distance_request, result);
+  if (last != nullptr && result.min_distance > 0) {
+    // The nearest points give the best separating axis; nearby states reuse it.
+    const Eigen::Vector3d n = result.nearest_points[1] - result.nearest_points[0];
+    if (n.squaredNorm() > 1e-18) last->axis = n.normalized();
+  }
   // GJK approaches the distance from above; keep a margin so the step stays conservative.
   return std::max(lower, params.distance_safety * result.min_distance - params.contact_distance);
 }
 
 bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b,
                                                 const Eigen::VectorXd& qa,
-                                                const Eigen::VectorXd& qb) const {
+                                                const Eigen::VectorXd& qb,
+                                                Separation* last) const {
   const Eigen::VectorXd dq = qb - qa;
   const double rate = Rate(a, dq) + Rate(b, dq);  // bound on the pair's relative speed, m
   if (rate <= 1e-12) return false;                // the pair does not move relative to itself
@@ -502,7 +650,7 @@ bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b,
   for (int step = 0; step < params.max_advance_steps; ++step) {
     for (double* t : {&lo, &hi}) {
       Update(qa + *t * dq);
-      const double d = Distance(a, b, (hi - lo) * rate);
+      const double d = Distance(a, b, (hi - lo) * rate, last);
       if (d <= params.contact_distance) return true;
       *t += (t == &lo ? 1.0 : -1.0) * d / rate;
       if (lo >= hi) return false;
@@ -521,13 +669,24 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
                                       std::chrono::steady_clock::time_point deadline) const {
   const Impl& m = *impl_;
   const PairLists& lists = m.Pairs(group);
-  std::vector<std::pair<const Body*, const Body*>> pairs;
+  // Each pair's separating axis starts afresh: the verdict then depends on this motion only
+  // (a seed repeats a plan), not on what was checked before.
+  struct Bodies {
+    const Body* first;
+    const Body* second;
+    Separation last;
+  };
+  std::vector<Bodies> pairs;
   pairs.reserve(lists.robot_world.size() + lists.attached_world.size() + lists.self.size() +
                 lists.attached_robot.size());
-  for (const auto& [r, w] : lists.robot_world) pairs.emplace_back(&m.robot[r], &m.world[w]);
-  for (const auto& [x, w] : lists.attached_world) pairs.emplace_back(&m.attached[x], &m.world[w]);
-  for (const auto& [i, j] : lists.self) pairs.emplace_back(&m.robot[i], &m.robot[j]);
-  for (const auto& [x, r] : lists.attached_robot) pairs.emplace_back(&m.attached[x], &m.robot[r]);
+  for (const Pair& p : lists.robot_world) pairs.push_back({&m.robot[p.a], &m.world[p.b], {}});
+  for (const Pair& p : lists.attached_world) {
+    pairs.push_back({&m.attached[p.a], &m.world[p.b], {}});
+  }
+  for (const Pair& p : lists.self) pairs.push_back({&m.robot[p.a], &m.robot[p.b], {}});
+  for (const Pair& p : lists.attached_robot) {
+    pairs.push_back({&m.attached[p.a], &m.robot[p.b], {}});
+  }
   if (pairs.empty() || states.size() < 2) return false;
   // Sphere gaps at every given state, one forward kinematics each: a pair whose gaps at both
   // ends of a step add up to more than it can close over the step is free along it. Each
@@ -576,7 +735,7 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
     if (first[p] == kNone) continue;
     if (std::chrono::steady_clock::now() >= deadline) return true;
     if (m.PairMotionCollides(*pairs[p].first, *pairs[p].second, states[first[p]],
-                             states[last[p] + 1])) {
+                             states[last[p] + 1], &pairs[p].last)) {
       return true;
     }
   }
@@ -592,10 +751,10 @@ std::vector<NamedPair> CollisionChecker::CollidingPairs(const Eigen::VectorXd& q
   auto add = [&](const Body& a, const Body& b) {
     if (found.size() < max_pairs && m.Collide(a, b)) found.emplace(a.name, b.name);
   };
-  for (const auto& [r, w] : lists.robot_world) add(m.robot[r], m.world[w]);
-  for (const auto& [a, w] : lists.attached_world) add(m.attached[a], m.world[w]);
-  for (const auto& [i, j] : lists.self) add(m.robot[i], m.robot[j]);
-  for (const auto& [a, r] : lists.attached_robot) add(m.attached[a], m.robot[r]);
+  for (const Pair& p : lists.robot_world) add(m.robot[p.a], m.world[p.b]);
+  for (const Pair& p : lists.attached_world) add(m.attached[p.a], m.world[p.b]);
+  for (const Pair& p : lists.self) add(m.robot[p.a], m.robot[p.b]);
+  for (const Pair& p : lists.attached_robot) add(m.attached[p.a], m.robot[p.b]);
   return {found.begin(), found.end()};
 }
 
