@@ -7,17 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 
 def sati(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "sati.cli.main", *args], capture_output=True, text=True,
                           timeout=timeout, check=False)
 
 
-@pytest.mark.xfail(reason="open (issue 9): the undo of the tool push now returns the purple box (2 of 2 runs), but "
-                          "the last step, placing the stick, sometimes ends gripper_not_open (3.3 cm of 8 cm): the "
-                          "stick stays wedged between the fingers, the same defect as a box turned in the grasp", strict=False)
 def test_demo_runs_every_action_and_each_step_succeeds(tmp_path: Path) -> None:
     log = tmp_path / "demo.jsonl"
     result = sati("demo", "--seed", "0", "--log", str(log))

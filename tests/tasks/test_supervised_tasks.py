@@ -6,8 +6,6 @@ from __future__ import annotations
 import math
 import threading
 
-import pytest
-
 from sati.engine import Session, State
 from sati.tasks import ObjectPose, TargetPoses, TaskRunner, stack, suggest
 
@@ -15,7 +13,6 @@ from sati.tasks import ObjectPose, TargetPoses, TaskRunner, stack, suggest
 TOLERANCE = 0.025
 
 
-@pytest.mark.xfail(reason='open (issue 13, engine): the place of the blocker fails truthfully: "the left gripper did not open fully (3.8 cm of 8.0 cm)"', strict=False)
 def test_a_blocker_is_moved_first_and_the_goal_holds_in_truth(ready: Session, judge) -> None:
     purple, red = judge.start[judge.id("purple box")], judge.start[judge.id("red cube")]
     goal = TargetPoses((ObjectPose(red.id, purple.x, purple.y, 0.0),))  # where the purple box stands

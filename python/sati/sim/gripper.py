@@ -13,6 +13,10 @@ import pybullet
 
 from sati.sim.robot import RobotModel
 
+#: pybullet's collision group and mask of a moving link loaded from a URDF (Bullet's
+#: ``DefaultFilter`` and ``AllFilter``); the fingers keep them.
+DYNAMIC_GROUP, ALL_MASK = 1, -1
+
 
 @dataclass(frozen=True)
 class GripperParams:
@@ -120,6 +124,22 @@ class Attachments:
             return None
         pybullet.removeConstraint(entry[2], physicsClientId=self._robot.client)
         return entry[0]
+
+    def forget_contacts(self, side: str) -> None:
+        """Drops the contact points pybullet has cached for ``side``'s fingers.
+
+        Bullet refreshes a cached point's depth along the normal it had when it was found and
+        drops it only once it separates or slides 2 cm; a point whose old normal points into the
+        closing direction deepens as the fingers open and never goes. Re-adding a finger's
+        collider to the world (same group and mask) clears its cache; the next step finds the
+        contacts as they are now, so a release is not held by what the grasp left behind.
+        """
+        robot = self._robot
+        for finger in robot.finger_links(side):
+            pybullet.setCollisionFilterGroupMask(
+                robot.body_id, robot.link_index(finger), DYNAMIC_GROUP, ALL_MASK,
+                physicsClientId=robot.client,
+            )  # fmt: skip
 
     def detach_all(self) -> None:
         """Removes every grasp constraint."""

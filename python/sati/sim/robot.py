@@ -86,6 +86,7 @@ class RobotModel:
             self._filter_self_collision()
         for side in ("left", "right"):
             self._couple_fingers(side)
+            self._drop_friction_anchors(side)
 
     def _couple_fingers(self, side: str) -> None:
         """Couples ``side``'s two fingers like the Franka Hand's rack: they move together and
@@ -98,6 +99,21 @@ class RobotModel:
         )  # fmt: skip
         pybullet.changeConstraint(cid, gearRatio=-1, erp=0.1, maxForce=FINGER_COUPLING_FORCE,
                                   physicsClientId=self.client)  # fmt: skip
+
+    def _drop_friction_anchors(self, side: str) -> None:
+        """Switches off the ``<friction_anchor/>`` the stock Panda URDF gives the fingers.
+
+        With an anchor, Bullet keeps a finger's cached contact point (and the normal it had when
+        it was found) for as long as the friction stays inside the cone, instead of replacing it
+        by the point found now. Squeezing an object that sits slightly turned between the pads
+        leaves such points on the pad edges with normals that point *into* the closing
+        direction; opening then deepens them along their stale normal, so their contact force
+        grows and the fingers jam a few millimetres open (3.8 cm of 8 cm). The grasp is held by
+        a constraint (:class:`~sati.sim.gripper.Attachments`), so the anchor buys nothing here.
+        """
+        for finger in self.finger_links(side):
+            pybullet.changeDynamics(self.body_id, self.link_index(finger), frictionAnchor=0,
+                                    physicsClientId=self.client)  # fmt: skip
 
     def _filter_self_collision(self) -> None:
         def part(link: str) -> str:

@@ -345,6 +345,7 @@ class Simulation:
             raise ValueError(f"gripper width must be within 0 .. 0.08 m, got {width}")
         with self._lock:
             self._attachments.detach(side)
+            self._attachments.forget_contacts(side)
         with self.stepper.motion():
             status = self._move_fingers(side, width / 2, stop_event)
         with self._lock:
