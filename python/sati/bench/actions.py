@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from sati.bench.action_judge import Judge, true_name, true_pose
+from sati.bench.actions_tool import tool_target
 from sati.engine.footprint import half_extent_along
 
 #: Refusals and failures for a correct reason: not counted against the success rate.
@@ -29,8 +30,8 @@ HAND_SWEEP = 0.11
 FINGER_SWEEP = 0.03
 #: ... which alone pass objects lower than this (the palm is higher during a push) (m).
 PALM_CLEARANCE = 0.06
-#: Margin added to half a held tool's length for the tool's sweep (m).
-SWEEP_MARGIN = 0.02
+#: How far a use as a tool pushes its target (m).
+TOOL_DISTANCE = 0.10
 #: How far behind the pushed object the pusher starts (standoff plus the pusher itself) (m).
 PUSHER_BEHIND = 0.08
 
@@ -79,6 +80,7 @@ class Episode:
         table = session.world.table
         self.judge = Judge(session.sim, session.params.verify, table_z=table.height if table else 0.75)
         self.records: list[Record] = []
+        self.stacked: set[str] = set()  # ids of an object stacked on another and of its base
 
     def act(self, action: str, args: dict[str, Any], verdict: Callable[[], str | None]) -> bool:
         """Runs one action and judges it; returns whether the engine claimed success."""
@@ -165,7 +167,7 @@ class Episode:
         if len(others) >= 3:
             self.push(others[2:])  # not A or B: they may be stacked
         if sticks and others:
-            self.tool(sticks[0], others[2:][::-1] or others[-1:])
+            self.tool(sticks[0], [o for o in others[2:][::-1] + others[:2] if o.id not in self.stacked])
         return self.records
 
     def pick_place_stack(self, obj: Any, base: Any | None) -> None:
@@ -181,8 +183,9 @@ class Episode:
             self.place(name)
             return
         base_name = true_name(self.s.sim, base)
-        self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
-                 lambda: self.judge.stacked(name, base_name))
+        if self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
+                    lambda: self.judge.stacked(name, base_name)):
+            self.stacked |= {obj.id, base.id}
         if self.s.held is not None:
             self.place(name)
 
@@ -217,8 +220,8 @@ class Episode:
         stick_name = self.pick(stick) if stick is not None else None
         if stick_name is None:
             return
-        reach = max(stick.size[:2]) / 2 + SWEEP_MARGIN  # the held stick sweeps low, across the push
-        chosen = self.first_with_way(candidates, 0.10, lambda o: reach)
+        now = [c for c in (self.current(o) for o in candidates) if c is not None]
+        chosen = tool_target(stick, now, self.s.objects(), self.s.world.table, self.rng, TOOL_DISTANCE)
         if chosen is not None:
             target_obj, goal = chosen
             name = true_name(self.s.sim, target_obj)
