@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from sati.bench.action_judge import Judge, true_name, true_pose
-from sati.bench.actions_tool import tool_target
+from sati.bench.actions_tool import footprint_radius, tool_target
 from sati.engine.footprint import half_extent_along
 
 #: Refusals and failures for a correct reason: not counted against the success rate.
@@ -34,11 +34,6 @@ PALM_CLEARANCE = 0.06
 TOOL_DISTANCE = 0.10
 #: How far behind the pushed object the pusher starts (standoff plus the pusher itself) (m).
 PUSHER_BEHIND = 0.08
-
-
-def _radius(obj: Any) -> float:
-    """Half the diagonal of an object's footprint (m)."""
-    return math.hypot(obj.size[0], obj.size[1]) / 2
 
 
 def _segment_distance(p: Any, a: np.ndarray, b: np.ndarray) -> float:
@@ -127,7 +122,10 @@ class Episode:
             if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) < TARGET_GAP:
                 continue
             behind = np.array(obj.position[:2]) - u * (half_extent_along(obj, u) + PUSHER_BEHIND)
-            if all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep(o) + _radius(o) for o in others):
+            if not all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep(o) + footprint_radius(o)
+                       for o in others):
+                continue
+            if self.s.feasibility("push", id=obj.id, x=float(x), y=float(y))[0]:  # as the operator's menu shows it
                 return float(x), float(y)
         return None
 

@@ -27,7 +27,7 @@ TARGET_GAP = 0.09
 EDGE_MARGIN = 0.06
 
 
-def _radius(obj: Any) -> float:
+def footprint_radius(obj: Any) -> float:
     """Half the diagonal of an object's footprint (m)."""
     return math.hypot(obj.size[0], obj.size[1]) / 2
 
@@ -47,7 +47,7 @@ def sweep_is_clear(stick: Any, obj: Any, others: Sequence[Any], u: np.ndarray, d
         clear = True
         for o in others:
             d = np.asarray(o.position[:2], dtype=float) - centre
-            along, side, r = float(d @ u), float(d @ across), _radius(o)
+            along, side, r = float(d @ u), float(d @ across), footprint_radius(o)
             if -back - r <= along <= front + r and lo - r <= side <= hi + r:
                 clear = False
                 break
