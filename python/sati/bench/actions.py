@@ -219,7 +219,10 @@ class Episode:
         if stick_name is None:
             return
         now = [c for c in (self.current(o) for o in candidates) if c is not None]
-        chosen = tool_target(stick, now, self.s.objects(), self.s.world.table, self.rng, TOOL_DISTANCE)
+        def feasible(obj: Any, x: float, y: float) -> bool:
+            return self.s.feasibility("use_as_tool", target_id=obj.id, x=x, y=y)[0]
+
+        chosen = tool_target(stick, now, self.s.objects(), self.s.world.table, self.rng, TOOL_DISTANCE, feasible)
         if chosen is not None:
             target_obj, goal = chosen
             name = true_name(self.s.sim, target_obj)

@@ -6,7 +6,7 @@ tries (:func:`sati.engine.actions.push.tool_shifts`)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -57,9 +57,11 @@ def sweep_is_clear(stick: Any, obj: Any, others: Sequence[Any], u: np.ndarray, d
 
 
 def tool_target(stick: Any, candidates: Sequence[Any], everything: Sequence[Any], table: Any,
-                rng: np.random.Generator, distance: float) -> tuple[Any, tuple[float, float]] | None:
+                rng: np.random.Generator, distance: float,
+                feasible: Callable[[Any, float, float], bool]) -> tuple[Any, tuple[float, float]] | None:
     """(object, target) for the first of ``candidates`` that the held ``stick`` can push
-    ``distance`` in some direction onto a free spot on the table with a clear sweep; or None."""
+    ``distance`` in some direction onto a free spot on the table with a clear sweep and that
+    the engine's ``feasible(object, x, y)`` (the operator's menu) accepts; or None."""
     for obj in candidates:
         others = [o for o in everything if o.id not in (obj.id, stick.id)]
         for k in rng.permutation(DIRECTIONS):
@@ -70,6 +72,6 @@ def tool_target(stick: Any, candidates: Sequence[Any], everything: Sequence[Any]
                 continue
             if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) < TARGET_GAP:
                 continue
-            if sweep_is_clear(stick, obj, others, u, distance):
+            if sweep_is_clear(stick, obj, others, u, distance) and feasible(obj, float(x), float(y)):
                 return obj, (float(x), float(y))
     return None
