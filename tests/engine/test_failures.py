@@ -141,19 +141,3 @@ def test_a_core_killed_while_idle_is_restarted_before_the_next_action(ready: Ses
     assert ready.core.pid != pid
     assert ready.state == State.TOOLED
     assert any(e.kind == "log" and "restarted" in e.data["message"] for e in ready.events.backlog())
-
-
-def test_push_feasibility_names_an_object_where_the_hand_would_start(ready: Session) -> None:
-    box = perceived(ready, "red_box")
-    target = (box.position[0] + 0.08, box.position[1])
-    assert ready.feasibility("push", id=box.id, x=target[0], y=target[1])[0]
-    (x, y, _), _ = ready.sim.object_pose("red_box")
-    (_, _, yz), yq = ready.sim.object_pose("yellow_box")
-    ready.sim.set_object_pose("yellow_box", (x - 0.08, y, yz), yq)  # 8 cm tall, right behind the red box
-    ready.perceive()
-    box, tall = perceived(ready, "red_box"), perceived(ready, "yellow_box")
-    before = poses(ready)
-    ok, reason = ready.feasibility("push", id=box.id, x=target[0], y=target[1])
-    assert not ok and tall.name in reason and box.name in reason, reason
-    assert "obj-" not in reason
-    assert all(math.dist(before[n][:2], poses(ready)[n][:2]) < 0.002 for n in before), "a feasibility moved something"

@@ -28,12 +28,14 @@ TARGET_GAP = 0.09
 HAND_SWEEP = 0.11
 #: ... of its closed fingertips alone (m) ...
 FINGER_SWEEP = 0.03
-#: ... which alone pass objects lower than this (the palm is higher during a push) (m).
-PALM_CLEARANCE = 0.06
+#: ... which alone pass objects lower than this: the palm's underside is 3.7 cm above the tool
+#: point, which runs 2 cm above the table (engine offsets ``push_height``), less a margin (m).
+PALM_CLEARANCE = 0.05
 #: How far a use as a tool pushes its target (m).
 TOOL_DISTANCE = 0.10
-#: How far behind the pushed object the pusher starts (standoff plus the pusher itself) (m).
-PUSHER_BEHIND = 0.08
+#: How far behind the pushed object the pusher reaches at the start: the engine's standoff
+#: (3 cm), the closed fingertips (1.2 cm) and the back half of the palm (3.2 cm), plus 1 cm (m).
+PUSHER_BEHIND = 0.085
 
 
 def _segment_distance(p: Any, a: np.ndarray, b: np.ndarray) -> float:
@@ -122,10 +124,8 @@ class Episode:
             if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) < TARGET_GAP:
                 continue
             behind = np.array(obj.position[:2]) - u * (half_extent_along(obj, u) + PUSHER_BEHIND)
-            if not all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep(o) + footprint_radius(o)
-                       for o in others):
-                continue
-            if self.s.feasibility("push", id=obj.id, x=float(x), y=float(y))[0]:  # as the operator's menu shows it
+            if all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep(o) + footprint_radius(o)
+                   for o in others):
                 return float(x), float(y)
         return None
 

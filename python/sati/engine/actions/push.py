@@ -302,32 +302,6 @@ def reachable(ws: Workspace, sides: tuple[str, ...], poses: list[Pose], refusal:
     return False, refusal
 
 
-def clear_way(ws: Workspace, ctx: ActionContext, sides: tuple[str, ...], obj: PerceivedObject, contact: Pose,
-              finish: Pose) -> tuple[bool, str]:
-    """(True, arm) when one of ``sides`` has its hand, in one of the two orientations
-    :func:`_sweep` tries, clear of everything but ``obj`` at the push's start and at its end;
-    else (False, what the hand would hit). The line between is checked when the push runs."""
-    half_turn = Pose.from_xyz_rpy(0, 0, 0, 0, 0, math.pi)
-    hits: set[str] = set()
-    try:
-        with ws.motion.padding_of(CONTACT_PADDING):
-            ws.motion.sync_scene(ws.world, ignore=(obj.id,))
-            for side in sides:
-                for c, f in ((contact, finish), (_turned(contact, half_turn), _turned(finish, half_turn))):
-                    seed = ws.robot.joint_state()
-                    try:
-                        for pose in (c, f):
-                            seed = {**seed, **ws.motion.ik(side, pose, seed)}
-                    except PlanningFailed:
-                        hits.update(n for pose in (c, f) for n in ctx.blocking_names(side, pose) if n != obj.name)
-                        continue
-                    return True, f"{side} arm"
-    finally:
-        ws.motion.sync_scene(ws.world)
-    return False, (f"the hand would hit {' and '.join(sorted(hits))} pushing {obj.name}" if hits
-                   else f"the push of {obj.name} is blocked")
-
-
 def push_back(ws: Workspace, ctx: ActionContext, action: str, was: PerceivedObject, tolerance: float,
               known: set[str]) -> None:
     """Closed loop for undo: the object pushed on until it is seen within ``tolerance`` of
@@ -417,10 +391,8 @@ class Push(Action):
     def feasibility(self, ws: Workspace, ctx: ActionContext, args: PushArgs) -> tuple[bool, str]:
         obj = ws.object(args.id)
         _, contact, finish = push_poses(ctx, obj, args.x, args.y)
-        sides = push_arms(obj, args.x, args.y)
-        ok, why = reachable(ws, sides, [contact.translated(dz=ctx.params.motion.approach), finish],
-                            f"{obj.name} cannot be pushed to {show_xy(args.x, args.y)}: out of reach of both arms")
-        return clear_way(ws, ctx, sides, obj, contact, finish) if ok else (ok, why)
+        return reachable(ws, push_arms(obj, args.x, args.y), [contact.translated(dz=ctx.params.motion.approach), finish],
+                         f"{obj.name} cannot be pushed to {show_xy(args.x, args.y)}: out of reach of both arms")
 
     def preview(self, ws: Workspace, ctx: ActionContext, args: PushArgs) -> list[Any]:
         obj = ws.object(args.id)
