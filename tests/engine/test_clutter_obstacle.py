@@ -28,8 +28,8 @@ FENCE_SCENE = "\n".join([
     '[scene]\nname = "fence"\ndescription = "thin posts that perception does not segment, and a cube"',
     "[table]\ncenter = [0.625, 0.0]\nsize = [0.55, 1.0]\ntop_z = 0.75",
     "[randomise]\nposition = 0.0\nyaw = 0.0\nmin_gap = 0.01\nmargin = 0.05",
-    '[[objects]]\nname = "red_cube"\nshape = "box"\nsize = [0.04, 0.04, 0.04]\n'
-    "colour = [0.85, 0.12, 0.10]\nposition = [0.45, -0.2]",
+    ('[[objects]]\nname = "red_cube"\nshape = "box"\nsize = [0.04, 0.04, 0.04]\n'
+     "colour = [0.85, 0.12, 0.10]\nposition = [0.45, -0.2]"),
     *(f'[[objects]]\nname = "post_{i}"\nshape = "cylinder"\nsize = [{POST_D}, {POST_H}]\n'
       f"colour = [0.3, 0.3, 0.3]\nposition = [{POST_X}, {y:.3f}]\nmass = 0.5\ngraspable = false"
       for i, y in enumerate(POST_YS)),
