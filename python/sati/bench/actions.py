@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from sati.bench.action_judge import Judge, true_name, true_pose
+from sati.bench.actions_tool import footprint_radius, tool_target
 from sati.engine.footprint import half_extent_along
 
 #: Refusals and failures for a correct reason: not counted against the success rate.
@@ -27,17 +28,14 @@ TARGET_GAP = 0.09
 HAND_SWEEP = 0.11
 #: ... of its closed fingertips alone (m) ...
 FINGER_SWEEP = 0.03
-#: ... which alone pass objects lower than this (the palm is higher during a push) (m).
-PALM_CLEARANCE = 0.06
-#: Margin added to half a held tool's length for the tool's sweep (m).
-SWEEP_MARGIN = 0.02
-#: How far behind the pushed object the pusher starts (standoff plus the pusher itself) (m).
-PUSHER_BEHIND = 0.08
-
-
-def _radius(obj: Any) -> float:
-    """Half the diagonal of an object's footprint (m)."""
-    return math.hypot(obj.size[0], obj.size[1]) / 2
+#: ... which alone pass objects lower than this: the palm's underside is 3.7 cm above the tool
+#: point, which runs 2 cm above the table (engine offsets ``push_height``), less a margin (m).
+PALM_CLEARANCE = 0.05
+#: How far a use as a tool pushes its target (m).
+TOOL_DISTANCE = 0.10
+#: How far behind the pushed object the pusher reaches at the start: the engine's standoff
+#: (3 cm), the closed fingertips (1.2 cm) and the back half of the palm (3.2 cm), plus 1 cm (m).
+PUSHER_BEHIND = 0.085
 
 
 def _segment_distance(p: Any, a: np.ndarray, b: np.ndarray) -> float:
@@ -79,6 +77,7 @@ class Episode:
         table = session.world.table
         self.judge = Judge(session.sim, session.params.verify, table_z=table.height if table else 0.75)
         self.records: list[Record] = []
+        self.stacked: set[str] = set()  # ids of an object stacked on another and of its base
 
     def act(self, action: str, args: dict[str, Any], verdict: Callable[[], str | None]) -> bool:
         """Runs one action and judges it; returns whether the engine claimed success."""
@@ -125,7 +124,8 @@ class Episode:
             if min((math.dist((x, y), o.position[:2]) for o in others), default=1.0) < TARGET_GAP:
                 continue
             behind = np.array(obj.position[:2]) - u * (half_extent_along(obj, u) + PUSHER_BEHIND)
-            if all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep(o) + _radius(o) for o in others):
+            if all(_segment_distance(o.position[:2], behind, np.array([x, y])) >= sweep(o) + footprint_radius(o)
+                   for o in others):
                 return float(x), float(y)
         return None
 
@@ -165,7 +165,7 @@ class Episode:
         if len(others) >= 3:
             self.push(others[2:])  # not A or B: they may be stacked
         if sticks and others:
-            self.tool(sticks[0], others[2:][::-1] or others[-1:])
+            self.tool(sticks[0], [o for o in others[2:][::-1] + others[:2] if o.id not in self.stacked])
         return self.records
 
     def pick_place_stack(self, obj: Any, base: Any | None) -> None:
@@ -181,8 +181,9 @@ class Episode:
             self.place(name)
             return
         base_name = true_name(self.s.sim, base)
-        self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
-                 lambda: self.judge.stacked(name, base_name))
+        if self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
+                    lambda: self.judge.stacked(name, base_name)):
+            self.stacked |= {obj.id, base.id}
         if self.s.held is not None:
             self.place(name)
 
@@ -217,8 +218,11 @@ class Episode:
         stick_name = self.pick(stick) if stick is not None else None
         if stick_name is None:
             return
-        reach = max(stick.size[:2]) / 2 + SWEEP_MARGIN  # the held stick sweeps low, across the push
-        chosen = self.first_with_way(candidates, 0.10, lambda o: reach)
+        now = [c for c in (self.current(o) for o in candidates) if c is not None]
+        def feasible(obj: Any, x: float, y: float) -> bool:
+            return self.s.feasibility("use_as_tool", target_id=obj.id, x=x, y=y)[0]
+
+        chosen = tool_target(stick, now, self.s.objects(), self.s.world.table, self.rng, TOOL_DISTANCE, feasible)
         if chosen is not None:
             target_obj, goal = chosen
             name = true_name(self.s.sim, target_obj)
