@@ -59,6 +59,7 @@ struct Body {
 struct Separation {
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();  // from a to b; zero when none yet
   int hint_a = 0, hint_b = 0;                       // where the support walks start
+  double exact = INFINITY;  // the last exact distance found along a motion (certification)
 };
 
 struct Pair {
@@ -598,14 +599,28 @@ bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group,
   const PairLists& lists = m.Pairs(group);
   m.Update(q);
   const bool c = with_clearance;
+  // Most pairs are far apart: their bounds are tested here, before the full test is called.
+  const double pad = c ? m.padding : 0.0;
   for (const Pair& p : lists.robot_world) {
-    if (m.Collide(m.robot[p.a], m.world[p.b], c, &p.last)) return true;
+    const Body& r = m.robot[p.a];
+    const Body& w = m.world[p.b];
+    if (!r.spheres.empty()) {
+      const double far = r.bound.radius + (w.padded ? pad : 0.0);
+      if (SquaredBoxGap(m.BoundCentre(r), w.lo, w.hi) > far * far) continue;
+    }
+    if (m.Collide(r, w, c, &p.last)) return true;
   }
   for (const Pair& p : lists.attached_world) {
     if (m.Collide(m.attached[p.a], m.world[p.b], c, &p.last)) return true;
   }
   for (const Pair& p : lists.self) {
-    if (m.Collide(m.robot[p.a], m.robot[p.b], false, &p.last)) return true;
+    const Body& a = m.robot[p.a];
+    const Body& b = m.robot[p.b];
+    if (!a.spheres.empty() && !b.spheres.empty()) {
+      const double far = a.bound.radius + b.bound.radius;
+      if ((m.BoundCentre(a) - m.BoundCentre(b)).squaredNorm() > far * far) continue;
+    }
+    if (m.Collide(a, b, false, &p.last)) return true;
   }
   for (const Pair& p : lists.attached_robot) {
     if (m.Collide(m.attached[p.a], m.robot[p.b], c, &p.last)) return true;
@@ -617,10 +632,13 @@ double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double eno
                                         Separation* last) const {
   // The spheres' and a separating plane's bounds are cheap: use them while they advance by a
   // fair share of what is left.
+  // A plane's gap is also taken when it is half the last exact distance (a nearby state of the
+  // same motion): at most twice the steps, each far cheaper than GJK.
   double gap = SphereGap(a, b, enough);
   if (gap > params.contact_distance && gap >= 0.2 * enough) return gap;
   gap = std::max(gap, SeparationGap(a, b, last));
-  if (gap > params.contact_distance && gap >= 0.2 * enough) return gap;
+  const double near_exact = last != nullptr ? 0.5 * last->exact : INFINITY;
+  if (gap > params.contact_distance && (gap >= 0.2 * enough || gap >= near_exact)) return gap;
   const auto& sa = Placed(a, false);
   const auto& sb = Placed(b, false);
   const double lower = std::max(gap, AabbDistance(sa.getAABB(), sb.getAABB()));
@@ -632,6 +650,7 @@ double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double eno
     // The nearest points give the best separating axis; nearby states reuse it.
     const Eigen::Vector3d n = result.nearest_points[1] - result.nearest_points[0];
     if (n.squaredNorm() > 1e-18) last->axis = n.normalized();
+    last->exact = result.min_distance;
   }
   // GJK approaches the distance from above; keep a margin so the step stays conservative.
   return std::max(lower, params.distance_safety * result.min_distance - params.contact_distance);
