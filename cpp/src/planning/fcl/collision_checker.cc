@@ -290,7 +290,8 @@ struct CollisionChecker::Impl {
      attached box). */
   /* False when the bounding spheres (a world shape: its box, then the shape) prove a and b more
      than margin apart. */
-  bool BoundsTouch(const Body& a, const Body& b, double margin) const {
+  __attribute__((always_inline)) bool BoundsTouch(const Body& a, const Body& b,
+                                                  double margin) const {
     if (a.spheres.empty()) return true;
     if (b.distance) {
       const Eigen::Vector3d& c = BoundCentre(a);
@@ -384,15 +385,25 @@ struct CollisionChecker::Impl {
     const double kept = LastGap(a, b, s);
     return kept > 0 ? kept : std::max(kept, FreshGap(a, b, s));
   }
-  bool Collide(const Body& a, const Body& b, bool clearance = false,
-               Separation* last = nullptr) const {
-    const double margin =
-        clearance ? padding * ((a.padded ? 1 : 0) + (b.padded ? 1 : 0)) : 0.0;
-    // Cheapest first: the bounds, the plane that separated the pair at the last state (states
-    // checked in a row are alike), a fresh plane (kept for the next states), the spheres. A plane proving a micrometre is
-    // far beyond the exact check's tolerance: both agree.
+  /* The clearance margin between a and b (the sum of the grown shapes' growth). */
+  double Margin(const Body& a, const Body& b, bool clearance) const {
+    return clearance ? padding * ((a.padded ? 1 : 0) + (b.padded ? 1 : 0)) : 0.0;
+  }
+  /* Most pairs are far apart: the bounds are tested inline, and only a pair whose bounds touch
+     pays for the call of the rest. */
+  __attribute__((always_inline)) bool Collide(const Body& a, const Body& b,
+                                              bool clearance = false,
+                                              Separation* last = nullptr) const {
+    return BoundsTouch(a, b, Margin(a, b, clearance)) && NearCollide(a, b, clearance, last);
+  }
+  /* Collide for a pair whose bounds touch. Cheapest first: the plane that separated the pair at
+     the last state (states checked in a row are alike), a fresh plane (kept for the next
+     states), the spheres, then FCL. A plane proving a micrometre is far beyond the exact
+     check's tolerance: both agree. */
+  __attribute__((noinline)) bool NearCollide(const Body& a, const Body& b, bool clearance,
+                                             Separation* last) const {
+    const double margin = Margin(a, b, clearance);
     const double proof = margin + 1e-6;
-    if (!BoundsTouch(a, b, margin)) return false;
     Separation scratch;
     Separation& s = last != nullptr ? *last : scratch;
     if (LastGap(a, b, s) > proof) return false;
@@ -599,28 +610,14 @@ bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group,
   const PairLists& lists = m.Pairs(group);
   m.Update(q);
   const bool c = with_clearance;
-  // Most pairs are far apart: their bounds are tested here, before the full test is called.
-  const double pad = c ? m.padding : 0.0;
   for (const Pair& p : lists.robot_world) {
-    const Body& r = m.robot[p.a];
-    const Body& w = m.world[p.b];
-    if (!r.spheres.empty()) {
-      const double far = r.bound.radius + (w.padded ? pad : 0.0);
-      if (SquaredBoxGap(m.BoundCentre(r), w.lo, w.hi) > far * far) continue;
-    }
-    if (m.Collide(r, w, c, &p.last)) return true;
+    if (m.Collide(m.robot[p.a], m.world[p.b], c, &p.last)) return true;
   }
   for (const Pair& p : lists.attached_world) {
     if (m.Collide(m.attached[p.a], m.world[p.b], c, &p.last)) return true;
   }
   for (const Pair& p : lists.self) {
-    const Body& a = m.robot[p.a];
-    const Body& b = m.robot[p.b];
-    if (!a.spheres.empty() && !b.spheres.empty()) {
-      const double far = a.bound.radius + b.bound.radius;
-      if ((m.BoundCentre(a) - m.BoundCentre(b)).squaredNorm() > far * far) continue;
-    }
-    if (m.Collide(a, b, false, &p.last)) return true;
+    if (m.Collide(m.robot[p.a], m.robot[p.b], false, &p.last)) return true;
   }
   for (const Pair& p : lists.attached_robot) {
     if (m.Collide(m.attached[p.a], m.robot[p.b], c, &p.last)) return true;
