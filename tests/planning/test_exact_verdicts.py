@@ -9,6 +9,8 @@ judged by pybullet at states 0.005 rad apart; collision-free means distance >= -
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 import pytest
 
@@ -42,12 +44,11 @@ def cubby(rng: np.random.Generator) -> tuple[list[dict], np.ndarray]:
     return boxes, goal
 
 
-def test_narrow_passage_paths_are_free_under_pybullet(core: CoreProcess, panda: dict, panda_judge: PybulletJudge) -> None:
-    rng = np.random.default_rng(20261216)
-    names = [j["name"] for j in panda["joints"][:7]]
-    ready = core.set_state(named_state="ready")
-    solved = tried = 0
-    for k in range(200):
+def cubby_goals(core: CoreProcess, rng: np.random.Generator, problems: int,
+                ready: dict) -> Iterator[tuple[int, list[dict], dict]]:
+    """(problem index, boxes, IK goal) of the first `problems` seeded cubbies that leave the
+    ready state free and have an IK goal pointing in; the scene is set to each cubby."""
+    for k in range(problems):
         boxes, goal_position = cubby(rng)
         core.set_scene(clear=True, objects=boxes)
         if not core.check_state(ready)["valid"]:
@@ -56,6 +57,15 @@ def test_narrow_passage_paths_are_free_under_pybullet(core: CoreProcess, panda: 
             goal = core.ik("panda_arm", goal_position, FORWARD, timeout=0.1, link="panda_hand")
         except CoreError:
             continue
+        yield k, boxes, goal
+
+
+def test_narrow_passage_paths_are_free_under_pybullet(core: CoreProcess, panda: dict, panda_judge: PybulletJudge) -> None:
+    rng = np.random.default_rng(20261216)
+    names = [j["name"] for j in panda["joints"][:7]]
+    ready = core.set_state(named_state="ready")
+    solved = tried = 0
+    for k, boxes, goal in cubby_goals(core, rng, 200, ready):
         tried += 1
         try:
             res = core.plan("panda_arm", goal_positions=goal["positions"])

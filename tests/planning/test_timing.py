@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planning.test_exact_verdicts import DENSE_STEP, FORWARD, PENETRATION_TOL, cubby
+from planning.test_exact_verdicts import DENSE_STEP, PENETRATION_TOL, cubby_goals
 from sati import CoreError
 from sati.bench.collision_judge import PybulletJudge, densify
 from sati.bench.timing_judge import corner_speeds, path_deviation, peak_rates, rest_to_rest_duration
@@ -29,13 +29,8 @@ def corner_plans(core: CoreProcess, panda: dict) -> list[tuple]:
     rng = np.random.default_rng(4)
     ready = core.set_state(named_state="ready")
     out = []
-    for _ in range(40):
-        boxes, goal_position = cubby(rng)
-        core.set_scene(clear=True, objects=boxes)
-        if not core.check_state(ready)["valid"]:
-            continue
+    for _, boxes, goal in cubby_goals(core, rng, 40, ready):
         try:
-            goal = core.ik("panda_arm", goal_position, FORWARD, timeout=0.1, link="panda_hand")
             res = core.plan("panda_arm", goal_positions=goal["positions"], direct=False, timeout=5.0, seed=7,
                             velocity_scaling=0.8, max_acceleration=4.0, joint_accelerations={"panda_joint1": 2.0})
         except CoreError:
@@ -114,13 +109,8 @@ def test_blends_in_clutter_are_free_under_pybullet(core: CoreProcess, panda: dic
     names = [j["name"] for j in panda["joints"][:7]]
     ready = core.set_state(named_state="ready")
     judged = unchecked_hits = shrunk = 0
-    for k in range(60):
-        boxes, goal_position = cubby(rng)
-        core.set_scene(clear=True, objects=boxes)
-        if not core.check_state(ready)["valid"]:
-            continue
+    for k, boxes, goal in cubby_goals(core, rng, 60, ready):
         try:
-            goal = core.ik("panda_arm", goal_position, FORWARD, timeout=0.1, link="panda_hand")
             res = core.plan("panda_arm", goal_positions=goal["positions"], direct=False, max_deviation=0.4,
                             timeout=5.0)
         except CoreError:

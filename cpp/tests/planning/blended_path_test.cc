@@ -4,16 +4,12 @@
 #include <random>
 
 #include "blended_path.h"
+#include "test_vectors.h"
 
 namespace sati::planning::internal {
 namespace {
 
-Eigen::VectorXd V(std::initializer_list<double> v) {
-  Eigen::VectorXd out(v.size());
-  int i = 0;
-  for (double x : v) out[i++] = x;
-  return out;
-}
+using sati::planning::testing::V;
 
 /* Distance from q to the segment a -> b. */
 double ToSegment(const Eigen::VectorXd& q, const Eigen::VectorXd& a, const Eigen::VectorXd& b) {

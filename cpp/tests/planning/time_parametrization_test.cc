@@ -5,16 +5,12 @@
 
 #include "rest_to_rest_profile.h"
 #include "sati/planning/trajectory.h"
+#include "test_vectors.h"
 
 namespace sati::planning {
 namespace {
 
-Eigen::VectorXd V(std::initializer_list<double> v) {
-  Eigen::VectorXd out(v.size());
-  int i = 0;
-  for (double x : v) out[i++] = x;
-  return out;
-}
+using testing::V;
 
 /* Velocity of each waypoint-to-waypoint piece, and the acceleration between neighbouring
    pieces (their velocity change over the time between their midpoints): the average velocity
