@@ -24,7 +24,7 @@ struct PlannerParams {
   /// distance over the group's variables), rad, which rejects most colliding motions quickly;
   /// a motion that passes is then certified free in between under the exact shapes
   /// (CollisionChecker::MotionCollides), so the resolution affects speed, not correctness.
-  double motion_resolution = 0.05;
+  double motion_resolution = 0.12;
   /// Seeds the planner's sampler, the simplifier and the IK restarts: the same query with the
   /// same seed gives the same path (unless the time limit cuts the search short).
   unsigned seed = 1;

@@ -128,6 +128,24 @@ bool Certified(GroupContext& ctx, const og::PathGeometric& path) {
   return true;
 }
 
+/* Shortcuts and drops vertices of path with lazy motion checks (at the sampled states only:
+   the caller certifies the result). Its work is bounded by a budget of motion checks, not
+   time, so that a seed repeats the path; no step starts after the deadline. */
+void Simplify(GroupContext& ctx, const ob::GoalPtr& goal, const PlannerParams& params,
+              Clock::time_point deadline, og::PathGeometric& path) {
+  ctx.certify = false;
+  ctx.check_limit = ctx.motion_checks +
+                    std::max<std::uint64_t>(50, static_cast<std::uint64_t>(
+                        params.simplify_effort * static_cast<double>(ctx.motion_checks)));
+  SeededSimplifier simplifier(ctx.si, goal, ctx.seed);
+  const std::size_t states = path.getStateCount();
+  if (Clock::now() < deadline) simplifier.reduceVertices(path, states);
+  for (int round = 0; round < 4 && Clock::now() < deadline; ++round) {
+    if (!simplifier.shortcutPath(path, 25, 10)) break;
+  }
+  if (Clock::now() < deadline) simplifier.reduceVertices(path, states);
+}
+
 }  // namespace
 
 struct MotionPlanner::Impl {
@@ -259,14 +277,16 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   }
   pdef->setGoal(goal_states);
   ctx.deadline = deadline;
-  // Lazy first: the search checks sampled states only; its path is then certified edge by
-  // edge. Only if an edge fails (rare: it must slip between states motion_resolution apart)
-  // does the search run again with every motion certified.
+  // Lazy first: the search checks sampled states only, and so does the simplifier; the
+  // simplified path is then certified edge by edge, and if that fails the search's own path.
+  // Only if both fail (rare: an edge must slip between states motion_resolution apart) does the
+  // search run again with every motion certified.
   ob::PlannerStatus st;
   ctx.motion_checks = 0;
-  ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
+  og::PathGeometric* geometric = nullptr;
   for (bool certify : {false, true}) {
     ctx.certify = certify;
+    ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
     ctx.planner->clear();  // also drops the sampler: the next one starts from ctx.seed
     ctx.planner->Seed(ctx.seed);
     pdef->clearSolutionPaths();
@@ -274,8 +294,17 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
     const auto ptc =
         ob::PlannerTerminationCondition([deadline] { return Clock::now() >= deadline; });
     st = ctx.planner->solve(ptc);
-    if (st != ob::PlannerStatus::EXACT_SOLUTION || certify) break;
-    if (Certified(ctx, *pdef->getSolutionPath()->as<og::PathGeometric>())) break;
+    if (st != ob::PlannerStatus::EXACT_SOLUTION) break;
+    geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
+    const og::PathGeometric found(*geometric);
+    if (params.simplify) {
+      Simplify(ctx, goal_states, params, deadline, *geometric);
+      if (Certified(ctx, *geometric)) break;
+      *geometric = found;
+    }
+    // A certifying search checked every motion of its path in full.
+    if (certify || Certified(ctx, *geometric)) break;
+    st = ob::PlannerStatus::TIMEOUT;
   }
   ctx.certify = true;
   if (st != ob::PlannerStatus::EXACT_SOLUTION) {
@@ -283,26 +312,6 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
     ss << "RRTConnect found no path within " << static_cast<int>(params.timeout * 1000) << " ms ("
        << st.asString() << ")";
     return {StatusCode::kTimeout, ss.str()};
-  }
-  auto* geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
-  if (params.simplify) {
-    // The path is certified free. The simplifier's shortcuts are checked lazily (at the
-    // sampled states), and the simplified path is certified once at the end; if that fails
-    // the certified path is kept. Its work is bounded by a budget of motion checks, not time,
-    // so that a seed repeats the path; no step starts after the deadline.
-    const og::PathGeometric certified(*geometric);
-    ctx.certify = false;
-    ctx.check_limit = ctx.motion_checks +
-                      std::max<std::uint64_t>(50, static_cast<std::uint64_t>(
-                          params.simplify_effort * static_cast<double>(ctx.motion_checks)));
-    SeededSimplifier simplifier(ctx.si, goal_states, ctx.seed);
-    const std::size_t states = geometric->getStateCount();
-    if (Clock::now() < deadline) simplifier.reduceVertices(*geometric, states);
-    for (int round = 0; round < 4 && Clock::now() < deadline; ++round) {
-      if (!simplifier.shortcutPath(*geometric, 25, 10)) break;
-    }
-    if (Clock::now() < deadline) simplifier.reduceVertices(*geometric, states);
-    if (!Certified(ctx, *geometric)) *geometric = certified;
   }
   for (std::size_t k = 0; k < geometric->getStateCount(); ++k) {
     const auto* rv = geometric->getState(k)->as<ob::RealVectorStateSpace::StateType>();
