@@ -624,7 +624,9 @@ Value PlanningService::TimePath(const View& args) {
   pl::MotionCheck blend_free;
   if (args.get_bool_or("check_collisions", true)) {
     blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool certify) {
-      return !pl::MotionInCollision(*r.checker, group, base, a, b, resolution, false, certify);
+      // Asked with certify, a motion passed the quick check already: only its certification runs.
+      return certify ? !pl::MotionCollidesBetween(*r.checker, group, base, a, b, resolution)
+                     : !pl::MotionInCollision(*r.checker, group, base, a, b, resolution, false, false);
     };
   }
   pl::Trajectory t;

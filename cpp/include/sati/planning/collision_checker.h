@@ -132,6 +132,16 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        std::chrono::steady_clock::time_point deadline =
                            std::chrono::steady_clock::time_point::max());
 
+/// The certification alone of MotionInCollision: true when the straight motion from a to b
+/// collides anywhere under the exact shapes, its states at resolution included, without the
+/// quick pass over them first. For a motion whose states already passed that pass
+/// (MotionInCollision with certify false), this is the same verdict for less work.
+bool MotionCollidesBetween(const CollisionChecker& checker, const Group& group,
+                           const Eigen::VectorXd& base, const Eigen::VectorXd& a,
+                           const Eigen::VectorXd& b, double resolution,
+                           std::chrono::steady_clock::time_point deadline =
+                               std::chrono::steady_clock::time_point::max());
+
 /// The full state: base with the group's variables replaced by values.
 Eigen::VectorXd WithGroup(const Eigen::VectorXd& base, const Group& group,
                           const Eigen::VectorXd& values);

@@ -51,7 +51,8 @@ struct TimeParams {
 /// True when the straight joint-space motion between two states of the path's joints is free
 /// (e.g. the planner's certified motion check with the rest of the robot fixed). With
 /// certify false a quick check suffices (sampled states only): its true is provisional, its
-/// false final; the motions it passes are asked again with certify true.
+/// false final; the motions it passes are asked again with certify true, and only those (so
+/// the check may skip its quick pass then).
 using MotionCheck =
     std::function<bool(const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool certify)>;
 

@@ -847,8 +847,15 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
     queue.emplace_back(lo, mid - 1);
     queue.emplace_back(mid + 1, hi);
   }
-  if (!certify) return false;
   // The checked states are free; certify the motion between them.
+  return certify && MotionCollidesBetween(checker, group, base, a, b, resolution, deadline);
+}
+
+bool MotionCollidesBetween(const CollisionChecker& checker, const Group& group,
+                           const Eigen::VectorXd& base, const Eigen::VectorXd& a,
+                           const Eigen::VectorXd& b, double resolution,
+                           std::chrono::steady_clock::time_point deadline) {
+  const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / resolution)));
   std::vector<Eigen::VectorXd> states(steps + 1);
   for (int k = 0; k <= steps; ++k) {
     states[k] = WithGroup(base, group, a + (b - a) * (static_cast<double>(k) / steps));

@@ -118,12 +118,17 @@ class CertifiedMotionValidator : public ob::MotionValidator {
 };
 
 /* True when every edge of path is certified free (the context is left certifying, with no
-   budget of motion checks). */
+   budget of motion checks). The edges' sampled states passed when the search or the simplifier
+   made them, so only the certification is run. */
 bool Certified(GroupContext& ctx, const og::PathGeometric& path) {
   ctx.certify = true;
   ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
   for (std::size_t k = 1; k < path.getStateCount(); ++k) {
-    if (!ctx.si->checkMotion(path.getState(k - 1), path.getState(k))) return false;
+    if (Clock::now() >= ctx.deadline ||
+        MotionCollidesBetween(*ctx.checker, *ctx.group, ctx.base, ctx.Values(path.getState(k - 1)),
+                              ctx.Values(path.getState(k)), ctx.resolution, ctx.deadline)) {
+      return false;
+    }
   }
   return true;
 }
@@ -443,10 +448,13 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   // (with the clearance the path kept), and one that fails is shrunk, at worst to a stop.
   const CollisionChecker& checker = *impl_->checker;
   const bool keep = result.clearance_applied;
+  // A motion asked with certify passed the quick check already: only its certification runs.
   const MotionCheck blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b,
                                      bool certify) {
-    return !MotionInCollision(checker, group, start_full, a, b, params.motion_resolution, keep,
-                              certify, deadline);
+    return certify ? !MotionCollidesBetween(checker, group, start_full, a, b,
+                                            params.motion_resolution, deadline)
+                   : !MotionInCollision(checker, group, start_full, a, b,
+                                        params.motion_resolution, keep, false, deadline);
   };
   result.trajectory = TimeParametrize(path, VelocityLimits(model, group), params.time, blend_free);
   result.trajectory.variables = group.variables;
