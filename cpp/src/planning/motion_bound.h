@@ -15,6 +15,13 @@ namespace sati::planning::internal {
    of the body from its axis (its frame origin lies on the axis): the sum of the joint
    offsets (and prismatic travels) between the joint and the link, plus radius. A prismatic
    joint contributes 1. Mimic joints count with |multiplier| on their leader. */
-std::vector<std::pair<int, double>> MotionArms(const RobotModel& model, int link, double radius);
+/* With above a link on link's chain to the root, only the joints between above and link
+   count: the bound then holds for the motion relative to above's frame (a pair of bodies on
+   two links is as far apart as it is in the frame of their common ancestor, which the joints
+   above it move rigidly with both). */
+std::vector<std::pair<int, double>> MotionArms(const RobotModel& model, int link, double radius,
+                                               int above = -1);
+/* The nearest link that is link a or b or an ancestor of both (the root at worst). */
+int CommonAncestor(const RobotModel& model, int a, int b);
 
 }  // namespace sati::planning::internal

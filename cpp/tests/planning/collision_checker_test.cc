@@ -91,6 +91,49 @@ TEST(CollisionCheckerTest, MotionCertificationFindsAThinPlateBetweenStates) {
   r.checker->SetScene(Scene());
 }
 
+/* Self-collision pairs approach only through the joints between them: random straight motions
+   of one arm that the certification calls free are free at 400 states along them, and the
+   certification does find motions through the robot itself. */
+TEST(CollisionCheckerTest, CertifiedArmMotionsAreFreeOfTheRobotItself) {
+  auto& r = Dual();
+  r.checker->SetScene(Scene());
+  const Group& arm = *r.model->FindGroup("left_arm");
+  std::mt19937 rng(11);
+  const Eigen::VectorXd base = r.model->DefaultState();
+  auto random_state = [&] {
+    Eigen::VectorXd q = base;
+    for (int v : arm.variables) {
+      const auto& var = r.model->variables()[v];
+      q[v] = std::uniform_real_distribution<double>(var.lower, var.upper)(rng);
+    }
+    return q;
+  };
+  int free = 0, colliding = 0, tried = 0;
+  while ((free < 20 || colliding < 5) && tried < 5000) {
+    ++tried;
+    const Eigen::VectorXd a = random_state();
+    Eigen::VectorXd b = a;
+    // A radian in a random direction: short enough to often stay free, long enough to cross
+    // the robot now and then.
+    Eigen::VectorXd step = Eigen::VectorXd::Zero(base.size());
+    for (int v : arm.variables) step[v] = std::normal_distribution<double>()(rng);
+    b = r.model->Clamp(a + step / step.norm());
+    if (r.checker->InCollision(a, &arm) || r.checker->InCollision(b, &arm)) continue;
+    bool sampled_hit = false;
+    for (int k = 1; k < 400 && !sampled_hit; ++k) {
+      sampled_hit = r.checker->InCollision(a + (b - a) * (k / 400.0), &arm);
+    }
+    if (r.checker->MotionCollides(a, b, &arm)) {
+      colliding += sampled_hit;
+    } else {
+      ++free;
+      EXPECT_FALSE(sampled_hit) << "certified free, yet a sampled state collides";
+    }
+  }
+  EXPECT_GE(free, 20);
+  EXPECT_GE(colliding, 5);
+}
+
 TEST(CollisionCheckerTest, AttachedBoxMovesWithTheHand) {
   auto& r = Dual();
   const Eigen::VectorXd q = r.model->DefaultState();

@@ -46,6 +46,60 @@ TEST(MotionBoundTest, BoundsTheMotionOfEveryLink) {
   }
 }
 
+/* Relative to the common ancestor of two links, each link's points move no farther than the
+   bound that counts only the joints below that ancestor (a pair's approach rate). */
+TEST(MotionBoundTest, BoundsTheMotionRelativeToTheCommonAncestor) {
+  auto& r = Dual();
+  const RobotModel& model = *r.model;
+  std::mt19937 rng(7);
+  const double radius = 0.1;
+  const int links = static_cast<int>(model.links().size());
+  std::uniform_int_distribution<int> pick(0, links - 1);
+  int below_root = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    Eigen::VectorXd a(model.num_variables()), b(model.num_variables());
+    for (int v = 0; v < model.num_variables(); ++v) {
+      std::uniform_real_distribution<double> u(model.variables()[v].lower, model.variables()[v].upper);
+      a[v] = u(rng);
+      b[v] = u(rng);
+    }
+    const int one = pick(rng), other = pick(rng);
+    const int above = internal::CommonAncestor(model, one, other);
+    ASSERT_GE(above, 0);
+    below_root += above != 0;
+    const auto dut = internal::MotionArms(model, one, radius, above);
+    double bound = 0.0;
+    for (const auto& [v, c] : dut) bound += c * std::abs(b[v] - a[v]);
+    auto at = [&](double t, const Eigen::Vector3d& p) {
+      const Eigen::VectorXd q = a + (b - a) * t;
+      return Eigen::Vector3d(model.LinkPose(q, above).inverse() * (model.LinkPose(q, one) * p));
+    };
+    for (const Eigen::Vector3d& p : {Eigen::Vector3d(radius, 0, 0), Eigen::Vector3d(0, -radius, 0),
+                                     Eigen::Vector3d(0, 0, radius)}) {
+      double length = 0.0;
+      Eigen::Vector3d last = at(0.0, p);
+      for (int k = 1; k <= 200; ++k) {
+        const Eigen::Vector3d now = at(k / 200.0, p);
+        length += (now - last).norm();
+        last = now;
+      }
+      EXPECT_LE(length, bound + 1e-9) << model.links()[one].name << " in "
+                                      << model.links()[above].name;
+    }
+  }
+  EXPECT_GT(below_root, 10);  // many pairs share an ancestor below the root (one arm)
+}
+
+TEST(MotionBoundTest, CommonAncestorOfALinkAndItsDescendantIsTheLink) {
+  const RobotModel& model = *Dual().model;
+  const int hand = model.FindLink("left_hand");
+  const int parent = model.joints()[model.links()[hand].parent_joint].parent_link;
+  EXPECT_EQ(internal::CommonAncestor(model, hand, parent), parent);
+  EXPECT_EQ(internal::CommonAncestor(model, parent, hand), parent);
+  EXPECT_EQ(internal::CommonAncestor(model, hand, hand), hand);
+  EXPECT_EQ(internal::CommonAncestor(model, hand, model.FindLink("right_hand")) >= 0, true);
+}
+
 TEST(MotionBoundTest, RootLinkDoesNotMove) {
   EXPECT_TRUE(internal::MotionArms(*Dual().model, 0, 1.0).empty());
 }

@@ -32,6 +32,7 @@ struct Body {
   // Speed bound: a point of the body moves at most sum(coefficient * |dq[variable]|) per unit
   // of joint motion (internal::MotionArms).
   std::vector<std::pair<int, double>> arms;
+  double radius = 0.0;  // of the body about its link frame's origin (for MotionArms)
   std::string name;
   std::vector<int> touch_links;  // attached boxes only
   // Robot links and attached boxes: spheres containing the shape, in the link frame
@@ -65,6 +66,9 @@ struct Separation {
 struct Pair {
   int a = -1, b = -1;
   mutable Separation last;
+  // How fast the pair can approach: sum(c * |dq[variable]|) (both bodies' motion; for two
+  // bodies on the robot, relative to their common ancestor link).
+  std::vector<std::pair<int, double>> arms;
   Pair(int a_, int b_) : a(a_), b(b_) {}
 };
 
@@ -417,14 +421,16 @@ struct CollisionChecker::Impl {
     fcl::collide(&sa, &sb, request, result);
     return result.isCollision();
   }
-  double Rate(const Body& b, const Eigen::VectorXd& dq) const {
+  static double Rate(const std::vector<std::pair<int, double>>& arms, const Eigen::VectorXd& dq) {
     double rate = 0.0;
-    for (const auto& [v, c] : b.arms) rate += c * std::abs(dq[v]);
+    for (const auto& [v, c] : arms) rate += c * std::abs(dq[v]);
     return rate;
   }
   double Distance(const Body& a, const Body& b, double enough, Separation* last) const;
-  bool PairMotionCollides(const Body& a, const Body& b, const Eigen::VectorXd& qa,
-                          const Eigen::VectorXd& qb, Separation* last) const;
+  bool PairMotionCollides(const Body& a, const Body& b,
+                          const std::vector<std::pair<int, double>>& arms,
+                          const Eigen::VectorXd& qa, const Eigen::VectorXd& qb,
+                          Separation* last) const;
 };
 
 CollisionChecker::Impl::Shaped CollisionChecker::Impl::MakeGeometry(
@@ -508,7 +514,8 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
           break;
       }
       body.name = links[l].name;
-      body.arms = internal::MotionArms(*impl_->model, body.link, BodyRadius(*body.obj, body.local));
+      body.radius = BodyRadius(*body.obj, body.local);
+      body.arms = internal::MotionArms(*impl_->model, body.link, body.radius);
       impl_->robot.push_back(std::move(body));
       impl_->has_geometry[l] = true;
     }
@@ -565,7 +572,8 @@ void CollisionChecker::SetScene(const Scene& scene) {
     body.spheres = internal::Transformed(internal::CoverShape(box.shape), box.shape.pose);
     body.bound = internal::Enclosing(body.spheres);
     body.support = internal::Support::Of(box.shape);  // its pose is in the link frame
-    body.arms = internal::MotionArms(*impl_->model, box.link, BodyRadius(*body.obj, body.local));
+    body.radius = BodyRadius(*body.obj, body.local);
+    body.arms = internal::MotionArms(*impl_->model, box.link, body.radius);
     impl_->attached.push_back(std::move(body));
   }
 }
@@ -599,6 +607,22 @@ const PairLists& CollisionChecker::Impl::Pairs(const Group* group) const {
         continue;
       }
       if (box_moves || moves(link)) lists.attached_robot.emplace_back(a, r);
+    }
+  }
+  // The pairs' approach rates: a world body does not move; two bodies on the robot approach
+  // only through the joints below their common ancestor.
+  for (auto* list : {&lists.robot_world, &lists.attached_world}) {
+    for (Pair& p : *list) p.arms = (list == &lists.robot_world ? robot : attached)[p.a].arms;
+  }
+  for (auto* list : {&lists.self, &lists.attached_robot}) {
+    for (Pair& p : *list) {
+      const Body& a = (list == &lists.self ? robot : attached)[p.a];
+      const Body& b = robot[p.b];
+      const int above = internal::CommonAncestor(*model, a.link, b.link);
+      p.arms = internal::MotionArms(*model, a.link, a.radius, above);
+      for (const auto& arm : internal::MotionArms(*model, b.link, b.radius, above)) {
+        p.arms.push_back(arm);
+      }
     }
   }
   return pair_cache.emplace(group, std::move(lists)).first->second;
@@ -654,11 +678,12 @@ double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double eno
 }
 
 bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b,
+                                                const std::vector<std::pair<int, double>>& arms,
                                                 const Eigen::VectorXd& qa,
                                                 const Eigen::VectorXd& qb,
                                                 Separation* last) const {
   const Eigen::VectorXd dq = qb - qa;
-  const double rate = Rate(a, dq) + Rate(b, dq);  // bound on the pair's relative speed, m
+  const double rate = Rate(arms, dq);  // bound on the pair's relative speed, m
   if (rate <= 1e-12) return false;                // the pair does not move relative to itself
   // Conservative advancement from both ends: at parameter t the pair is d apart, so it stays
   // free for a parameter change below d / rate.
@@ -690,18 +715,21 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
   struct Bodies {
     const Body* first;
     const Body* second;
+    const std::vector<std::pair<int, double>>* arms;
     Separation last;
   };
   std::vector<Bodies> pairs;
   pairs.reserve(lists.robot_world.size() + lists.attached_world.size() + lists.self.size() +
                 lists.attached_robot.size());
-  for (const Pair& p : lists.robot_world) pairs.push_back({&m.robot[p.a], &m.world[p.b], {}});
-  for (const Pair& p : lists.attached_world) {
-    pairs.push_back({&m.attached[p.a], &m.world[p.b], {}});
+  for (const Pair& p : lists.robot_world) {
+    pairs.push_back({&m.robot[p.a], &m.world[p.b], &p.arms, {}});
   }
-  for (const Pair& p : lists.self) pairs.push_back({&m.robot[p.a], &m.robot[p.b], {}});
+  for (const Pair& p : lists.attached_world) {
+    pairs.push_back({&m.attached[p.a], &m.world[p.b], &p.arms, {}});
+  }
+  for (const Pair& p : lists.self) pairs.push_back({&m.robot[p.a], &m.robot[p.b], &p.arms, {}});
   for (const Pair& p : lists.attached_robot) {
-    pairs.push_back({&m.attached[p.a], &m.robot[p.b], {}});
+    pairs.push_back({&m.attached[p.a], &m.robot[p.b], &p.arms, {}});
   }
   if (pairs.empty() || states.size() < 2) return false;
   // Sphere gaps at every given state, one forward kinematics each: a pair whose gaps at both
@@ -724,7 +752,7 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
     const Eigen::VectorXd dq = states[k + 1] - states[k];
     double most = 0.0;
     for (std::size_t p = 0; p < pairs.size(); ++p) {
-      out[p] = m.Rate(*pairs[p].first, dq) + m.Rate(*pairs[p].second, dq);
+      out[p] = Impl::Rate(*pairs[p].arms, dq);
       most = std::max(most, out[p]);
     }
     return most;
@@ -750,7 +778,7 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     if (first[p] == kNone) continue;
     if (std::chrono::steady_clock::now() >= deadline) return true;
-    if (m.PairMotionCollides(*pairs[p].first, *pairs[p].second, states[first[p]],
+    if (m.PairMotionCollides(*pairs[p].first, *pairs[p].second, *pairs[p].arms, states[first[p]],
                              states[last[p] + 1], &pairs[p].last)) {
       return true;
     }
