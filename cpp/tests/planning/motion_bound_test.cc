@@ -11,6 +11,15 @@ namespace {
 
 using testing::Dual;
 
+Eigen::VectorXd RandomState(const RobotModel& model, std::mt19937& rng) {
+  Eigen::VectorXd q(model.num_variables());
+  for (int v = 0; v < model.num_variables(); ++v) {
+    q[v] = std::uniform_real_distribution<double>(model.variables()[v].lower,
+                                                  model.variables()[v].upper)(rng);
+  }
+  return q;
+}
+
 /* Along random straight motions, no link-frame point within the radius moves faster than the
    bound: measured densely on points at the radius in six directions. */
 TEST(MotionBoundTest, BoundsTheMotionOfEveryLink) {
@@ -21,12 +30,7 @@ TEST(MotionBoundTest, BoundsTheMotionOfEveryLink) {
   const std::vector<Eigen::Vector3d> points = {
       {radius, 0, 0}, {-radius, 0, 0}, {0, radius, 0}, {0, -radius, 0}, {0, 0, radius}, {0, 0, -radius}};
   for (int trial = 0; trial < 30; ++trial) {
-    Eigen::VectorXd a(model.num_variables()), b(model.num_variables());
-    for (int v = 0; v < model.num_variables(); ++v) {
-      std::uniform_real_distribution<double> u(model.variables()[v].lower, model.variables()[v].upper);
-      a[v] = u(rng);
-      b[v] = u(rng);
-    }
+    const Eigen::VectorXd a = RandomState(model, rng), b = RandomState(model, rng);
     for (int link = 0; link < static_cast<int>(model.links().size()); ++link) {
       const auto dut = internal::MotionArms(model, link, radius);
       double bound = 0.0;
@@ -57,12 +61,7 @@ TEST(MotionBoundTest, BoundsTheMotionRelativeToTheCommonAncestor) {
   std::uniform_int_distribution<int> pick(0, links - 1);
   int below_root = 0;
   for (int trial = 0; trial < 60; ++trial) {
-    Eigen::VectorXd a(model.num_variables()), b(model.num_variables());
-    for (int v = 0; v < model.num_variables(); ++v) {
-      std::uniform_real_distribution<double> u(model.variables()[v].lower, model.variables()[v].upper);
-      a[v] = u(rng);
-      b[v] = u(rng);
-    }
+    const Eigen::VectorXd a = RandomState(model, rng), b = RandomState(model, rng);
     const int one = pick(rng), other = pick(rng);
     const int above = internal::CommonAncestor(model, one, other);
     ASSERT_GE(above, 0);
