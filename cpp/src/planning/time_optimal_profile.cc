@@ -37,7 +37,13 @@ class PhasePlane {
   bool Run(std::vector<PhaseStep>& steps);
 
  private:
-  void At(double s) const { path_.Evaluate(s, nullptr, &dq_, &ddq_); }
+  /* The path's derivatives at s into dq_, ddq_; the limits ask for the same s several times
+     in a row, so the last one is kept. */
+  void At(double s) const {
+    if (s == at_) return;
+    path_.Evaluate(s, nullptr, &dq_, &ddq_);
+    at_ = s;
+  }
   /* The largest (max) or smallest path acceleration at (s, v) that keeps every joint's
      acceleration dq s'' + ddq v^2 within its limit. */
   double Accel(double s, double v, bool max) const;
@@ -78,6 +84,7 @@ class PhasePlane {
   const double dt_;
   const int n_;
   mutable Eigen::VectorXd dq_, ddq_;
+  mutable double at_ = std::numeric_limits<double>::quiet_NaN();  // where dq_, ddq_ are
   bool failed_ = false;
 };
 
