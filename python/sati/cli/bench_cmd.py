@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import json
+import os
 import sys
+from collections.abc import Iterator
 
 #: Benchmark modules under sati.bench; each exposes add_arguments(parser) (optional),
 #: run(args) -> dict and format(result) -> str.
@@ -33,12 +36,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         parser.add_argument("--json", action="store_true", help="print the result as JSON")
         if hasattr(module, "add_arguments"):
             module.add_arguments(parser)
-        parser.set_defaults(func=_runner(module))
+        parser.set_defaults(func=make_runner(module))
 
 
-def _runner(module):
+@contextlib.contextmanager
+def _stdout_to_stderr() -> Iterator[None]:
+    """Sends what is written to file descriptor 1 to stderr meanwhile: pybullet's C code prints
+    its warnings (a mesh's missing texture) there, which would break ``--json`` output."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def make_runner(module):
+    """The command that runs a benchmark module and prints its result (JSON with --json)."""
     def run(args: argparse.Namespace) -> int:
-        result = module.run(args)
+        if args.json:
+            with _stdout_to_stderr():
+                result = module.run(args)
+        else:
+            result = module.run(args)
         if args.json:
             json.dump(result, sys.stdout, indent=2)
             sys.stdout.write("\n")

@@ -855,7 +855,8 @@ Eigen::VectorXd GroupValues(const Eigen::VectorXd& state, const Group& group) {
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
                        const Eigen::VectorXd& b, double resolution, bool with_clearance,
-                       bool certify, std::chrono::steady_clock::time_point deadline) {
+                       bool certify, std::chrono::steady_clock::time_point deadline,
+                       bool check_start) {
   const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / resolution)));
   Eigen::VectorXd q = base;
   auto collides = [&](int k) {
@@ -864,7 +865,7 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
     for (std::size_t i = 0; i < group.variables.size(); ++i) q[group.variables[i]] = v[i];
     return checker.InCollision(q, &group, with_clearance);
   };
-  if (collides(steps) || collides(0)) return true;
+  if (collides(steps) || (check_start && collides(0))) return true;
   // Bisection order over the interior states 1 .. steps-1: most colliding motions end here.
   std::vector<std::pair<int, int>> queue = {{1, steps - 1}};
   for (std::size_t head = 0; head < queue.size(); ++head) {

@@ -96,9 +96,12 @@ class CertifiedMotionValidator : public ob::MotionValidator {
     // end within one of their steps (the path they hold stays valid).
     if (Clock::now() >= ctx_->deadline || ctx_->motion_checks >= ctx_->check_limit) return false;
     ++ctx_->motion_checks;
+    // s1 is free (OMPL's convention: RRTConnect's tree states, or a state it has just
+    // checked; the simplifier's path states).
     const bool collides = MotionInCollision(*ctx_->checker, *ctx_->group, ctx_->base,
                                             ctx_->Values(s1), ctx_->Values(s2), ctx_->resolution,
-                                            ctx_->clearance, ctx_->certify, ctx_->deadline);
+                                            ctx_->clearance, ctx_->certify, ctx_->deadline,
+                                            false);
     (collides ? invalid_ : valid_)++;
     return !collides;
   }
