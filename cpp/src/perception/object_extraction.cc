@@ -8,46 +8,71 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include <pcl/segmentation/euclidean_cluster_comparator.h>
-#include <pcl/segmentation/organized_connected_component_segmentation.h>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
+
 
 namespace sati::perception {
 namespace {
 
-pcl::IndicesPtr HeightBand(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table, double lo,
-                           double hi) {
-  pcl::IndicesPtr band(new pcl::Indices);
+/* The indices of the points whose height above the table, n . p + d, lies in [lo, hi]; a
+   non-finite coordinate gives a non-finite height, which fails both tests. With SSE2 four
+   points at a time (transposed into x, y, z lanes; the same float operations in the same order
+   as the scalar tail, so the same points), since this pass reads the whole VGA frame. */
+std::vector<int> HeightBand(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table, double lo, double hi) {
+  std::vector<int> band;
   const Eigen::Vector3f n = table.coefficients.head<3>().cast<float>();
   const float d = static_cast<float>(table.coefficients[3]);
   const float flo = static_cast<float>(lo), fhi = static_cast<float>(hi);
   const std::size_t size = cloud.size();
-  for (std::size_t i = 0; i < size; ++i) {
-    const auto& p = cloud.points[i];
+  const pcl::PointXYZ* pts = cloud.points.data();
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  const __m128 nx = _mm_set1_ps(n.x()), ny = _mm_set1_ps(n.y()), nz = _mm_set1_ps(n.z()), dd = _mm_set1_ps(d);
+  const __m128 vlo = _mm_set1_ps(flo), vhi = _mm_set1_ps(fhi);
+  for (; i + 4 <= size; i += 4) {
+    __m128 x = _mm_load_ps(pts[i].data), y = _mm_load_ps(pts[i + 1].data);
+    __m128 z = _mm_load_ps(pts[i + 2].data), w = _mm_load_ps(pts[i + 3].data);
+    _MM_TRANSPOSE4_PS(x, y, z, w);
+    const __m128 h = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, x), _mm_mul_ps(ny, y)), _mm_mul_ps(nz, z)), dd);
+    int mask = _mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(h, vlo), _mm_cmple_ps(h, vhi)));
+    while (mask != 0) {
+      const int bit = __builtin_ctz(static_cast<unsigned>(mask));
+      band.push_back(static_cast<int>(i) + bit);
+      mask &= mask - 1;
+    }
+  }
+#endif
+  for (; i < size; ++i) {
+    const auto& p = pts[i];
     const float h = n.x() * p.x + n.y() * p.y + n.z() * p.z + d;  // NaN fails both tests
-    if (h >= flo && h <= fhi) band->push_back(static_cast<int>(i));
+    if (h >= flo && h <= fhi) band.push_back(static_cast<int>(i));
   }
   return band;
 }
 
-/* pcl::EuclideanClusterComparator with a tolerance that grows as depth^2 beyond 1 m only
-   (PCL's own depth-dependent mode also shrinks it below 1 m, which splits steep faces seen up
-   close), and without its per-comparison label look-ups: the crop holds only candidates. */
-class DepthScaledComparator : public pcl::EuclideanClusterComparator<pcl::PointXYZ, pcl::Label> {
- public:
-  DepthScaledComparator(float tolerance, bool depth_scaled) : tolerance_(tolerance), scaled_(depth_scaled) {}
-  bool compare(int a, int b) const override {
-    const auto& p = (*input_)[a];
-    const auto& q = (*input_)[b];
-    float tol = tolerance_;
-    if (scaled_ && p.z > 1.0f) tol *= p.z * p.z;
+/* Whether image neighbours a (the later pixel) and b belong to one object: closer than the
+   tolerance, which grows as depth^2 beyond 1 m only (PCL's own depth-dependent mode also
+   shrinks it below 1 m, which splits steep faces seen up close). NaN fails. */
+struct DepthScaledNear {
+  float tolerance;
+  bool scaled;
+  bool operator()(const pcl::PointXYZ& p, const pcl::PointXYZ& q) const {
+    float tol = tolerance;
+    if (scaled && p.z > 1.0f) tol *= p.z * p.z;
     const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
     return dx * dx + dy * dy + dz * dz < tol * tol;
   }
-
- private:
-  float tolerance_;
-  bool scaled_;
 };
+
+int Root(std::vector<int>& parent, int i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    i = parent[static_cast<std::size_t>(i)];
+  }
+  return i;
+}
 
 /* The smallest object at mean depth z: min_cluster_size at up to 1 m, and min_cluster_size /
    z^2 beyond with cluster_depth_scaled (an object's pixel count falls as 1 / z^2, as its
@@ -66,9 +91,11 @@ void SortClusters(std::vector<std::vector<int>>& clusters) {
   });
 }
 
-/* Organized connected components inside the bounding box (in the image) of the candidate
-   points, on a crop where every non-candidate point is NaN: the components see only the
-   candidates and the scan covers only their image region. */
+/* Organized connected components of the candidate pixels: two candidates that are image
+   neighbours (left, above) and DepthScaledNear are one object (the graph
+   pcl::OrganizedConnectedComponentSegmentation builds with that comparator on an image where
+   every other pixel is NaN). Union-find over the candidates, with a slot image over their
+   bounding box only: no copy of the cloud, no pass over the other pixels. */
 std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                                const std::vector<int>& indices,
                                                const SegmentParams& params) {
@@ -79,37 +106,51 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
     r0 = std::min(r0, r), r1 = std::max(r1, r), c0 = std::min(c0, c), c1 = std::max(c1, c);
   }
   const int cw = c1 - c0 + 1, ch = r1 - r0 + 1;
-  pcl::PointXYZ nan_point;
-  nan_point.x = nan_point.y = nan_point.z = std::numeric_limits<float>::quiet_NaN();
-  pcl::PointCloud<pcl::PointXYZ>::Ptr crop(
-      new pcl::PointCloud<pcl::PointXYZ>(static_cast<std::uint32_t>(cw), static_cast<std::uint32_t>(ch), nan_point));
-  crop->is_dense = false;
-  for (int idx : indices) {
-    const int r = idx / width - r0, c = idx % width - c0;
-    crop->points[static_cast<std::size_t>(r) * cw + c] = cloud.points[idx];
+  /* crop pixel -> k, with a border row above and column left of the crop that stay -1, so
+     that every candidate has a left and an upper slot. */
+  const std::size_t stride = static_cast<std::size_t>(cw) + 1;
+  std::vector<int> slot(stride * (static_cast<std::size_t>(ch) + 1), -1);
+  std::vector<std::size_t> at(indices.size());  // k -> slot
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const int r = indices[k] / width;
+    at[k] = static_cast<std::size_t>(r - r0 + 1) * stride + static_cast<std::size_t>(indices[k] - r * width - c0 + 1);
+    slot[at[k]] = static_cast<int>(k);
   }
-  auto comparator = std::make_shared<DepthScaledComparator>(static_cast<float>(params.cluster_tolerance),
-                                                            params.cluster_depth_scaled);
-  comparator->setInputCloud(crop);
-  pcl::OrganizedConnectedComponentSegmentation<pcl::PointXYZ, pcl::Label> segmentation(comparator);
-  segmentation.setInputCloud(crop);
-  pcl::PointCloud<pcl::Label> labels;
-  std::vector<pcl::PointIndices> components;
-  segmentation.segment(labels, components);
-
+  const DepthScaledNear near{static_cast<float>(params.cluster_tolerance), params.cluster_depth_scaled};
+  /* Union-find whose roots are each set's smallest k: a candidate takes its left neighbour's
+     root, then merges with the one above. */
+  std::vector<int> parent(indices.size());
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    int root = static_cast<int>(k);
+    parent[k] = root;
+    const std::size_t here = at[k];
+    const pcl::PointXYZ& p = cloud.points[static_cast<std::size_t>(indices[k])];
+    const int left = slot[here - 1], up = slot[here - stride];
+    if (left >= 0 && near(p, cloud.points[static_cast<std::size_t>(indices[k] - 1)])) parent[k] = root = Root(parent, left);
+    if (up >= 0 && near(p, cloud.points[static_cast<std::size_t>(indices[k] - width)])) {
+      const int other = Root(parent, up);
+      if (other < root) parent[static_cast<std::size_t>(root)] = other, parent[k] = other;
+      else if (other > root) parent[static_cast<std::size_t>(other)] = root;
+    }
+  }
+  /* Components in the order of their first candidate, each with its points in input order. */
+  std::vector<int> component(indices.size());
+  std::vector<std::vector<int>> members;
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const auto root = static_cast<std::size_t>(Root(parent, static_cast<int>(k)));
+    if (root == k) component[k] = static_cast<int>(members.size()), members.emplace_back();
+    members[static_cast<std::size_t>(component[root])].push_back(indices[k]);
+  }
   std::vector<std::vector<int>> clusters;
-  for (const auto& comp : components) {
-    const int n = static_cast<int>(comp.indices.size());
+  for (auto& m : members) {
+    const int n = static_cast<int>(m.size());
     if (n > params.max_cluster_size || n < 3) continue;
     if (n < params.min_cluster_size) {
       double z = 0.0;
-      for (int i : comp.indices) z += crop->points[static_cast<std::size_t>(i)].z;
+      for (int i : m) z += cloud.points[static_cast<std::size_t>(i)].z;
       if (n < MinPointsAt(z / n, params)) continue;
     }
-    std::vector<int> cluster;
-    cluster.reserve(comp.indices.size());
-    for (int i : comp.indices) cluster.push_back((i / cw + r0) * width + (i % cw + c0));
-    clusters.push_back(std::move(cluster));
+    clusters.push_back(std::move(m));
   }
   return clusters;
 }
@@ -190,14 +231,6 @@ class CellSlots {
   std::size_t mask_ = 0;
   std::size_t size_ = 0;
 };
-
-int Root(std::vector<int>& parent, int i) {
-  while (parent[static_cast<std::size_t>(i)] != i) {
-    parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
-    i = parent[static_cast<std::size_t>(i)];
-  }
-  return i;
-}
 
 /* Euclidean clustering (pcl::EuclideanClusterExtraction's rule: join points within the
    tolerance) over voxel centroids instead of every point, on a hash grid instead of a
@@ -318,8 +351,7 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
 
 std::vector<int> ExtractBandPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table,
                                    const SegmentParams& params) {
-  const pcl::IndicesPtr band = HeightBand(cloud, table, params.object_min_height, params.object_max_height);
-  return std::vector<int>(band->begin(), band->end());
+  return HeightBand(cloud, table, params.object_min_height, params.object_max_height);
 }
 
 std::vector<std::vector<int>> DropCutByImageEdge(const pcl::PointCloud<pcl::PointXYZ>& cloud,
