@@ -3,6 +3,7 @@ add_library(sati_perception STATIC
   segment_params.cc
   organized_cloud.cc
   up_prior.cc
+  covariance_normals.cc
   convex_outline.cc
   plane_choice.cc
   table_detection.cc

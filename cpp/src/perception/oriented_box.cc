@@ -155,7 +155,7 @@ OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const st
 
   /* 2D PCA of the projected points, each occupied grid cell counted once (cell_size > 0). */
   std::vector<Eigen::Vector2d> uv, raised;
-  uv.reserve(indices.size());
+  uv.reserve(indices.size()), raised.reserve(indices.size());
   for (int idx : indices) {
     const Eigen::Vector3d p = cloud.points[idx].getVector3fMap().cast<double>();
     uv.emplace_back(p.dot(u), p.dot(v));

@@ -1,5 +1,6 @@
 #include "sati/perception/table_detection.h"
 
+#include "sati/perception/covariance_normals.h"
 #include "sati/perception/organized_cloud.h"
 #include "sati/perception/plane_choice.h"
 
@@ -38,16 +39,22 @@ PclNormalEstimation::NormalEstimationMethod ToPcl(NormalMethod m) {
   return PclNormalEstimation::AVERAGE_3D_GRADIENT;
 }
 
+/* The covariance method (the default) is SATI's own EstimateCovarianceNormals, PCL's
+   computation with a cheaper eigen solver; the other methods are PCL's. */
 pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                                                   const SegmentParams& params) {
+  const float smoothing = std::max(2.0f, static_cast<float>(params.normal_smoothing_size / params.plane_decimation));
+  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
+  if (params.normal_method == NormalMethod::kCovarianceMatrix) {
+    EstimateCovarianceNormals(*cloud, smoothing, static_cast<float>(params.max_depth_change_factor), *normals);
+    return normals;
+  }
   PclNormalEstimation ne;
   ne.setNormalEstimationMethod(ToPcl(params.normal_method));
   ne.setMaxDepthChangeFactor(static_cast<float>(params.max_depth_change_factor));
-  ne.setNormalSmoothingSize(
-      std::max(2.0f, static_cast<float>(params.normal_smoothing_size / params.plane_decimation)));
+  ne.setNormalSmoothingSize(smoothing);
   ne.setDepthDependentSmoothing(true);
   ne.setInputCloud(cloud);
-  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
   ne.compute(*normals);
   return normals;
 }

@@ -2,6 +2,7 @@
 sati_add_gtest(perception_test
   SOURCES synthetic_scene.cc
           organized_cloud_test.cc
+          covariance_normals_test.cc
           oriented_box_test.cc
           plane_choice_test.cc
           table_detection_test.cc

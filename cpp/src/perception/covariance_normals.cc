@@ -1,0 +1,180 @@
+#include "sati/perception/covariance_normals.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace sati::perception {
+namespace {
+
+/* One cell of the integral image: sums over the finite points above and left of it of
+   x, y, z (double, as PCL's first order), of xx, xy, xz, yy, yz, zz (float products summed in
+   double, as PCL's second order) and their count. */
+struct Cell {
+  double s[9];
+  unsigned n;
+};
+
+/* PCL's depth-change map (0 at a jump larger than factor (|z| + 1) 2 to the right or below,
+   or next to a missing return) turned into its chamfer distance map, with PCL's exact passes
+   (they read one element past a row's end, the next row's first, as PCL does). */
+void DistanceMap(const pcl::PointCloud<pcl::PointXYZ>& cloud, float factor, std::vector<float>& dist) {
+  const std::size_t w = cloud.width, h = cloud.height, size = w * h;
+  std::vector<std::uint8_t> change(size, 255);
+  for (std::size_t ri = 0; ri + 1 < h; ++ri)
+    for (std::size_t ci = 0; ci + 1 < w; ++ci) {
+      const std::size_t index = ri * w + ci;
+      const float depth = cloud.points[index].z, right = cloud.points[index + 1].z, down = cloud.points[index + w].z;
+      const float jump = factor * (std::abs(depth) + 1.0f) * 2.0f;
+      if (std::fabs(depth - right) > jump || !std::isfinite(depth) || !std::isfinite(right))
+        change[index] = change[index + 1] = 0;
+      if (std::fabs(depth - down) > jump || !std::isfinite(depth) || !std::isfinite(down))
+        change[index] = change[index + w] = 0;
+    }
+  dist.resize(size);
+  for (std::size_t i = 0; i < size; ++i) dist[i] = change[i] == 0 ? 0.0f : static_cast<float>(w + h);
+  float* d = dist.data();
+  for (std::size_t ri = 1; ri < h; ++ri) {
+    const float* prev = d + (ri - 1) * w;
+    float* cur = d + ri * w;
+    for (std::size_t ci = 1; ci < w; ++ci) {
+      const float m = std::min(std::min(prev[ci - 1] + 1.4f, prev[ci] + 1.0f), std::min(cur[ci - 1] + 1.0f, prev[ci + 1] + 1.4f));
+      if (m < cur[ci]) cur[ci] = m;
+    }
+  }
+  for (std::ptrdiff_t ri = static_cast<std::ptrdiff_t>(h) - 2; ri >= 0; --ri) {
+    const float* next = d + (ri + 1) * static_cast<std::ptrdiff_t>(w);
+    float* cur = d + ri * static_cast<std::ptrdiff_t>(w);
+    for (std::ptrdiff_t ci = static_cast<std::ptrdiff_t>(w) - 2; ci >= 0; --ci) {
+      const float m = std::min(std::min(next[ci - 1] + 1.4f, next[ci] + 1.0f), std::min(cur[ci + 1] + 1.0f, next[ci + 1] + 1.4f));
+      if (m < cur[ci]) cur[ci] = m;
+    }
+  }
+}
+
+void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<Cell>& cells) {
+  const std::size_t w = cloud.width, h = cloud.height, stride = w + 1;
+  cells.resize(stride * (h + 1));
+  for (std::size_t c = 0; c < stride; ++c) cells[c] = Cell{};
+  for (std::size_t r = 0; r < h; ++r) {
+    const Cell* prev = &cells[r * stride];
+    Cell* cur = &cells[(r + 1) * stride];
+    cur[0] = Cell{};
+    for (std::size_t c = 0; c < w; ++c) {
+      Cell& out = cur[c + 1];
+      for (int k = 0; k < 9; ++k) out.s[k] = prev[c + 1].s[k] + cur[c].s[k] - prev[c].s[k];
+      out.n = prev[c + 1].n + cur[c].n - prev[c].n;
+      const pcl::PointXYZ& p = cloud.points[r * w + c];
+      if (std::isfinite(p.x + p.y + p.z)) {
+        out.s[0] += p.x, out.s[1] += p.y, out.s[2] += p.z;
+        out.s[3] += p.x * p.x, out.s[4] += p.x * p.y, out.s[5] += p.x * p.z;
+        out.s[6] += p.y * p.y, out.s[7] += p.y * p.z, out.s[8] += p.z * p.z;
+        ++out.n;
+      }
+    }
+  }
+}
+
+/* The smallest eigenvalue of the symmetric m (entries in [-1, 1]) and, when the matrix is not
+   degenerate, its eigenvector as PCL takes it: the longest cross product of two rows of
+   m - lambda I. The eigenvalue is the smallest root of det(lambda I - m), found by Newton's
+   method from 0: the polynomial is increasing and concave left of its smallest root, so the
+   iterates approach it from below. As PCL, a determinant below float epsilon or a root <= 0
+   gives 0. */
+float SmallestEigen(const Eigen::Matrix3f& m, Eigen::Vector3f& vector) {
+  const double a = m(0, 0), b = m(0, 1), c = m(0, 2), d = m(1, 1), e = m(1, 2), f = m(2, 2);
+  const double c0 = a * d * f + 2.0 * b * c * e - a * e * e - d * c * c - f * b * b;
+  const double c1 = a * d - b * b + a * f - c * c + d * f - e * e, c2 = a + d + f;
+  double lambda = 0.0;
+  if (std::abs(c0) >= std::numeric_limits<float>::epsilon()) {
+    for (int it = 0; it < 16; ++it) {
+      const double p = ((lambda - c2) * lambda + c1) * lambda - c0;
+      const double dp = (3.0 * lambda - 2.0 * c2) * lambda + c1;
+      if (dp <= 0.0) break;
+      const double step = p / dp;
+      lambda -= step;
+      if (std::abs(step) <= 1e-9 * std::max(1e-12, std::abs(lambda))) break;
+    }
+    if (!(lambda > 0.0)) lambda = 0.0;
+  }
+  Eigen::Matrix3f shifted = m;
+  shifted.diagonal().array() -= static_cast<float>(lambda);
+  const Eigen::Vector3f r0 = shifted.row(0), r1 = shifted.row(1), r2 = shifted.row(2);
+  const Eigen::Vector3f crosses[3] = {r0.cross(r1), r0.cross(r2), r1.cross(r2)};
+  int best = 0;
+  float best_norm = crosses[0].norm();
+  for (int k = 1; k < 3; ++k) {
+    const float norm = crosses[k].norm();
+    if (norm > best_norm) best_norm = norm, best = k;
+  }
+  vector = crosses[best] / best_norm;  // 0 / 0 = NaN for a degenerate window, as PCL
+  return static_cast<float>(lambda);
+}
+
+/* The normal of the r x r window starting at (x0, y0), as PCL's computePointNormal. */
+void WindowNormal(const std::vector<Cell>& cells, std::size_t stride, int x0, int y0, int r, const pcl::PointXYZ& p,
+                  pcl::Normal& out) {
+  const Cell& ul = cells[static_cast<std::size_t>(y0) * stride + x0];
+  const Cell& ur = cells[static_cast<std::size_t>(y0) * stride + x0 + r];
+  const Cell& ll = cells[static_cast<std::size_t>(y0 + r) * stride + x0];
+  const Cell& lr = cells[static_cast<std::size_t>(y0 + r) * stride + x0 + r];
+  const unsigned count = lr.n + ul.n - ur.n - ll.n;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (count == 0) {
+    out.normal_x = out.normal_y = out.normal_z = out.curvature = nan;
+    return;
+  }
+  float s[9];
+  for (int k = 0; k < 9; ++k) s[k] = static_cast<float>(lr.s[k] + ul.s[k] - ur.s[k] - ll.s[k]);
+  const float n = static_cast<float>(count);
+  Eigen::Matrix3f cov;
+  cov(0, 0) = s[3] - s[0] * s[0] / n;
+  cov(0, 1) = cov(1, 0) = s[4] - s[0] * s[1] / n;
+  cov(0, 2) = cov(2, 0) = s[5] - s[0] * s[2] / n;
+  cov(1, 1) = s[6] - s[1] * s[1] / n;
+  cov(1, 2) = cov(2, 1) = s[7] - s[1] * s[2] / n;
+  cov(2, 2) = s[8] - s[2] * s[2] / n;
+  float scale = cov.cwiseAbs().maxCoeff();
+  if (scale <= std::numeric_limits<float>::min()) scale = 1.0f;
+  Eigen::Vector3f normal;
+  const float eigenvalue = SmallestEigen(cov / scale, normal) * scale;
+  if (-p.x * normal.x() - p.y * normal.y() - p.z * normal.z() < 0) normal = -normal;  // towards the sensor
+  out.normal_x = normal.x(), out.normal_y = normal.y(), out.normal_z = normal.z();
+  out.curvature = eigenvalue > 0.0f ? std::abs(eigenvalue / (cov(0, 0) + cov(1, 1) + cov(2, 2))) : 0.0f;
+}
+
+}  // namespace
+
+void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, float smoothing_size,
+                               float max_depth_change_factor, pcl::PointCloud<pcl::Normal>& normals) {
+  /* Reused across calls (the service segments one frame after another): no allocation and
+     no page faults per frame. */
+  thread_local std::vector<float> dist;
+  thread_local std::vector<Cell> cells;
+  const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  normals.resize(cloud.size());
+  normals.width = cloud.width, normals.height = cloud.height, normals.is_dense = false;
+  for (auto& n : normals.points) n.normal_x = n.normal_y = n.normal_z = n.curvature = nan;
+  const int border = static_cast<int>(smoothing_size);
+  if (w <= 2 * border || h <= 2 * border) return;
+  DistanceMap(cloud, max_depth_change_factor, dist);
+  IntegralImage(cloud, cells);
+  const std::size_t stride = static_cast<std::size_t>(w) + 1;
+  for (int ri = border; ri < h - border; ++ri)
+    for (int ci = border; ci < w - border; ++ci) {
+      const std::size_t index = static_cast<std::size_t>(ri) * w + ci;
+      const float depth = cloud.points[index].z;
+      if (!std::isfinite(depth)) continue;
+      const float smoothing = std::min(dist[index], smoothing_size + depth / 10.0f);
+      if (!(smoothing > 2.0f)) continue;
+      const int r = static_cast<int>(smoothing);
+      WindowNormal(cells, stride, ci - r / 2, ri - r / 2, r, cloud.points[index], normals.points[index]);
+    }
+}
+
+}  // namespace sati::perception
