@@ -97,7 +97,10 @@ float SmallestEigen(const Eigen::Matrix3f& m, Eigen::Vector3f& vector) {
       if (dp <= 0.0) break;
       const double step = p / dp;
       lambda -= step;
-      if (std::abs(step) <= 1e-9 * std::max(1e-12, std::abs(lambda))) break;
+      /* Quadratic convergence: after a step below 1e-5 the root is within ~1e-10 / gap (the
+         matrix is scaled to entries in [-1, 1]), below the float rounding of the shifted
+         matrix the eigenvector is taken from; PCL's float roots are no closer. */
+      if (std::abs(step) <= 1e-5) break;
     }
     if (!(lambda > 0.0)) lambda = 0.0;
   }

@@ -100,19 +100,43 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
                                                const std::vector<int>& indices,
                                                const SegmentParams& params) {
   const int width = static_cast<int>(cloud.width);
-  int r0 = std::numeric_limits<int>::max(), r1 = -1, c0 = std::numeric_limits<int>::max(), c1 = -1;
-  for (int idx : indices) {
-    const int r = idx / width, c = idx % width;
-    r0 = std::min(r0, r), r1 = std::max(r1, r), c0 = std::min(c0, c), c1 = std::max(c1, c);
+  /* Each candidate's image row: walked along for sorted indices (the band's), which saves a
+     division per candidate; divided otherwise. */
+  std::vector<int> row(indices.size());
+  if (std::is_sorted(indices.begin(), indices.end())) {
+    int r = indices.empty() ? 0 : indices.front() / width, row_end = (r + 1) * width;
+    for (std::size_t k = 0; k < indices.size(); ++k) {
+      while (indices[k] >= row_end) ++r, row_end += width;
+      row[k] = r;
+    }
+  } else {
+    for (std::size_t k = 0; k < indices.size(); ++k) row[k] = indices[k] / width;
   }
+  int c0 = std::numeric_limits<int>::max(), c1 = -1;
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const int c = indices[k] - row[k] * width;
+    c0 = std::min(c0, c), c1 = std::max(c1, c);
+  }
+  const int r0 = *std::min_element(row.begin(), row.end()), r1 = *std::max_element(row.begin(), row.end());
   const int cw = c1 - c0 + 1, ch = r1 - r0 + 1;
   /* crop pixel -> k, with a border row above and column left of the crop that stay -1, so
-     that every candidate has a left and an upper slot. */
+     that every candidate has a left and an upper slot. The slot image is kept between calls
+     (the service segments one frame after another: no page faults for a fresh image) and
+     all -1 outside a call: the guard clears the candidates' slots on every way out. */
   const std::size_t stride = static_cast<std::size_t>(cw) + 1;
-  std::vector<int> slot(stride * (static_cast<std::size_t>(ch) + 1), -1);
+  thread_local std::vector<int> slot;
+  const std::size_t slots = stride * (static_cast<std::size_t>(ch) + 1);
+  if (slot.size() < slots) slot.assign(slots, -1);
   std::vector<std::size_t> at(indices.size());  // k -> slot
+  struct ClearSlots {
+    std::vector<int>& slot;
+    const std::vector<std::size_t>& at;
+    ~ClearSlots() {
+      for (std::size_t s : at) slot[s] = -1;
+    }
+  } clear{slot, at};
   for (std::size_t k = 0; k < indices.size(); ++k) {
-    const int r = indices[k] / width;
+    const int r = row[k];
     at[k] = static_cast<std::size_t>(r - r0 + 1) * stride + static_cast<std::size_t>(indices[k] - r * width - c0 + 1);
     slot[at[k]] = static_cast<int>(k);
   }

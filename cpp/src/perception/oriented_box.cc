@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -62,6 +63,19 @@ double Quantile(std::vector<double>& values, double q) {
   const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
   return values[k];
+}
+
+/* The q- and (1 - q)-quantiles, q <= 0.5: the second selection runs only over the values the
+   first one left above its pick. Reorders values. */
+std::pair<double, double> QuantilePair(std::vector<double>& values, double q) {
+  const auto lo = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  const auto hi = static_cast<std::size_t>(std::lround((1.0 - q) * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo), values.end());
+  const double low = values[lo];
+  if (hi > lo)
+    std::nth_element(values.begin() + static_cast<std::ptrdiff_t>(lo) + 1, values.begin() + static_cast<std::ptrdiff_t>(hi),
+                     values.end());
+  return {low, values[hi]};
 }
 
 double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -180,9 +194,10 @@ OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const st
     b.push_back(uv[i].dot(minor));
     h.push_back(n.dot(cloud.points[indices[i]].getVector3fMap().cast<double>()) + d);
   }
-  const Eigen::Vector3d lo(Quantile(a, extent_quantile), Quantile(b, extent_quantile), 0.0);
-  const Eigen::Vector3d hi(Quantile(a, 1.0 - extent_quantile), Quantile(b, 1.0 - extent_quantile),
-                           std::max(0.0, Quantile(h, 1.0 - extent_quantile)));
+  const auto [a_lo, a_hi] = QuantilePair(a, extent_quantile);
+  const auto [b_lo, b_hi] = QuantilePair(b, extent_quantile);
+  const Eigen::Vector3d lo(a_lo, b_lo, 0.0);
+  const Eigen::Vector3d hi(a_hi, b_hi, std::max(0.0, Quantile(h, 1.0 - extent_quantile)));
   OrientedBox box;
   box.axes.col(0) = major.x() * u + major.y() * v;
   box.axes.col(1) = minor.x() * u + minor.y() * v;
