@@ -1,6 +1,7 @@
 #include "sati/perception/oriented_box.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -58,15 +59,8 @@ Eigen::Matrix2d CellCovariance(const std::vector<Eigen::Vector2d>& pts, double c
   return PointCovariance(centres);
 }
 
-/* The q-quantile (0 = minimum, 1 = maximum) by selection; reorders values. */
-double Quantile(std::vector<double>& values, double q) {
-  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
-  return values[k];
-}
-
-/* The q- and (1 - q)-quantiles, q <= 0.5: the second selection runs only over the values the
-   first one left above its pick. Reorders values. */
+/* The q- and (1 - q)-quantiles (0 = minimum, 1 = maximum), q <= 0.5, by selection: the second
+   one runs only over the values the first left above its pick. Reorders values. */
 std::pair<double, double> QuantilePair(std::vector<double>& values, double q) {
   const auto lo = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
   const auto hi = static_cast<std::size_t>(std::lround((1.0 - q) * static_cast<double>(values.size() - 1)));
@@ -78,6 +72,13 @@ std::pair<double, double> QuantilePair(std::vector<double>& values, double q) {
   return {low, values[hi]};
 }
 
+/* The q-quantile (0 = minimum, 1 = maximum) by selection; reorders values. */
+double Quantile(std::vector<double>& values, double q) {
+  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
 double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
 }
@@ -86,18 +87,31 @@ double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Ve
    polygon of the 8 extremes along x, y, x + y and x - y cannot be vertices and are dropped
    first (Akl-Toussaint): a cluster of 10^5 points keeps a few hundred, so the sort is cheap. */
 std::vector<Eigen::Vector2d> ConvexHull2d(const std::vector<Eigen::Vector2d>& pts) {
-  const Eigen::Vector2d dirs[8] = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}, {-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
+  /* The first point of largest x, x + y, y, y - x, -x, -x - y, -y and x - y (the directions
+     (1, 0), (1, 1), ... in angular order), in one pass: a negated direction's first maximum is
+     the first minimum of its positive one. */
+  std::size_t arg[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  const auto keys = [](const Eigen::Vector2d& p) {
+    return std::array<double, 4>{p.x(), p.x() + p.y(), p.y(), p.y() - p.x()};
+  };
+  std::array<double, 4> hi = keys(pts.front()), lo = hi;
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    const std::array<double, 4> k = keys(pts[i]);
+    for (int d = 0; d < 4; ++d) {
+      if (k[d] > hi[d]) hi[d] = k[d], arg[d] = i;
+      if (k[d] < lo[d]) lo[d] = k[d], arg[d + 4] = i;
+    }
+  }
   std::vector<Eigen::Vector2d> poly;
-  for (const auto& dir : dirs) {
-    const auto it = std::max_element(pts.begin(), pts.end(),
-                                      [&dir](const auto& p, const auto& q) { return p.dot(dir) < q.dot(dir); });
-    if (poly.empty() || (*it - poly.back()).squaredNorm() > 0) poly.push_back(*it);
+  for (std::size_t e : arg) {
+    const Eigen::Vector2d& extreme = pts[e];
+    if (poly.empty() || (extreme - poly.back()).squaredNorm() > 0) poly.push_back(extreme);
   }
   /* The extremes in angular order of their directions form a convex, counter-clockwise polygon. */
   auto strictly_inside = [&poly](const Eigen::Vector2d& p) {
     if (poly.size() < 3) return false;
-    for (std::size_t i = 0; i < poly.size(); ++i)
-      if (Cross(poly[i], poly[(i + 1) % poly.size()], p) <= 0) return false;
+    for (std::size_t i = 0, j = 1; i < poly.size(); ++i, j = j + 1 == poly.size() ? 0 : j + 1)
+      if (Cross(poly[i], poly[j], p) <= 0) return false;
     return true;
   };
   std::vector<Eigen::Vector2d> kept;
@@ -169,11 +183,13 @@ OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const st
 
   /* 2D PCA of the projected points, each occupied grid cell counted once (cell_size > 0). */
   std::vector<Eigen::Vector2d> uv, raised;
-  uv.reserve(indices.size()), raised.reserve(indices.size());
+  std::vector<double> h;  // height above the plane
+  uv.reserve(indices.size()), raised.reserve(indices.size()), h.reserve(indices.size());
   for (int idx : indices) {
     const Eigen::Vector3d p = cloud.points[idx].getVector3fMap().cast<double>();
     uv.emplace_back(p.dot(u), p.dot(v));
-    if (n.dot(p) + d >= pca_min_height) raised.push_back(uv.back());
+    h.push_back(n.dot(p) + d);
+    if (h.back() >= pca_min_height) raised.push_back(uv.back());
   }
   const auto& pca_points = raised.size() >= 3 ? raised : uv;
   const Eigen::Matrix2d cov = cell_size > 0 ? CellCovariance(pca_points, cell_size) : PointCovariance(pca_points);
@@ -187,12 +203,11 @@ OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const st
   const Eigen::Vector2d minor(-major.y(), major.x());  // z x x in the (u, v) plane
 
   /* M and N along the box axes (trimmed by extent_quantile); the bottom is the plane. */
-  std::vector<double> a, b, h;
-  a.reserve(uv.size()), b.reserve(uv.size()), h.reserve(uv.size());
-  for (std::size_t i = 0; i < uv.size(); ++i) {
-    a.push_back(uv[i].dot(major));
-    b.push_back(uv[i].dot(minor));
-    h.push_back(n.dot(cloud.points[indices[i]].getVector3fMap().cast<double>()) + d);
+  std::vector<double> a, b;
+  a.reserve(uv.size()), b.reserve(uv.size());
+  for (const auto& q : uv) {
+    a.push_back(q.dot(major));
+    b.push_back(q.dot(minor));
   }
   const auto [a_lo, a_hi] = QuantilePair(a, extent_quantile);
   const auto [b_lo, b_hi] = QuantilePair(b, extent_quantile);
