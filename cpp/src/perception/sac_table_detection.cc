@@ -70,9 +70,12 @@ Refitted Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4
   Refitted out;
   out.plane = plane;
   out.outline.reserve(expected / stride + 16);
-  std::size_t k = 0;
+  std::size_t k = 0, next_kept = 0;  // every stride-th inlier is kept (no division per inlier)
   for (const auto& p : cloud.points)
-    if (std::abs(n.dot(p.getVector3fMap()) + d) <= t && k++ % stride == 0) out.outline.push_back(p);  // NaN fails
+    if (std::abs(n.dot(p.getVector3fMap()) + d) <= t) {  // NaN fails
+      if (k == next_kept) out.outline.push_back(p), next_kept += stride;
+      ++k;
+    }
   out.count = static_cast<int>(k);
   if (out.outline.size() < 3) return out;
   /* The moments about the first kept inlier, in double: no cancellation for clouds far from
