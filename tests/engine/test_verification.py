@@ -6,11 +6,15 @@ record the truth in the history."""
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+import pytest
+
 from sati.engine import Session, State
+from sati.engine.poses import Pose, rotation_matrix
 from testsupport import perceived, true_xy_yaw
 
 
@@ -135,3 +139,55 @@ def test_a_late_release_never_carries_the_object_off(ready: Session) -> None:
     else:
         assert result.error.code in ("gripper_not_open", "outcome_mismatch"), result.error
         assert box.name in result.error.message or "gripper" in result.error.message
+
+
+def true_tilt_in_hand(session: Session, name: str, side: str) -> float:
+    """The angle between the object's axis and the hand's (ground truth, deg)."""
+    hand = rotation_matrix(session.sim.link_pose(f"{side}_hand")[1])
+    obj = rotation_matrix(session.sim.object_pose(name)[1])
+    return math.degrees(math.acos(min(1.0, abs(float(hand[:, 2] @ obj[:, 2])))))
+
+
+def swivel(session: Session, name: str, degrees: float):
+    """Turns the held object about the line between the fingers (the hand's y axis through the
+    tool point) and fixes it there: a cylinder that swivelled in the grasp."""
+    def do() -> None:
+        side = next(s for s in ("left", "right") if session.sim.held_object(s) == name)
+        position, orientation = session.sim.link_pose(f"{side}_hand")
+        hand = Pose(tuple(position), tuple(orientation))
+        half = math.radians(degrees) / 2
+        turn = hand * Pose((0.0, 0.0, 0.0), (0.0, math.sin(half), 0.0, math.cos(half))) * hand.inverse()
+        now = turn * Pose(*(tuple(v) for v in session.sim.object_pose(name)))
+        session.sim.set_held_pose(name, now.position, now.orientation)
+    return do
+
+
+@pytest.mark.parametrize("degrees", [40.0, -40.0])
+def test_a_cylinder_that_swivelled_in_the_grasp_fails_the_pick(ready: Session, degrees: float) -> None:
+    cylinder = perceived(ready, "green_cylinder")
+    with during(ready, "lift", swivel(ready, "green_cylinder", degrees)):
+        result = ready.pick(cylinder.id)
+    assert_mismatch(result, cylinder.name)
+    assert "tilted" in result.error.message and "in the hand" in result.error.message, result.error.message
+    side = ready.motion.holding()[0]
+    assert abs(true_tilt_in_hand(ready, "green_cylinder", side) - abs(degrees)) < 5, "the staging did not hold"
+    # Kept in the hand and reported: the state follows what the gripper holds.
+    hand = ready.sim.link_pose(f"{side}_hand")[0]
+    assert ready.state == State.TOOLED and ready.robot.gripper_width(side) > 0.03
+    assert math.dist(ready.sim.object_pose("green_cylinder")[0], hand) < 0.08, "the cylinder left the hand"
+    assert ready.held is not None and ready.held.id == cylinder.id
+    assert ready.history[-1].action == "pick" and not ready.history[-1].result.ok
+
+
+@pytest.mark.parametrize("name", ["cyan_cube", "red_box", "orange_stick", "green_cylinder"])
+def test_a_normal_pick_is_judged_upright(ready: Session, name: str, caplog: pytest.LogCaptureFixture) -> None:
+    obj = perceived(ready, name)
+    with caplog.at_level(logging.DEBUG, logger="sati.engine"):
+        result = ready.pick(obj.id)
+    assert result.ok, result.error
+    judged = [r.getMessage() for r in caplog.records if "in the" in r.getMessage() and "hand: turned" in r.getMessage()]
+    assert judged, "the tilt in the hand was not judged from the camera"
+    turned = float(judged[-1].split("turned ")[1].split(" deg")[0])
+    assert abs(turned) <= math.degrees(ready.params.verify.held_tilt), judged[-1]
+    side = ready.motion.holding()[0]
+    assert true_tilt_in_hand(ready, name, side) < 5

@@ -31,6 +31,12 @@ def true_pose(sim: Any, name: str) -> TruePose:
     return TruePose(x, y, z, yaw, math.acos(max(-1.0, min(1.0, up_z))))
 
 
+def _axis_z(q: Any) -> np.ndarray:
+    """The world direction of a frame's z axis, from its quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
 def true_name(sim: Any, obj: Any) -> str:
     """The simulated object a perceived one is (nearest true centre in the plane)."""
     return min(sim.object_names(), key=lambda n: math.dist(sim.object_pose(n)[0][:2], obj.position[:2]))
@@ -101,7 +107,14 @@ class Judge:
         return self.upright_on(name, self.table_z)
 
     def held(self, name: str) -> str | None:
-        return None if self.sim.is_held(name) else f"{name} is not in a hand"
+        """None when a hand holds the object standing in it as on the table (its axis within
+        ``held_tilt`` of the hand's approach axis), else why not."""
+        if not self.sim.is_held(name):
+            return f"{name} is not in a hand"
+        side = next(s for s in ("left", "right") if self.sim.held_object(s) == name)
+        hand_z = _axis_z(self.sim.link_pose(f"{side}_hand")[1])
+        tilt = math.acos(min(1.0, abs(float(np.dot(hand_z, _axis_z(self.sim.object_pose(name)[1]))))))
+        return None if tilt <= self.p.held_tilt else f"{name} is tilted {math.degrees(tilt):.0f}° in the hand"
 
     def back(self, name: str, was: TruePose) -> str | None:
         pose = true_pose(self.sim, name)

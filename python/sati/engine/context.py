@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from sati.engine.errors import ActionFailed, Interrupted
-from sati.engine.interfaces import Robot
+from sati.engine.interfaces import Camera, Robot
 from sati.engine.motion import MotionPlanner, PlanningFailed
 from sati.engine.params import EngineParams
 from sati.engine.plan_cache import structured
@@ -42,6 +42,7 @@ class ActionContext:
         self,
         *,
         robot: Robot,
+        camera: Camera,
         motion: MotionPlanner,
         world: WorldModel,
         params: EngineParams,
@@ -52,6 +53,7 @@ class ActionContext:
         rng: np.random.Generator,
     ) -> None:
         self.robot = robot
+        self.camera = camera
         self.motion = motion
         self.world = world
         self.params = params

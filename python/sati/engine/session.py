@@ -363,7 +363,7 @@ class Session:
         return result
 
     def _context(self) -> ActionContext:
-        return ActionContext(robot=self.robot, motion=self.motion, world=self.world, params=self.params,
+        return ActionContext(robot=self.robot, camera=self.camera, motion=self.motion, world=self.world, params=self.params,
                              stop=self._stop, core_alive=self._core_watch.alive, report=self._progress,
                              log=self.events.log, rng=self._rng)
 

@@ -39,6 +39,9 @@ class VerifyParams:
         release_gap: ... or, when a neighbour stops a finger, this much wider than what they held.
         unheld_radius: after a pick, no object like the picked one may be seen within this of
             where it was (it would still be on the table).
+        held_tilt: after a pick, the object seen in the hand at the lift pose turned at most
+            this much from how it stood when the fingers closed (a cylinder that swivelled
+            between the fingers would be put down on its side); see ``engine/held_tilt.py``.
     """
 
     place_position: float = 0.02
@@ -52,6 +55,7 @@ class VerifyParams:
     gripper_open: float = 0.004
     release_gap: float = 0.015
     unheld_radius: float = 0.02
+    held_tilt: float = math.radians(12)
 
 
 def _cm(metres: float) -> str:
@@ -196,11 +200,14 @@ class Pushed(Expectation):
 
 @dataclass(frozen=True)
 class Held(Expectation):
-    """The object is in the hand: the fingers stopped on it and it left the table."""
+    """The object is in the hand: the fingers stopped on it, it left the table, and it stands in
+    the hand as it stood on the table (``tilt``: measured at the lift pose, None when the camera
+    saw too little of it to judge)."""
 
     obj: PerceivedObject
     side: str
     others: frozenset[str] = frozenset()
+    tilt: float | None = None
 
     def check(self, ws: Workspace) -> None:
         # A wide object is held with the fingers nearly open: only "closed on nothing" is told here.
@@ -212,6 +219,9 @@ class Held(Expectation):
             left_behind = math.dist(o.position[:2], self.obj.position[:2]) < ws.params.verify.unheld_radius
             if left_behind and seen_as(ws, self.obj, set(self.others)) is o:
                 raise mismatch(f"{self.obj.name} is still on the table where it was: the hand did not lift it")
+        if self.tilt is not None and self.tilt > ws.params.verify.held_tilt:
+            raise mismatch(f"{self.obj.name} tilted {math.degrees(self.tilt):.0f}° in the hand: put down, it "
+                           "would not stand upright")
 
 
 @dataclass(frozen=True)

@@ -441,3 +441,18 @@ class Simulation:
             if side is not None:
                 self._attachments.detach(side)
             self.world.set_pose(name, position, orientation)
+
+    def set_held_pose(self, name: str, position, orientation) -> None:
+        """Moves a held object to a new pose and fixes it to the same hand there (for tests: a
+        grasp in which the object turned, such as a cylinder that swivelled between the fingers).
+
+        Raises:
+            ValueError: no hand holds ``name``.
+        """
+        with self._lock:
+            side = self._attachments.side_holding(name)
+            if side is None:
+                raise ValueError(f"{name} is not held")
+            self._attachments.detach(side)
+            self.world.set_pose(name, position, orientation)
+            self._attachments.attach(side, name, self.world.body(name))

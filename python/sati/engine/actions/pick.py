@@ -10,6 +10,7 @@ from sati.engine.actions.base import Action, ArgField, Outcome
 from sati.engine.arms import arms_for
 from sati.engine.context import ActionContext, aligned, end_state
 from sati.engine.errors import ActionFailed
+from sati.engine.held_tilt import measure_tilt
 from sati.engine.motion import PlanningFailed
 from sati.engine.naming import is_round
 from sati.engine.offsets import OFFSETS, grasp_depth
@@ -66,11 +67,12 @@ def check_graspable(obj: PerceivedObject, ctx: ActionContext) -> None:
         )
 
 
-def pick(ctx: ActionContext, obj: PerceivedObject) -> tuple[str, Pose]:
+def pick(ctx: ActionContext, obj: PerceivedObject) -> tuple[str, Pose, float | None]:
     """Picks ``obj`` with the arm on its side (the other as fallback).
 
     Returns:
-        (the arm used, T_hand_obj: the object's pose in the hand frame at the grasp).
+        (the arm used, T_hand_obj: the object's pose in the hand frame as the camera saw it
+        after the lift, its tilt since the grasp (rad; None: too little seen to judge)).
 
     Raises:
         ActionFailed: out of reach of both arms, too wide, or the grasp closed on nothing.
@@ -103,11 +105,11 @@ def pick(ctx: ActionContext, obj: PerceivedObject) -> tuple[str, Pose]:
             ctx.motion.sync_scene(ctx.world)
             ctx.open_gripper(side)
             ctx.execute(approach)
-            return side, _grasp_and_lift(ctx, side, obj, grasp)
+            return (side, *_grasp_and_lift(ctx, side, obj, grasp))
     raise _out_of_reach(obj.name, failures)
 
 
-def _grasp_and_lift(ctx: ActionContext, side: str, obj: PerceivedObject, grasp: Pose) -> Pose:
+def _grasp_and_lift(ctx: ActionContext, side: str, obj: PerceivedObject, grasp: Pose) -> tuple[Pose, float | None]:
     ctx.begin("descend")
     ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))  # the fingers end up around the object
     ctx.move_line(side, [grasp], what=f"down to {obj.name}")
@@ -123,9 +125,27 @@ def _grasp_and_lift(ctx: ActionContext, side: str, obj: PerceivedObject, grasp: 
     ctx.begin("lift")
     ctx.motion.sync_scene(ctx.world)
     ctx.move_line(side, [grasp.translated(dz=ctx.params.motion.lift)], what=f"up with {obj.name}", collisions=False)
+    t_hand_obj, tilt = _look_in_hand(ctx, side, obj, t_hand_obj)
     ctx.begin("return")
     ctx.go_ready(side)
-    return t_hand_obj  # that the object is in the fingers is verified after the action (Held)
+    return t_hand_obj, tilt  # that the object is in the fingers and upright is verified after the action (Held)
+
+
+def _look_in_hand(ctx: ActionContext, side: str, obj: PerceivedObject, t_hand_obj: Pose) -> tuple[Pose, float | None]:
+    """At the lift pose (the hand over the table in the camera's view; at ready it is not): how
+    far the object turned in the grasp. An object that turned more than the tolerance is
+    attached to the planning scene as it hangs now. Returns (T_hand_obj, tilt or None)."""
+    seen = measure_tilt(ctx.camera.capture(), ctx.hand_pose(side), t_hand_obj, tuple(obj.size),
+                        ctx.robot.gripper_width(side), round_=is_round(obj.name))
+    if seen is None:
+        ctx.log("debug", f"the tilt of {obj.id} in the {side} hand was not judged: too little of it is seen")
+        return t_hand_obj, None
+    ctx.log("debug", f"{obj.id} in the {side} hand: turned {math.degrees(seen.turn):.1f} deg from {seen.points} "
+                     f"points over {seen.height * 100:.1f} cm (mean gap {seen.gap * 1000:.1f} mm)")
+    if seen.tilt > ctx.params.verify.held_tilt:
+        t_hand_obj = seen.in_hand(t_hand_obj)
+        ctx.motion.attach(side, obj, t_hand_obj)
+    return t_hand_obj, seen.tilt
 
 
 def ensure_holding(ctx: ActionContext, side: str, obj: PerceivedObject) -> None:
@@ -189,9 +209,9 @@ class Pick(Action):
 
     def perform(self, ws: Workspace, ctx: ActionContext, args: PickArgs, before: Snapshot) -> Outcome:
         obj = ws.object(args.id)
-        side, t_hand_obj = pick(ctx, obj)
+        side, t_hand_obj, tilt = pick(ctx, obj)
         others = frozenset(o.id for o in before.objects if o.id != obj.id)
-        return Outcome(State.TOOLED, side, obj, Held(obj, side, others), t_hand_obj)
+        return Outcome(State.TOOLED, side, obj, Held(obj, side, others, tilt), t_hand_obj)
 
     def inverse(self, entry: HistoryEntry) -> tuple[str, dict[str, Any]] | None:
         was = entry.subject_before
