@@ -36,12 +36,15 @@ class HandGeometry:
         finger_thickness: a finger's extent outwards from its inner pad (tool y).
         fingertip_z: how far the fingertips reach beyond the tool point along z.
         palm_z: the hand body's underside (everything at smaller z is the hand or the arm).
+        pad_length: the length of the fingertip pads that hold an object, from the tips back;
+            the tool point is at their middle.
     """
 
     finger_half_width: float = 0.0105
     finger_thickness: float = 0.0264
     fingertip_z: float = 0.0088
     palm_z: float = -0.0374
+    pad_length: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -60,7 +63,12 @@ class TiltParams:
         gap_cap: a point's distance to the surface counts at most this much (a stray return
             or a point of something else does not decide the fit) (m).
         max_turn: the largest turn searched for, each way (rad).
-        turn_step: the step of the search (rad).
+        coarse_step: the step of the first search, over all turns (rad) ...
+        turn_step: ... and of the second, about the best of the first (rad).
+        max_fit_points: the fit uses an even subset of at most about this many points.
+        shift_steps: for each turn, the object is shifted this many times towards the points
+            (it may have slid, or turned about another point of the pads).
+        max_shift: the largest such shift per step (m).
     """
 
     hand: HandGeometry = HandGeometry()
@@ -71,7 +79,11 @@ class TiltParams:
     fit_slack: float = 0.0002
     gap_cap: float = 0.02
     max_turn: float = math.radians(60)
-    turn_step: float = math.radians(2)
+    coarse_step: float = math.radians(6)
+    turn_step: float = math.radians(1)
+    max_fit_points: int = 300
+    shift_steps: int = 2
+    max_shift: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -132,7 +144,9 @@ def measure_tilt(cloud: OrganizedCloud, hand: Pose, t_hand_obj: Pose, size: tupl
     height = float(np.percentile(local[:, 2], 95) - np.percentile(local[:, 2], 5))
     if height < p.min_height:
         return None
-    pivot = (p.hand.fingertip_z - _grasp_depth(t_hand_obj, size)) / 2
+    # The object turns about the middle of the part of the pads that touches it.
+    g = p.hand
+    pivot = (g.fingertip_z + max(g.fingertip_z - g.pad_length, -_grasp_depth(t_hand_obj, size))) / 2
     turn, gap = _best_turn(tool, t_hand_obj, size, round_, pivot, p)
     return TiltMeasurement(turn, pivot, len(tool), height, gap)
 
@@ -146,35 +160,63 @@ def _best_turn(tool: np.ndarray, t_hand_obj: Pose, size: tuple[float, float, flo
     pivot = np.array([0.0, 0.0, pivot_z])
     rot = rotation_matrix(t_hand_obj.orientation)
     half = np.asarray(size, dtype=float) / 2
-    rel = tool - pivot
+    rel = tool[:: max(1, len(tool) // p.max_fit_points)] - pivot  # an even subset: the fit's cost is bounded
     offset = (pivot - np.asarray(t_hand_obj.position)) @ rot
-    turns = np.arange(-p.max_turn, p.max_turn + 1e-9, p.turn_step)
-    costs = np.empty(len(turns))
-    for i, t in enumerate(turns):
-        c, s = math.cos(t), math.sin(t)
-        # Undo a turn t about tool y: x = c x' - s z', z = s x' + c z'.
-        back = np.column_stack([c * rel[:, 0] - s * rel[:, 2], rel[:, 1], s * rel[:, 0] + c * rel[:, 2]])
-        local = back @ rot + offset
-        gap = _cylinder_gap(local, half) if round_ else _box_gap(local, half)
-        costs[i] = float(np.mean(np.minimum(gap, p.gap_cap)))
-    good = np.flatnonzero(costs <= costs.min() + p.fit_slack)
-    best = good[np.argmin(np.abs(turns[good]))]
-    return float(turns[best]), float(costs[best])
+    surface = _cylinder_offsets if round_ else _box_offsets
+
+    def fit(turns: np.ndarray) -> float:
+        """The best-fitting turn of ``turns``: the smallest within ``fit_slack`` of the least cost."""
+        costs = _fit_costs(rel, turns, rot, offset, half, surface, p)
+        good = np.flatnonzero(costs <= costs.min() + p.fit_slack)
+        return float(turns[good[np.argmin(np.abs(turns[good]))]])
+
+    coarse = fit(np.arange(-p.max_turn, p.max_turn + 1e-9, p.coarse_step))
+    best = fit(coarse + np.arange(-p.coarse_step, p.coarse_step + 1e-9, p.turn_step))
+    return best, float(_fit_costs(rel, np.array([best]), rot, offset, half, surface, p)[0])
 
 
-def _box_gap(q: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Each point's distance to the surface of the box of half extents ``half`` (centred)."""
-    d = np.abs(q) - half
-    outside = np.linalg.norm(np.maximum(d, 0.0), axis=1)
-    return np.where(np.all(d <= 0.0, axis=1), -d.max(axis=1), outside)
+def _fit_costs(rel: np.ndarray, turns: np.ndarray, rot: np.ndarray, offset: np.ndarray, half: np.ndarray,
+               surface, p: TiltParams) -> np.ndarray:
+    """For each turn: the mean distance (capped) of the points, turned back and shifted to fit,
+    to the object's surface (m)."""
+    c, s = np.cos(turns)[:, None], np.sin(turns)[:, None]
+    # Every turn t at once, undone about tool y: x = c x' - s z', z = s x' + c z'; (T, N, 3).
+    back = np.stack([c * rel[:, 0] - s * rel[:, 2], np.broadcast_to(rel[:, 1], (len(turns), len(rel))),
+                     s * rel[:, 0] + c * rel[:, 2]], axis=-1)
+    local = back @ rot + offset
+    for _ in range(p.shift_steps):
+        # The object may also have slid in the hand, or turned about another point of the pads:
+        # shift it towards the points by their mean offset (not across the fingers).
+        near = surface(local, half)
+        close = (np.linalg.norm(near, axis=-1) < p.gap_cap)[..., None]
+        shift = (near * close).sum(axis=1) / np.maximum(close.sum(axis=1), 1)
+        shift[:, 1] = 0.0
+        local = local - np.clip(shift, -p.max_shift, p.max_shift)[:, None, :]
+    return np.minimum(np.linalg.norm(surface(local, half), axis=-1), p.gap_cap).mean(axis=1)
 
 
-def _cylinder_gap(q: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Each point's distance to the surface of the upright cylinder inside the box ``half``."""
-    radial = np.hypot(q[:, 0], q[:, 1]) - (half[0] + half[1]) / 2
-    axial = np.abs(q[:, 2]) - half[2]
-    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
-    return np.where((radial <= 0.0) & (axial <= 0.0), -np.maximum(radial, axial), outside)
+def _box_offsets(q: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Each point's offset from the nearest point of the surface of the box ``half`` (centred);
+    ``q`` is (..., 3)."""
+    inside = np.all(np.abs(q) <= half, axis=-1, keepdims=True)
+    room = half - np.abs(q)
+    nearest = np.arange(3) == np.argmin(room, axis=-1)[..., None]  # inside: to the nearest face
+    face = np.where(nearest, -room * np.sign(q), 0.0)
+    return np.where(inside, face, q - np.clip(q, -half, half))
+
+
+def _cylinder_offsets(q: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Each point's offset from the nearest point of the surface of the upright cylinder inside
+    the box ``half``; ``q`` is (..., 3)."""
+    rho = np.hypot(q[..., 0], q[..., 1])
+    outward = q[..., :2] / np.maximum(rho, 1e-9)[..., None]
+    side = rho - (half[0] + half[1]) / 2  # > 0 outside the mantle
+    end = np.abs(q[..., 2]) - half[2]     # > 0 beyond a flat end
+    inside = (side <= 0) & (end <= 0)
+    to_side = side >= end  # inside: the mantle is nearer than an end
+    dr = np.where(inside, np.where(to_side, side, 0.0), np.maximum(side, 0.0))
+    dz = np.where(inside, np.where(to_side, 0.0, end), np.maximum(end, 0.0)) * np.sign(q[..., 2])
+    return np.concatenate([outward * dr[..., None], dz[..., None]], axis=-1)
 
 
 def _grasp_depth(t_hand_obj: Pose, size: tuple[float, float, float]) -> float:
@@ -188,12 +230,15 @@ def _tool_points(cloud: OrganizedCloud, hand: Pose, t_hand_obj: Pose, size: tupl
     corners = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for sz in (-0.5, 0.5)]) * size
     in_tool = corners @ rotation_matrix(t_hand_obj.orientation).T + np.asarray(t_hand_obj.position)
     radius = float(np.linalg.norm(in_tool, axis=1).max()) + p.crop_margin
-    # The sphere about the tool point, found in the sensor frame (no transform of the whole frame).
+    # The sphere about the tool point, found in the sensor frame (no transform of the whole
+    # frame), first within its bounding box along the optical axis (a cheap cut of most pixels).
     cam_rot = rotation_matrix(cloud.orientation)
     centre = (np.asarray(hand.position) - np.asarray(cloud.position)) @ cam_rot
-    xyz = np.asarray(cloud.xyz, dtype=np.float64).reshape(-1, 3)
-    d = xyz - centre
-    near = xyz[np.einsum("ij,ij->i", d, d) <= radius * radius]  # NaN compares False
+    xyz = np.asarray(cloud.xyz).reshape(-1, 3)
+    depth = xyz[:, 2]
+    slab = xyz[(depth >= centre[2] - radius) & (depth <= centre[2] + radius)].astype(np.float64)  # NaN drops out
+    d = slab - centre
+    near = slab[np.einsum("ij,ij->i", d, d) <= radius * radius]
     world = near @ cam_rot.T + np.asarray(cloud.position)
     return (world - np.asarray(hand.position)) @ rotation_matrix(hand.orientation)
 
