@@ -181,8 +181,11 @@ class Episode:
             self.place(name)
             return
         base_name = true_name(self.s.sim, base)
-        if self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
-                    lambda: self.judge.stacked(name, base_name)):
+        stacked = self.act("stack", {"on_id": base.id, "orientation": int(self.rng.integers(0, 2))},
+                           lambda: self.judge.stacked(name, base_name))
+        if stacked or self.s.held is None:
+            # A stack that failed after the release (the arm could not get back to ready) may
+            # have left the object on its base all the same: neither is pushed later.
             self.stacked |= {obj.id, base.id}
         if self.s.held is not None:
             self.place(name)

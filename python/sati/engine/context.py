@@ -21,6 +21,8 @@ from sati.engine.world_model import WorldModel
 
 #: Tries of opening a gripper before a release counts as failed (each up to the gripper's timeout).
 OPEN_ATTEMPTS = 4
+#: Shares of a retreat tried in turn when the arm cannot go the whole way straight.
+RETREAT_SHARES = (0.5, 0.25)
 
 
 @dataclass
@@ -247,13 +249,26 @@ class ActionContext:
 
     def retreat(self, side: str, waypoints: list[Pose], *, what: str) -> None:
         """The straight-line motion away from a finished contact (after a push or a release),
-        then ready. The action's work is done by then: when the straight line is not
-        feasible the arm plans to ready from where it is (with the boxes at their true size if
-        the padded scene calls the start a collision)."""
+        then ready. The action's work is done by then: when the whole straight line is not
+        feasible, half or a quarter of it is gone, else none, and the arm plans to ready from
+        where it is (with the boxes at their true size if the padded scene calls the start a
+        collision)."""
         try:
             self.move_line(side, waypoints, what=what, collisions=False, contact=True)
         except ActionFailed as e:
-            self.log("info", f"{e.message}; planning straight to ready instead")
+            # As much of the way as the arm reaches straight: part of it clears the fingers.
+            start = np.asarray(self.hand_pose(side).position)
+            goal = waypoints[-1]
+            for share in RETREAT_SHARES:
+                part = Pose(tuple(start + share * (np.asarray(goal.position) - start)), goal.orientation)
+                try:
+                    self.move_line(side, [part], what=what, collisions=False, contact=True)
+                    self.log("debug", f"{e.message}; went {share:.0%} of the way")
+                    break
+                except ActionFailed:
+                    continue
+            else:
+                self.log("info", f"{e.message}; planning straight to ready instead")
         self.go_ready(side, leaving_contact=True)
 
     def go_ready(self, side: str, *, leaving_contact: bool = False) -> None:

@@ -196,6 +196,7 @@ class Pushed(Expectation):
                            f"it is {_cm(off)} from the target")
         if off > limit:
             raise mismatch(f"{self.obj.name} is {_cm(off)} from the push target")
+        check_upright(ws, self.obj, seen)  # tipped over, or pushed onto something
 
 
 @dataclass(frozen=True)

@@ -181,9 +181,17 @@ def _sweep(ctx: ActionContext, side: str, obj: PerceivedObject, starts: list[tup
         except ActionFailed as e:
             failures.append(e)
             continue
+        above = end_state(ctx.joint_state(), approach)
         with ctx.motion.padding_of(CONTACT_PADDING):
+            # As the motions will run: down with the object an obstacle, then the push into it.
+            ctx.motion.sync_scene(ctx.world)
+            down = ctx.line_is_free(side, above, [c])
             ctx.motion.sync_scene(ctx.world, ignore=(obj.id,))
-            feasible = ctx.line_is_free(side, end_state(ctx.joint_state(), approach), [c, f])
+            feasible = down and ctx.line_is_free(side, above, [c, f])
+        if not down:
+            failures.append(ActionFailed("blocked", f"the {side} hand cannot go down behind {obj.name} without "
+                                                    "touching it or a neighbour"))
+            continue
         if not feasible:
             hits = sorted({n for pose in (c, f) for n in ctx.blocking_names(side, pose) if n != obj.name})
             failures.append(ActionFailed("blocked", f"the {side} hand would hit {' and '.join(hits)} pushing {obj.name}"
