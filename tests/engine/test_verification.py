@@ -190,4 +190,5 @@ def test_a_normal_pick_is_judged_upright(ready: Session, name: str, caplog: pyte
     turned = float(judged[-1].split("turned ")[1].split(" deg")[0])
     assert abs(turned) <= math.degrees(ready.params.verify.held_tilt), judged[-1]
     side = ready.motion.holding()[0]
-    assert true_tilt_in_hand(ready, name, side) < 5
+    # The bench's judge (ground truth, same tolerance) agrees that it stands in the hand.
+    assert true_tilt_in_hand(ready, name, side) <= math.degrees(ready.params.verify.held_tilt)
