@@ -1,0 +1,32 @@
+"""A tall round object pushed with the closed fingers slides upright; it does not tip (random
+scene seed 3: the blue cylinder, 6.4 cm wide and 7.1 cm tall, tipped over in earlier runs)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import pytest
+
+from sati.engine import Session
+from testsupport import perceived
+
+
+@pytest.fixture(scope="module")
+def scene3() -> Iterator[Session]:
+    with Session(scene="random", seed=3, headless=True) as s:
+        yield s
+
+
+@pytest.mark.parametrize("direction_deg", [0.0, 135.0, 270.0])
+def test_a_tall_cylinder_pushed_stays_upright(scene3: Session, direction_deg: float) -> None:
+    scene3.reset_scene()
+    cylinder = perceived(scene3, "blue_cylinder")
+    a = math.radians(direction_deg)
+    x, y = cylinder.position[0] + 0.08 * math.cos(a), cylinder.position[1] + 0.08 * math.sin(a)
+    result = scene3.push(cylinder.id, x, y)
+    (tx, ty, _), (qx, qy, _, _) = scene3.sim.object_pose("blue_cylinder")
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (qx * qx + qy * qy)))))
+    assert tilt < 10, f"the cylinder tipped {tilt:.0f}° ({result.error})"
+    assert result.ok, result.error
+    assert math.dist((tx, ty), (x, y)) <= scene3.params.verify.push_target
