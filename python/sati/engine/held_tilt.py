@@ -4,11 +4,11 @@ the camera sees at the lift pose (never from the simulator's ground truth).
 After the lift the hand points straight down over the table and the camera sees the held
 object's sides under the fingers (at ``ready`` the hand is out of the camera's view). The cloud
 is cropped to a sphere around the tool point that holds the object however it may have turned
-about the fingers, the gripper's own points are cut away (the fingers and the palm, from the
-Panda hand's geometry in its tool frame), and the rest is expressed in the frame the object
-would have if it had not moved in the hand since the grasp. An upright object's points then
-stack straight along that frame's z; a tilted one's slide sideways in proportion to their
-height: the slope of a least-squares line through them, lateral against height, is the tilt.
+about the fingers, and the gripper's own points are cut away (the fingers and the palm, from the
+Panda hand's geometry in its tool frame). The rest is fitted to the object's surface (its box,
+or its cylinder when round) as it was in the hand at the grasp, turned about the line between
+the finger pads and shifted to fit; the smallest turn that fits about as well as the best one
+is the measured tilt.
 
 When too few points are left, or they span too little height, nothing is claimed: the
 measurement returns None and the pick is verified by the gripper alone (logged at debug level).
@@ -17,6 +17,7 @@ measurement returns None and the pick is verified by the gripper alone (logged a
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -176,7 +177,7 @@ def _best_turn(tool: np.ndarray, t_hand_obj: Pose, size: tuple[float, float, flo
 
 
 def _fit_costs(rel: np.ndarray, turns: np.ndarray, rot: np.ndarray, offset: np.ndarray, half: np.ndarray,
-               surface, p: TiltParams) -> np.ndarray:
+               surface: Callable[[np.ndarray, np.ndarray], np.ndarray], p: TiltParams) -> np.ndarray:
     """For each turn: the mean distance (capped) of the points, turned back and shifted to fit,
     to the object's surface (m)."""
     c, s = np.cos(turns)[:, None], np.sin(turns)[:, None]
@@ -184,13 +185,14 @@ def _fit_costs(rel: np.ndarray, turns: np.ndarray, rot: np.ndarray, offset: np.n
     back = np.stack([c * rel[:, 0] - s * rel[:, 2], np.broadcast_to(rel[:, 1], (len(turns), len(rel))),
                      s * rel[:, 0] + c * rel[:, 2]], axis=-1)
     local = back @ rot + offset
+    across = rot[1]  # the closing direction (tool y) in the object's frame
     for _ in range(p.shift_steps):
         # The object may also have slid in the hand, or turned about another point of the pads:
         # shift it towards the points by their mean offset (not across the fingers).
         near = surface(local, half)
         close = (np.linalg.norm(near, axis=-1) < p.gap_cap)[..., None]
         shift = (near * close).sum(axis=1) / np.maximum(close.sum(axis=1), 1)
-        shift[:, 1] = 0.0
+        shift -= np.outer(shift @ across, across)
         local = local - np.clip(shift, -p.max_shift, p.max_shift)[:, None, :]
     return np.minimum(np.linalg.norm(surface(local, half), axis=-1), p.gap_cap).mean(axis=1)
 
