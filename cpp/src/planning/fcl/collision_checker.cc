@@ -5,7 +5,9 @@
 #include <octomap/OcTree.h>
 
 #include <algorithm>
+#include <deque>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 
@@ -63,12 +65,15 @@ struct Separation {
   double exact = INFINITY;  // the last exact distance found along a motion (certification)
 };
 
+using Arms = std::vector<std::pair<int, double>>;
+
 struct Pair {
   int a = -1, b = -1;
   mutable Separation last;
   // How fast the pair can approach: sum(c * |dq[variable]|) (both bodies' motion; for two
-  // bodies on the robot, relative to their common ancestor link).
-  std::vector<std::pair<int, double>> arms;
+  // bodies on the robot, relative to their common ancestor link). Points into the checker's
+  // bodies or caches, or into its list's own.
+  const Arms* arms = nullptr;
   Pair(int a_, int b_) : a(a_), b(b_) {}
 };
 
@@ -78,6 +83,7 @@ struct PairLists {
   std::vector<Pair> robot_world;     // robot, world
   std::vector<Pair> attached_world;  // attached, world
   std::vector<Pair> attached_robot;  // attached, robot
+  std::deque<Arms> owned_arms;       // the attached-robot pairs' (addresses stay put)
 };
 
 GeometryPtr MakeConvex(const internal::TriangleMesh& mesh) {
@@ -202,6 +208,12 @@ struct CollisionChecker::Impl {
   fcl::CollisionRequestd request{1, false};
   fcl::DistanceRequestd distance_request;
   mutable std::map<const Group*, PairLists> pair_cache;
+  // Two robot bodies' approach rates (robot.size() squared, filled as asked): they depend on
+  // the robot only, while the pair lists are made again for every scene.
+  mutable std::vector<std::unique_ptr<Arms>> robot_pair_arms;
+  /* The approach rate of bodies a (robot or attached, on link la) and b (robot): the joints
+     below their common ancestor. */
+  Arms RelativeArms(const Body& a, const Body& b) const;
   mutable std::vector<Eigen::Isometry3d> poses;
   mutable std::uint64_t generation = 1;  // bumped whenever poses change
   mutable std::uint64_t narrowphase_calls = 0;
@@ -421,14 +433,13 @@ struct CollisionChecker::Impl {
     fcl::collide(&sa, &sb, request, result);
     return result.isCollision();
   }
-  static double Rate(const std::vector<std::pair<int, double>>& arms, const Eigen::VectorXd& dq) {
+  static double Rate(const Arms& arms, const Eigen::VectorXd& dq) {
     double rate = 0.0;
     for (const auto& [v, c] : arms) rate += c * std::abs(dq[v]);
     return rate;
   }
   double Distance(const Body& a, const Body& b, double enough, Separation* last) const;
-  bool PairMotionCollides(const Body& a, const Body& b,
-                          const std::vector<std::pair<int, double>>& arms,
+  bool PairMotionCollides(const Body& a, const Body& b, const Arms& arms,
                           const Eigen::VectorXd& qa, const Eigen::VectorXd& qb,
                           Separation* last) const;
 };
@@ -611,21 +622,29 @@ const PairLists& CollisionChecker::Impl::Pairs(const Group* group) const {
   }
   // The pairs' approach rates: a world body does not move; two bodies on the robot approach
   // only through the joints below their common ancestor.
-  for (auto* list : {&lists.robot_world, &lists.attached_world}) {
-    for (Pair& p : *list) p.arms = (list == &lists.robot_world ? robot : attached)[p.a].arms;
+  for (Pair& p : lists.robot_world) p.arms = &robot[p.a].arms;
+  for (Pair& p : lists.attached_world) p.arms = &attached[p.a].arms;
+  const std::size_t n = robot.size();
+  if (robot_pair_arms.size() != n * n) {
+    robot_pair_arms.clear();
+    robot_pair_arms.resize(n * n);
   }
-  for (auto* list : {&lists.self, &lists.attached_robot}) {
-    for (Pair& p : *list) {
-      const Body& a = (list == &lists.self ? robot : attached)[p.a];
-      const Body& b = robot[p.b];
-      const int above = internal::CommonAncestor(*model, a.link, b.link);
-      p.arms = internal::MotionArms(*model, a.link, a.radius, above);
-      for (const auto& arm : internal::MotionArms(*model, b.link, b.radius, above)) {
-        p.arms.push_back(arm);
-      }
-    }
+  for (Pair& p : lists.self) {
+    auto& cached = robot_pair_arms[p.a * n + p.b];
+    if (!cached) cached = std::make_unique<Arms>(RelativeArms(robot[p.a], robot[p.b]));
+    p.arms = cached.get();
+  }
+  for (Pair& p : lists.attached_robot) {
+    p.arms = &lists.owned_arms.emplace_back(RelativeArms(attached[p.a], robot[p.b]));
   }
   return pair_cache.emplace(group, std::move(lists)).first->second;
+}
+
+Arms CollisionChecker::Impl::RelativeArms(const Body& a, const Body& b) const {
+  const int above = internal::CommonAncestor(*model, a.link, b.link);
+  Arms arms = internal::MotionArms(*model, a.link, a.radius, above);
+  for (const auto& arm : internal::MotionArms(*model, b.link, b.radius, above)) arms.push_back(arm);
+  return arms;
 }
 
 bool CollisionChecker::InCollision(const Eigen::VectorXd& q, const Group* group,
@@ -677,8 +696,7 @@ double CollisionChecker::Impl::Distance(const Body& a, const Body& b, double eno
   return std::max(lower, params.distance_safety * result.min_distance - params.contact_distance);
 }
 
-bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b,
-                                                const std::vector<std::pair<int, double>>& arms,
+bool CollisionChecker::Impl::PairMotionCollides(const Body& a, const Body& b, const Arms& arms,
                                                 const Eigen::VectorXd& qa,
                                                 const Eigen::VectorXd& qb,
                                                 Separation* last) const {
@@ -715,21 +733,21 @@ bool CollisionChecker::MotionCollides(const std::vector<Eigen::VectorXd>& states
   struct Bodies {
     const Body* first;
     const Body* second;
-    const std::vector<std::pair<int, double>>* arms;
+    const Arms* arms;
     Separation last;
   };
   std::vector<Bodies> pairs;
   pairs.reserve(lists.robot_world.size() + lists.attached_world.size() + lists.self.size() +
                 lists.attached_robot.size());
   for (const Pair& p : lists.robot_world) {
-    pairs.push_back({&m.robot[p.a], &m.world[p.b], &p.arms, {}});
+    pairs.push_back({&m.robot[p.a], &m.world[p.b], p.arms, {}});
   }
   for (const Pair& p : lists.attached_world) {
-    pairs.push_back({&m.attached[p.a], &m.world[p.b], &p.arms, {}});
+    pairs.push_back({&m.attached[p.a], &m.world[p.b], p.arms, {}});
   }
-  for (const Pair& p : lists.self) pairs.push_back({&m.robot[p.a], &m.robot[p.b], &p.arms, {}});
+  for (const Pair& p : lists.self) pairs.push_back({&m.robot[p.a], &m.robot[p.b], p.arms, {}});
   for (const Pair& p : lists.attached_robot) {
-    pairs.push_back({&m.attached[p.a], &m.robot[p.b], &p.arms, {}});
+    pairs.push_back({&m.attached[p.a], &m.robot[p.b], p.arms, {}});
   }
   if (pairs.empty() || states.size() < 2) return false;
   // Sphere gaps at every given state, one forward kinematics each: a pair whose gaps at both
