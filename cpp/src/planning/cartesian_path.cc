@@ -126,10 +126,7 @@ CartesianResult ComputeCartesianPath(const RobotModel& model, const CollisionChe
   }
   MotionCheck blend_free;  // blends are checked like the steps, when the steps are
   if (params.avoid_collisions) {
-    blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool certify) {
-      return !MotionInCollision(checker, group, base, a, b, params.motion_resolution, false,
-                                certify);
-    };
+    blend_free = BlendMotionCheck(checker, group, base, params.motion_resolution);
   }
   result.trajectory = TimeParametrize(result.path, VelocityLimits(model, group), params.time, blend_free);
   result.trajectory.variables = group.variables;

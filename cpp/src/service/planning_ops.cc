@@ -623,11 +623,7 @@ Value PlanningService::TimePath(const View& args) {
   const double resolution = args.get_or("motion_resolution", pl::PlannerParams{}.motion_resolution);
   pl::MotionCheck blend_free;
   if (args.get_bool_or("check_collisions", true)) {
-    blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool certify) {
-      // Asked with certify, a motion passed the quick check already: only its certification runs.
-      return certify ? !pl::MotionCollidesBetween(*r.checker, group, base, a, b, resolution)
-                     : !pl::MotionInCollision(*r.checker, group, base, a, b, resolution, false, false);
-    };
+    blend_free = pl::BlendMotionCheck(*r.checker, group, base, resolution);
   }
   pl::Trajectory t;
   try {

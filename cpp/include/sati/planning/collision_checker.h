@@ -12,6 +12,7 @@
 #include "sati/planning/allowed_collisions.h"
 #include "sati/planning/robot_model.h"
 #include "sati/planning/scene.h"
+#include "sati/planning/trajectory.h"
 
 namespace sati::planning {
 
@@ -145,6 +146,16 @@ bool MotionCollidesBetween(const CollisionChecker& checker, const Group& group,
                            const Eigen::VectorXd& b, double resolution,
                            std::chrono::steady_clock::time_point deadline =
                                std::chrono::steady_clock::time_point::max());
+
+/// The MotionCheck a path's blends are checked with (TimeParametrize): the quick pass over the
+/// states at resolution (with the scene's clearance if asked), and, asked with certify (only
+/// motions that passed it are), the certification alone (MotionCollidesBetween). The checker
+/// and group must outlive it.
+MotionCheck BlendMotionCheck(const CollisionChecker& checker, const Group& group,
+                             const Eigen::VectorXd& base, double resolution,
+                             bool with_clearance = false,
+                             std::chrono::steady_clock::time_point deadline =
+                                 std::chrono::steady_clock::time_point::max());
 
 /// The full state: base with the group's variables replaced by values.
 Eigen::VectorXd WithGroup(const Eigen::VectorXd& base, const Group& group,

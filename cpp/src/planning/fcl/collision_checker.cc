@@ -898,6 +898,17 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
   return certify && MotionCollidesBetween(checker, group, base, a, b, resolution, deadline);
 }
 
+MotionCheck BlendMotionCheck(const CollisionChecker& checker, const Group& group,
+                             const Eigen::VectorXd& base, double resolution, bool with_clearance,
+                             std::chrono::steady_clock::time_point deadline) {
+  return [&checker, &group, base, resolution, with_clearance, deadline](
+             const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool certify) {
+    return certify ? !MotionCollidesBetween(checker, group, base, a, b, resolution, deadline)
+                   : !MotionInCollision(checker, group, base, a, b, resolution, with_clearance,
+                                        false, deadline);
+  };
+}
+
 bool MotionCollidesBetween(const CollisionChecker& checker, const Group& group,
                            const Eigen::VectorXd& base, const Eigen::VectorXd& a,
                            const Eigen::VectorXd& b, double resolution,

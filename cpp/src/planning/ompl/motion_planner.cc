@@ -120,12 +120,9 @@ class CertifiedMotionValidator : public ob::MotionValidator {
   const GroupContext* ctx_;
 };
 
-/* True when every edge of path is certified free (the context is left certifying, with no
-   budget of motion checks). The edges' sampled states passed when the search or the simplifier
-   made them, so only the certification is run. */
-bool Certified(GroupContext& ctx, const og::PathGeometric& path) {
-  ctx.certify = true;
-  ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
+/* True when every edge of path is certified free. The edges' sampled states passed when the
+   search or the simplifier made them, so only the certification is run. */
+bool Certified(const GroupContext& ctx, const og::PathGeometric& path) {
   for (std::size_t k = 1; k < path.getStateCount(); ++k) {
     if (Clock::now() >= ctx.deadline ||
         MotionCollidesBetween(*ctx.checker, *ctx.group, ctx.base, ctx.Values(path.getState(k - 1)),
@@ -304,8 +301,8 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
     st = ctx.planner->solve(ptc);
     if (st != ob::PlannerStatus::EXACT_SOLUTION) break;
     geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
-    const og::PathGeometric found(*geometric);
     if (params.simplify) {
+      const og::PathGeometric found(*geometric);
       Simplify(ctx, goal_states, params, deadline, *geometric);
       if (Certified(ctx, *geometric)) break;
       *geometric = found;
@@ -451,14 +448,8 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
   // (with the clearance the path kept), and one that fails is shrunk, at worst to a stop.
   const CollisionChecker& checker = *impl_->checker;
   const bool keep = result.clearance_applied;
-  // A motion asked with certify passed the quick check already: only its certification runs.
-  const MotionCheck blend_free = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b,
-                                     bool certify) {
-    return certify ? !MotionCollidesBetween(checker, group, start_full, a, b,
-                                            params.motion_resolution, deadline)
-                   : !MotionInCollision(checker, group, start_full, a, b,
-                                        params.motion_resolution, keep, false, deadline);
-  };
+  const MotionCheck blend_free =
+      BlendMotionCheck(checker, group, start_full, params.motion_resolution, keep, deadline);
   result.trajectory = TimeParametrize(path, VelocityLimits(model, group), params.time, blend_free);
   result.trajectory.variables = group.variables;
   result.planning_time = Since(t0);
