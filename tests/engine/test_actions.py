@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from sati.bench.action_judge import true_pose
 from sati.engine import Session, State
 from testsupport import perceived, true_xy_yaw, yaw_error
 
@@ -104,8 +105,8 @@ def test_a_cylinder_placed_stands_upright(ready: Session) -> None:
     assert ready.pick(cylinder.id).ok
     result = ready.place(0.50, 0.36, 0.0)
     assert result.ok, result.error
-    (x, y, _), (qx, qy, _, _) = ready.sim.object_pose("green_cylinder")
-    tilt = math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (qx * qx + qy * qy)))))
+    truth = true_pose(ready.sim, "green_cylinder")
+    x, y, tilt = truth.x, truth.y, math.degrees(truth.tilt)
     assert tilt < 10, f"the cylinder is tilted {tilt:.0f}° (it swivelled in the grasp)"
     assert math.dist((x, y), (0.50, 0.36)) <= 0.02
 

@@ -10,6 +10,7 @@ from collections.abc import Iterator
 
 import pytest
 
+from sati.bench.action_judge import true_pose
 from sati.engine import Session
 from testsupport import perceived
 
@@ -27,8 +28,8 @@ def test_a_tall_cylinder_pushed_arrives_upright_or_is_reported(scene3: Session, 
     a = math.radians(direction_deg)
     x, y = cylinder.position[0] + 0.08 * math.cos(a), cylinder.position[1] + 0.08 * math.sin(a)
     result = scene3.push(cylinder.id, x, y)
-    (tx, ty, _), (qx, qy, _, _) = scene3.sim.object_pose("blue_cylinder")
-    tilt = math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (qx * qx + qy * qy)))))
+    truth = true_pose(scene3.sim, "blue_cylinder")
+    tx, ty, tilt = truth.x, truth.y, math.degrees(truth.tilt)
     if tilt >= 10:  # tipped over: a failure, in the operator's words
         assert not result.ok, f"the cylinder tipped {tilt:.0f}° yet the push was reported done"
         assert result.error.code == "outcome_mismatch", result.error

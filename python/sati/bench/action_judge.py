@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from sati.engine.poses import rotation_matrix
 from sati.engine.verification import VerifyParams
 
 
@@ -29,12 +30,6 @@ def true_pose(sim: Any, name: str) -> TruePose:
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     up_z = 1 - 2 * (qx * qx + qy * qy)  # world z of the object's z axis
     return TruePose(x, y, z, yaw, math.acos(max(-1.0, min(1.0, up_z))))
-
-
-def _axis_z(q: Any) -> np.ndarray:
-    """The world direction of a frame's z axis, from its quaternion (x, y, z, w)."""
-    x, y, z, w = q
-    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
 
 def true_name(sim: Any, obj: Any) -> str:
@@ -112,8 +107,9 @@ class Judge:
         if not self.sim.is_held(name):
             return f"{name} is not in a hand"
         side = next(s for s in ("left", "right") if self.sim.held_object(s) == name)
-        hand_z = _axis_z(self.sim.link_pose(f"{side}_hand")[1])
-        tilt = math.acos(min(1.0, abs(float(np.dot(hand_z, _axis_z(self.sim.object_pose(name)[1]))))))
+        hand_z = rotation_matrix(self.sim.link_pose(f"{side}_hand")[1])[:, 2]
+        object_z = rotation_matrix(self.sim.object_pose(name)[1])[:, 2]
+        tilt = math.acos(min(1.0, abs(float(np.dot(hand_z, object_z)))))
         return None if tilt <= self.p.held_tilt else f"{name} is tilted {math.degrees(tilt):.0f}° in the hand"
 
     def back(self, name: str, was: TruePose) -> str | None:
