@@ -19,6 +19,7 @@ add_library(sati_planning STATIC
   fcl/convex_hull.cc
   motion_bound.cc
   sphere_model.cc
+  inner_spheres.cc
   shape_distance.cc
   support.cc
   fcl/collision_checker.cc

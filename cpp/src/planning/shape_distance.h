@@ -18,6 +18,8 @@ class ShapeDistance {
   /* A lower bound on the distance from the world point p to the shape: exact where the shape
      has a closed form, zero or negative when p is inside. */
   double operator()(const Eigen::Vector3d& p) const;
+  /* True when the distance is exact (the shape has a closed form), not a lower bound. */
+  bool exact() const { return kind_ != Kind::kBounds; }
 
  private:
   enum class Kind { kBox, kSphere, kCylinder, kCapsule, kBounds };

@@ -114,6 +114,9 @@ class CollisionChecker {
 
 namespace sati::planning {
 
+/// The ends of a motion already known free (MotionInCollision).
+enum class KnownFree { kNeither, kStart, kBoth };
+
 /// True when the straight joint-space motion from a to b collides under the exact shapes:
 /// first checked at states spaced at most resolution apart (joint-space Euclidean distance,
 /// rad), endpoints included, in bisection order (a collision in the middle is found early),
@@ -126,16 +129,16 @@ namespace sati::planning {
 ///   (a planner's lazy first pass, whose result must be certified afterwards).
 /// \param[in] deadline past it the motion is refused (true) at the next checked state or step,
 ///   so that a planner's time limit holds within one state check.
-/// \param[in] check_start false when a is known free (OMPL's motion validator convention: a
-///   tree's or a path's state); its quick check is then skipped (the certification still
-///   covers it).
+/// \param[in] known the ends already known free (OMPL's motion validator convention: a is a
+///   tree's or a path's state; b too when the planner checked it before); their quick checks
+///   are skipped (the certification still covers them).
 bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
                        const Eigen::VectorXd& b, double resolution, bool with_clearance = false,
                        bool certify = true,
                        std::chrono::steady_clock::time_point deadline =
                            std::chrono::steady_clock::time_point::max(),
-                       bool check_start = true);
+                       KnownFree known = KnownFree::kNeither);
 
 /// The certification alone of MotionInCollision: true when the straight motion from a to b
 /// collides anywhere under the exact shapes, its states at resolution included, without the

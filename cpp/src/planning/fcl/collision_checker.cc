@@ -13,6 +13,7 @@
 
 #include "fcl/convex_hull.h"
 #include "fcl/mesh_loader.h"
+#include "inner_spheres.h"
 #include "motion_bound.h"
 #include "shape_distance.h"
 #include "sphere_model.h"
@@ -41,6 +42,10 @@ struct Body {
   // (internal::CoverHull); empty when none could be made (then every test is exact).
   std::vector<internal::Sphere> spheres;
   internal::Sphere bound;  // one sphere holding all of spheres (link frame)
+  // Robot links and attached shapes: spheres inside the shape, in the link frame
+  // (internal::InsideHull): two bodies whose inner spheres overlap collide. Empty when none
+  // (a mesh checked as triangles, whose inside FCL does not count).
+  std::vector<internal::Sphere> inside;
   // The shape's support (its convex hull's), in the link frame (world shapes: the world
   // frame), for separating-plane proofs; empty when it has none.
   internal::Support support;
@@ -51,11 +56,16 @@ struct Body {
   // Lazily updated for the current state (Impl::generation): world sphere centres and the
   // FCL transforms.
   mutable std::vector<Eigen::Vector3d> centres;
+  mutable std::vector<Eigen::Vector3d> inside_centres;
   mutable Eigen::Vector3d bound_centre;
   mutable std::uint64_t centres_generation = 0;
+  mutable std::uint64_t inside_generation = 0;
   mutable std::uint64_t bound_generation = 0;
   mutable std::uint64_t placed_generation = 0;
 };
+
+/* Inner spheres smaller than this are dropped: they would rarely prove anything. */
+constexpr double kMinInsideRadius = 0.005;
 
 /* Two bodies to test (indices into the body arrays) and the last axis that separated them:
    consecutive states of a motion are alike, so it usually separates them again. */
@@ -228,6 +238,8 @@ struct CollisionChecker::Impl {
     std::vector<Eigen::Vector3i> hull_triangles;  // none when hull holds the mesh's vertices
   };
   Shaped MakeGeometry(const CollisionGeometry& g, std::map<std::string, Shaped>& meshes);
+  /* Spheres inside a link geometry (in the link frame), about its covering spheres' centres. */
+  std::vector<internal::Sphere> Inside(const CollisionGeometry& g, const Shaped& shaped) const;
   const PairLists& Pairs(const Group* group) const;
   void Update(const Eigen::VectorXd& q) const {
     model->ComputeLinkPoses(q, &poses);
@@ -241,15 +253,51 @@ struct CollisionChecker::Impl {
     }
     return b.bound_centre;
   }
-  /* The body's sphere centres at the current poses. */
-  const std::vector<Eigen::Vector3d>& Centres(const Body& b) const {
-    if (b.centres_generation != generation) {
+  /* The centres of spheres (in b's link frame) at the current poses, kept in world (updated
+     when at is behind). */
+  const std::vector<Eigen::Vector3d>& AtPoses(const Body& b,
+                                              const std::vector<internal::Sphere>& spheres,
+                                              std::vector<Eigen::Vector3d>& world,
+                                              std::uint64_t& at) const {
+    if (at != generation) {
       const Eigen::Isometry3d& pose = poses[b.link];
-      b.centres.resize(b.spheres.size());
-      for (std::size_t k = 0; k < b.spheres.size(); ++k) b.centres[k] = pose * b.spheres[k].centre;
-      b.centres_generation = generation;
+      world.resize(spheres.size());
+      for (std::size_t k = 0; k < spheres.size(); ++k) world[k] = pose * spheres[k].centre;
+      at = generation;
     }
-    return b.centres;
+    return world;
+  }
+  /* The body's covering and inner sphere centres at the current poses. */
+  const std::vector<Eigen::Vector3d>& Centres(const Body& b) const {
+    return AtPoses(b, b.spheres, b.centres, b.centres_generation);
+  }
+  const std::vector<Eigen::Vector3d>& InsideCentres(const Body& b) const {
+    return AtPoses(b, b.inside, b.inside_centres, b.inside_generation);
+  }
+  /* True when a sphere inside a overlaps b's exact shape (a world shape with a closed-form
+     distance) or a sphere inside b by more than a micrometre, margin added (each grown shape
+     holds its inner spheres grown by the clearance): a and b collide. */
+  bool InsidesOverlap(const Body& a, const Body& b, double margin) const {
+    if (a.inside.empty()) return false;
+    constexpr double kDepth = 1e-6;
+    if (b.distance) {
+      if (!b.distance->exact()) return false;
+      const auto& ca = InsideCentres(a);
+      for (std::size_t i = 0; i < ca.size(); ++i) {
+        if ((*b.distance)(ca[i]) < a.inside[i].radius + margin - kDepth) return true;
+      }
+      return false;
+    }
+    if (b.inside.empty()) return false;
+    const auto& ca = InsideCentres(a);
+    const auto& cb = InsideCentres(b);
+    for (std::size_t i = 0; i < ca.size(); ++i) {
+      for (std::size_t j = 0; j < cb.size(); ++j) {
+        const double reach = a.inside[i].radius + b.inside[j].radius + margin - kDepth;
+        if ((ca[i] - cb[j]).squaredNorm() < reach * reach) return true;
+      }
+    }
+    return false;
   }
   /* The body's FCL object (grown by the clearance if asked and it has one) at the current
      poses. */
@@ -413,8 +461,8 @@ struct CollisionChecker::Impl {
     return BoundsTouch(a, b, Margin(a, b, clearance)) && NearCollide(a, b, clearance, last);
   }
   /* Collide for a pair whose bounds touch. Cheapest first: the plane that separated the pair at
-     the last state (states checked in a row are alike), a fresh plane (kept for the next
-     states), the spheres, then FCL. A plane proving a micrometre is far beyond the exact
+     the last state (states checked in a row are alike), the inner spheres (a deep collision),
+     a fresh plane (kept for the next states), the spheres, then FCL. A plane proving a micrometre is far beyond the exact
      check's tolerance: both agree. */
   __attribute__((noinline)) bool NearCollide(const Body& a, const Body& b, bool clearance,
                                              Separation* last) const {
@@ -423,6 +471,7 @@ struct CollisionChecker::Impl {
     Separation scratch;
     Separation& s = last != nullptr ? *last : scratch;
     if (LastGap(a, b, s) > proof) return false;
+    if (InsidesOverlap(a, b, margin)) return true;
     if (FreshGap(a, b, s) > proof) return false;
     if (!SpheresTouch(a, b, margin)) return false;
     const auto& sa = Placed(a, clearance);
@@ -488,6 +537,36 @@ CollisionChecker::Impl::Shaped CollisionChecker::Impl::MakeGeometry(
   return shaped;
 }
 
+std::vector<internal::Sphere> CollisionChecker::Impl::Inside(const CollisionGeometry& g,
+                                                             const Shaped& shaped) const {
+  const std::vector<Eigen::Vector3d> centres = internal::Centres(shaped.spheres);
+  SceneBox primitive;
+  switch (g.type) {
+    case GeometryType::kBox:
+      primitive.shape = ShapeType::kBox;
+      primitive.size = g.size;
+      break;
+    case GeometryType::kSphere:
+      primitive.shape = ShapeType::kSphere;
+      primitive.radius = g.size.x();
+      break;
+    case GeometryType::kCylinder:
+      primitive.shape = ShapeType::kCylinder;
+      primitive.radius = g.size.x();
+      primitive.length = g.size.y();
+      break;
+    case GeometryType::kMesh:
+      // FCL counts a mesh's inside only when it checks the mesh's convex hull.
+      if (params.shape != CollisionShape::kConvex || shaped.hull_triangles.empty()) return {};
+      return internal::Transformed(
+          internal::InsideHull(internal::TriangleMesh{shaped.hull, shaped.hull_triangles},
+                               centres, kMinInsideRadius),
+          g.origin);
+  }
+  return internal::Transformed(internal::InsideShape(primitive, centres, kMinInsideRadius),
+                               g.origin);
+}
+
 CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
                                    const CollisionParams& params)
     : impl_(std::make_unique<Impl>()) {
@@ -510,6 +589,7 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
       body.obj = std::make_unique<fcl::CollisionObjectd>(shaped.geometry);
       body.spheres = internal::Transformed(shaped.spheres, g.origin);
       body.bound = internal::Enclosing(body.spheres);
+      body.inside = impl_->Inside(g, shaped);
       switch (g.type) {
         case GeometryType::kBox:
           body.support = internal::Support::Box(g.size, g.origin);
@@ -582,6 +662,8 @@ void CollisionChecker::SetScene(const Scene& scene) {
     body.touch_links = box.touch_links;
     body.spheres = internal::Transformed(internal::CoverShape(box.shape), box.shape.pose);
     body.bound = internal::Enclosing(body.spheres);
+    body.inside =  // none for meshes (FCL checks a mesh's triangles only)
+        internal::InsideShape(box.shape, internal::Centres(body.spheres), kMinInsideRadius);
     body.support = internal::Support::Of(box.shape);  // its pose is in the link frame
     body.radius = BodyRadius(*body.obj, body.local);
     body.arms = internal::MotionArms(*impl_->model, box.link, body.radius);
@@ -874,16 +956,21 @@ bool MotionInCollision(const CollisionChecker& checker, const Group& group,
                        const Eigen::VectorXd& base, const Eigen::VectorXd& a,
                        const Eigen::VectorXd& b, double resolution, bool with_clearance,
                        bool certify, std::chrono::steady_clock::time_point deadline,
-                       bool check_start) {
+                       KnownFree known) {
   const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / resolution)));
   Eigen::VectorXd q = base;
   auto collides = [&](int k) {
     if (std::chrono::steady_clock::now() >= deadline) return true;
-    const Eigen::VectorXd v = a + (b - a) * (static_cast<double>(k) / steps);
-    for (std::size_t i = 0; i < group.variables.size(); ++i) q[group.variables[i]] = v[i];
+    const double t = static_cast<double>(k) / steps;
+    for (std::size_t i = 0; i < group.variables.size(); ++i) {
+      q[group.variables[i]] = a[i] + (b[i] - a[i]) * t;
+    }
     return checker.InCollision(q, &group, with_clearance);
   };
-  if (collides(steps) || (check_start && collides(0))) return true;
+  if ((known != KnownFree::kBoth && collides(steps)) ||
+      (known == KnownFree::kNeither && collides(0))) {
+    return true;
+  }
   // Bisection order over the interior states 1 .. steps-1: most colliding motions end here.
   std::vector<std::pair<int, int>> queue = {{1, steps - 1}};
   for (std::size_t head = 0; head < queue.size(); ++head) {

@@ -16,6 +16,8 @@
 #include <map>
 #include <sstream>
 
+#include "free_states.h"
+
 namespace sati::planning {
 
 namespace ob = ompl::base;
@@ -59,6 +61,8 @@ struct GroupContext {
   const Group* group = nullptr;
   Clock::time_point deadline = Clock::time_point::max();  // motions after it are refused
   mutable std::uint64_t motion_checks = 0;  // motions checked in the current query
+  // States the current search found free (at its clearance setting): their checks are skipped.
+  mutable internal::FreeStates known_free;
   std::uint64_t check_limit = std::numeric_limits<std::uint64_t>::max();  // then refused
 
   Eigen::VectorXd Values(const ob::State* s) const {
@@ -97,11 +101,17 @@ class CertifiedMotionValidator : public ob::MotionValidator {
     if (Clock::now() >= ctx_->deadline || ctx_->motion_checks >= ctx_->check_limit) return false;
     ++ctx_->motion_checks;
     // s1 is free (OMPL's convention: RRTConnect's tree states, or a state it has just
-    // checked; the simplifier's path states).
+    // checked; the simplifier's path states). s2 often is too: a goal-tree motion ends at a
+    // tree state, a simplifier's motion at a path state.
+    const double* end = s2->as<ob::RealVectorStateSpace::StateType>()->values;
+    const std::size_t n = ctx_->group->variables.size();
+    const KnownFree known =
+        ctx_->known_free.Contains(end, n) ? KnownFree::kBoth : KnownFree::kStart;
     const bool collides = MotionInCollision(*ctx_->checker, *ctx_->group, ctx_->base,
                                             ctx_->Values(s1), ctx_->Values(s2), ctx_->resolution,
                                             ctx_->clearance, ctx_->certify, ctx_->deadline,
-                                            false);
+                                            known);
+    if (!collides) ctx_->known_free.Add(end, n);
     (collides ? invalid_ : valid_)++;
     return !collides;
   }
@@ -209,7 +219,9 @@ GroupContext& MotionPlanner::Impl::Context(const Group& group, const PlannerPara
       const auto* rv = s->as<ob::RealVectorStateSpace::StateType>();
       *scratch = ctx->base;
       for (int i = 0; i < n; ++i) (*scratch)[g->variables[i]] = rv->values[i];
-      return !cc->InCollision(*scratch, g, ctx->clearance);
+      const bool free = !cc->InCollision(*scratch, g, ctx->clearance);
+      if (free) ctx->known_free.Add(rv->values, n);
+      return free;
     });
     slot->space->setStateSamplerAllocator([ctx](const ob::StateSpace* space) {
       return std::make_shared<SeededSampler>(space, ctx->seed);
@@ -288,6 +300,7 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   // search run again with every motion certified.
   ob::PlannerStatus st;
   ctx.motion_checks = 0;
+  ctx.known_free.Clear();  // the last search's states were checked at another setting
   og::PathGeometric* geometric = nullptr;
   for (bool certify : {false, true}) {
     ctx.certify = certify;
