@@ -42,7 +42,6 @@ Support Support::Points(const std::vector<Eigen::Vector3d>& points, const Eigen:
     s.next_.insert(s.next_.end(), list.begin(), list.end());
     s.first_.push_back(static_cast<int>(s.next_.size()));
   }
-  s.seen_.assign(n, 0);
   return s;
 }
 
@@ -102,23 +101,17 @@ double Support::operator()(const Eigen::Vector3d& d, int* hint) const {
       const double dx = d.x(), dy = d.y(), dz = d.z();
       const std::size_t n = x_.size();
       if (!first_.empty()) {
-        // On a convex polytope's vertex graph a vertex with no better neighbour is the
-        // extreme one. Ties are walked through (stamped, so the walk ends).
+        // On a convex polytope a vertex no neighbour of which is strictly better is an extreme
+        // one (the edges at a vertex span the cone holding the polytope), ties or not; the
+        // values only rise, so the walk ends.
         int at = hint != nullptr && *hint >= 0 && static_cast<std::size_t>(*hint) < n ? *hint : 0;
-        if (++stamp_ == 0) {
-          std::fill(seen_.begin(), seen_.end(), 0);
-          stamp_ = 1;
-        }
-        seen_[at] = stamp_;
         double best = dx * x_[at] + dy * y_[at] + dz * z_[at];
         for (bool moved = true; moved;) {
           moved = false;
           for (int k = first_[at]; k < first_[at + 1]; ++k) {
             const int v = next_[k];
-            if (seen_[v] == stamp_) continue;
-            seen_[v] = stamp_;
             const double value = dx * x_[v] + dy * y_[v] + dz * z_[v];
-            if (value >= best) {
+            if (value > best) {
               best = value;
               at = v;
               moved = true;

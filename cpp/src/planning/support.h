@@ -46,8 +46,6 @@ class Support {
   Kind kind_ = Kind::kNone;
   std::vector<double> x_, y_, z_;  // kPoints, structure of arrays for the vectorized scan
   std::vector<int> first_, next_;  // kPoints of a hull: vertex k's neighbours next_[first_[k]..]
-  mutable std::vector<std::uint32_t> seen_;  // the walk's visit stamps
-  mutable std::uint32_t stamp_ = 0;
   Eigen::Matrix3d axes_ = Eigen::Matrix3d::Identity();  // kBox, kRound: the shape's axes
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d half_ = Eigen::Vector3d::Zero();  // kBox half sizes; kRound: (0, 0, half length)
