@@ -460,9 +460,10 @@ struct CollisionChecker::Impl {
                                               Separation* last = nullptr) const {
     return BoundsTouch(a, b, Margin(a, b, clearance)) && NearCollide(a, b, clearance, last);
   }
-  /* Collide for a pair whose bounds touch. Cheapest first: the plane that separated the pair at
-     the last state (states checked in a row are alike), the inner spheres (a deep collision),
-     a fresh plane (kept for the next states), the spheres, then FCL. A plane proving a micrometre is far beyond the exact
+  /* Collide for a pair whose bounds touch. Cheapest first (by instruction counts on the MBM
+     cage): the covering spheres, the plane that separated the pair at the last state (states
+     checked in a row are alike), the inner spheres (a deep collision), a fresh plane (kept for
+     the next states), then FCL. A plane proving a micrometre is far beyond the exact
      check's tolerance: both agree. */
   __attribute__((noinline)) bool NearCollide(const Body& a, const Body& b, bool clearance,
                                              Separation* last) const {
@@ -470,10 +471,10 @@ struct CollisionChecker::Impl {
     const double proof = margin + 1e-6;
     Separation scratch;
     Separation& s = last != nullptr ? *last : scratch;
+    if (!SpheresTouch(a, b, margin)) return false;
     if (LastGap(a, b, s) > proof) return false;
     if (InsidesOverlap(a, b, margin)) return true;
     if (FreshGap(a, b, s) > proof) return false;
-    if (!SpheresTouch(a, b, margin)) return false;
     const auto& sa = Placed(a, clearance);
     const auto& sb = Placed(b, clearance);
     if (!Overlap(sa, sb)) return false;
@@ -702,6 +703,9 @@ const PairLists& CollisionChecker::Impl::Pairs(const Group* group) const {
       if (box_moves || moves(link)) lists.attached_robot.emplace_back(a, r);
     }
   }
+  // Links far down the chain first: a state that collides mostly does so at the hand.
+  std::stable_sort(lists.robot_world.begin(), lists.robot_world.end(),
+                   [](const Pair& x, const Pair& y) { return x.a > y.a; });
   // The pairs' approach rates: a world body does not move; two bodies on the robot approach
   // only through the joints below their common ancestor.
   for (Pair& p : lists.robot_world) p.arms = &robot[p.a].arms;
