@@ -23,6 +23,7 @@ add_library(sati_planning STATIC
   shape_distance.cc
   support.cc
   fcl/collision_checker.cc
+  ompl/path_mending.cc
   ompl/motion_planner.cc)
 target_include_directories(sati_planning PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
 target_include_directories(sati_planning PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}

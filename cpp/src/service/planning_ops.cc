@@ -549,6 +549,8 @@ Value PlanningService::Plan(const View& args) {
   params.try_direct = args.get_bool_or("direct", params.try_direct);
   params.seed = static_cast<unsigned>(args.get_int_or("seed", params.seed));
   params.use_clearance = args.get_bool_or("use_clearance", params.use_clearance);
+  params.clearance_checks = static_cast<std::uint64_t>(
+      args.get_int_or("clearance_checks", static_cast<std::int64_t>(params.clearance_checks)));
   params.time = ReadTiming(args, group, params.time);
   pl::PlanResult res;
   try {
@@ -564,7 +566,7 @@ Value PlanningService::Plan(const View& args) {
   out.set("planning_time", res.planning_time).set("path_length", res.path_length);
   out.set("duration", res.trajectory.duration()).set("method", res.method);
   out.set("goal_candidates", res.goal_candidates);
-  out.set("clearance_applied", res.clearance_applied);
+  out.set("clearance_applied", res.clearance_applied).set("mended_edges", res.mended_edges);
   out.set("blend_deviation", res.trajectory.max_deviation);
   out.set("corner_stops", res.trajectory.stops);
   return out;

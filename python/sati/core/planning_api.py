@@ -122,6 +122,8 @@ class PlanResult:
         blend_deviation: largest joint-space deviation from ``path`` allowed at a corner the
             trajectory passes at speed, rad (0 when it blends none).
         corner_stops: interior vertices of ``path`` where the trajectory comes to rest.
+        mended_edges: edges of the search's path that slipped past an obstacle between their
+            checked states and were replaced by two through a free middle state.
     """
 
     trajectory: Trajectory
@@ -133,6 +135,7 @@ class PlanResult:
     clearance_applied: bool = False
     blend_deviation: float = 0.0
     corner_stops: int = 0
+    mended_edges: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -379,12 +382,14 @@ class PlanningApi:
         sample_dt: float | None = None,
         seed: int | None = None,
         use_clearance: bool | None = None,
+        clearance_checks: int | None = None,
     ) -> PlanResult:
         """Plans a collision-free trajectory to exactly one goal: ``goal_positions`` (the group's
         joints), ``goal_joints`` (name -> position), ``goal_named_state`` or a tool pose
         (``goal_position`` + ``goal_orientation`` in ``frame``, optionally any of
         ``yaw_offsets`` about the tool z axis). ``seed`` makes the plan repeatable;
-        ``use_clearance=False`` plans on the exact shapes only (the scene's padding ignored).
+        ``use_clearance=False`` plans on the exact shapes only (the scene's padding ignored);
+        ``clearance_checks`` bounds the motion checks of the search with the padding.
         The trajectory is time-optimal under the URDF velocity limits (× ``velocity_scaling``)
         and ``max_acceleration`` (rad/s², per joint by ``joint_accelerations``), passing
         corners on collision-checked blends within ``max_deviation`` (rad) of the path.
@@ -410,7 +415,8 @@ class PlanningApi:
                     motion_resolution=motion_resolution, range=range, goal_candidates=goal_candidates,
                     simplify=simplify, direct=direct, velocity_scaling=velocity_scaling,
                     max_acceleration=max_acceleration, sample_dt=sample_dt, seed=seed,
-                    use_clearance=use_clearance, max_deviation=max_deviation,
+                    use_clearance=use_clearance, clearance_checks=clearance_checks,
+                    max_deviation=max_deviation,
                     joint_accelerations=_state(joint_accelerations))
         reply = self.request("plan", args, timeout=(timeout or 1.0) + 30.0)
         return PlanResult(
@@ -423,6 +429,7 @@ class PlanningApi:
             clearance_applied=bool(reply.get("clearance_applied", False)),
             blend_deviation=float(reply.get("blend_deviation", 0.0)),
             corner_stops=int(reply.get("corner_stops", 0)),
+            mended_edges=int(reply.get("mended_edges", 0)),
         )
 
     def plan_cartesian(

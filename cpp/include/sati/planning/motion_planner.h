@@ -4,6 +4,7 @@
 /// variables with FCL validity checks, shortcutting, then time parametrization.
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -29,9 +30,15 @@ struct PlannerParams {
   /// same seed gives the same path (unless the time limit cuts the search short).
   unsigned seed = 1;
   /// Steer the search by the scene's clearance (its padding) when the start and every goal
-  /// keep it; otherwise, or when that search fails in half the time left, plan with the exact
-  /// shapes only. A state free under the exact shapes is never refused for lack of clearance.
+  /// keep it; otherwise, or when that search fails within clearance_checks motion checks (or
+  /// half the time left), plan with the exact shapes only. A state free under the exact shapes
+  /// is never refused for lack of clearance.
   bool use_clearance = true;
+  /// Motion checks the search with clearance may use. The clearance narrows every passage, so
+  /// where the search needs many checks the exact shapes are tried early: on MotionBenchMaker
+  /// (700 problems) 500 kept the clearance on 530 paths (628 without a limit) and cut the p95
+  /// planning time from 73 to 41 ms (docs/planning.md).
+  std::uint64_t clearance_checks = 500;
   /// RRTConnect's maximum extension per step, rad (joint-space distance); 0 = OMPL's default
   /// (a fifth of the space's diameter).
   double range = 0.7;
@@ -80,6 +87,9 @@ struct PlanResult {
   std::string method;                 ///< "direct" or "rrtconnect"
   /// True when the returned path keeps the scene's clearance at its checked states.
   bool clearance_applied = false;
+  /// Edges of the search's path that passed their checked states but not the certification
+  /// (they slipped past an obstacle in between), each replaced by two through a middle state.
+  int mended_edges = 0;
 };
 
 class MotionPlanner {

@@ -11,12 +11,15 @@
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 
+#include <algorithm>
 #include <chrono>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "free_states.h"
+#include "path_mending.h"
 
 namespace sati::planning {
 
@@ -61,6 +64,7 @@ struct GroupContext {
   const Group* group = nullptr;
   Clock::time_point deadline = Clock::time_point::max();  // motions after it are refused
   mutable std::uint64_t motion_checks = 0;  // motions checked in the current query
+  int mended = 0;  // edges of the current query's path that Mend gave a middle state
   // States the current search found free (at its clearance setting): their checks are skipped.
   mutable internal::FreeStates known_free;
   std::uint64_t check_limit = std::numeric_limits<std::uint64_t>::max();  // then refused
@@ -143,6 +147,30 @@ bool Certified(const GroupContext& ctx, const og::PathGeometric& path) {
   return true;
 }
 
+/* Mends path's edges that fail their certification (internal::MendPath); false when one
+   cannot be mended. */
+bool Mend(GroupContext& ctx, og::PathGeometric& path) {
+  std::vector<Eigen::VectorXd> states;
+  for (std::size_t k = 0; k < path.getStateCount(); ++k) states.push_back(ctx.Values(path.getState(k)));
+  internal::MendParams params;
+  params.resolution = ctx.resolution;
+  params.clearance = ctx.clearance;
+  params.seed = ctx.seed;
+  params.deadline = ctx.deadline;
+  const ob::RealVectorBounds& bounds = ctx.space->getBounds();
+  params.lower = Eigen::Map<const Eigen::VectorXd>(bounds.low.data(), bounds.low.size());
+  params.upper = Eigen::Map<const Eigen::VectorXd>(bounds.high.data(), bounds.high.size());
+  const auto mended = internal::MendPath(*ctx.checker, *ctx.group, ctx.base, states, params, &ctx.mended);
+  if (!mended) return false;
+  path.clear();
+  ob::ScopedState<> s(ctx.space);
+  for (const auto& v : *mended) {
+    for (int i = 0; i < v.size(); ++i) s[i] = v[i];
+    path.append(s.get());
+  }
+  return true;
+}
+
 /* Shortcuts and drops vertices of path with lazy motion checks (at the sampled states only:
    the caller certifies the result). Its work is bounded by a budget of motion checks, not
    time, so that a seed repeats the path; no step starts after the deadline. */
@@ -177,9 +205,11 @@ struct MotionPlanner::Impl {
   bool TryDirect(const Eigen::VectorXd& start_full, const Group& group, std::size_t first,
                  std::vector<Eigen::VectorXd>& goals, double resolution, bool clearance,
                  Clock::time_point deadline, std::vector<Eigen::VectorXd>& path);
+  /* RRTConnect from start to one of goals, within the deadline and max_checks motion checks. */
   Status Search(GroupContext& ctx, const Eigen::VectorXd& start,
                 const std::vector<Eigen::VectorXd>& goals, const PlannerParams& params,
-                Clock::time_point deadline, std::vector<Eigen::VectorXd>& path);
+                Clock::time_point deadline, std::uint64_t max_checks,
+                std::vector<Eigen::VectorXd>& path);
   bool KeepsClearance(const Eigen::VectorXd& start_full, const Group& group,
                       const std::vector<Eigen::VectorXd>& goals) const;
 };
@@ -277,7 +307,7 @@ Status MotionPlanner::Impl::CollectGoals(const PlanRequest& req, const PlannerPa
 Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& start,
                                    const std::vector<Eigen::VectorXd>& goals,
                                    const PlannerParams& params, Clock::time_point deadline,
-                                   std::vector<Eigen::VectorXd>& path) {
+                                   std::uint64_t max_checks, std::vector<Eigen::VectorXd>& path) {
   const int n = static_cast<int>(start.size());
   auto to_state = [&](const Eigen::VectorXd& v, ob::State* s) {
     for (int i = 0; i < n; ++i) s->as<ob::RealVectorStateSpace::StateType>()->values[i] = v[i];
@@ -300,28 +330,46 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   // search run again with every motion certified.
   ob::PlannerStatus st;
   ctx.motion_checks = 0;
+  ctx.mended = 0;
   ctx.known_free.Clear();  // the last search's states were checked at another setting
   og::PathGeometric* geometric = nullptr;
   for (bool certify : {false, true}) {
     ctx.certify = certify;
-    ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
+    ctx.check_limit = max_checks;
     ctx.planner->clear();  // also drops the sampler: the next one starts from ctx.seed
     ctx.planner->Seed(ctx.seed);
     pdef->clearSolutionPaths();
     ctx.planner->setProblemDefinition(pdef);
-    const auto ptc =
-        ob::PlannerTerminationCondition([deadline] { return Clock::now() >= deadline; });
+    const GroupContext* c = &ctx;
+    const auto ptc = ob::PlannerTerminationCondition([c, max_checks, deadline] {
+      return c->motion_checks >= max_checks || Clock::now() >= deadline;
+    });
     st = ctx.planner->solve(ptc);
     if (st != ob::PlannerStatus::EXACT_SOLUTION) break;
     geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
+    std::optional<og::PathGeometric> simplified;
     if (params.simplify) {
       const og::PathGeometric found(*geometric);
       Simplify(ctx, goal_states, params, deadline, *geometric);
       if (Certified(ctx, *geometric)) break;
+      simplified = *geometric;
       *geometric = found;
     }
     // A certifying search checked every motion of its path in full.
     if (certify || Certified(ctx, *geometric)) break;
+    // A middle state on each edge that slips past an obstacle mends most paths, for far less
+    // than the certifying search.
+    og::PathGeometric& mended = simplified ? *simplified : *geometric;
+    if (Mend(ctx, mended)) {
+      // The middle states add corners: drop the vertices a certified motion can skip, with
+      // a few checks (a seed repeats it).
+      ctx.certify = true;
+      ctx.check_limit = ctx.motion_checks + 2 * mended.getStateCount();
+      SeededSimplifier(ctx.si, goal_states, ctx.seed).reduceVertices(mended, mended.getStateCount());
+      ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
+      *geometric = mended;
+      break;
+    }
     st = ob::PlannerStatus::TIMEOUT;
   }
   ctx.certify = true;
@@ -438,10 +486,10 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
       return fail(StatusCode::kTimeout, "no time left after collecting IK goals");
     }
     Status searched = {StatusCode::kTimeout, ""};
-    if (clearance) {  // half the time left with clearance, then the exact shapes only
+    if (clearance) {  // a few checks with clearance, then the exact shapes only
       ctx.clearance = true;
       searched = impl_->Search(ctx, start, goals, params,
-                               Clock::now() + (deadline - Clock::now()) / 2, path);
+                               Clock::now() + (deadline - Clock::now()) / 2, params.clearance_checks, path);
       result.clearance_applied = searched.ok();
       ctx.clearance = false;
       if (!searched.ok() && params.try_direct &&
@@ -450,9 +498,15 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
         result.method = "direct";
       }
     }
-    if (!searched.ok()) searched = impl_->Search(ctx, start, goals, params, deadline, path);
+    if (!searched.ok()) {
+      searched = impl_->Search(ctx, start, goals, params, deadline,
+                               std::numeric_limits<std::uint64_t>::max(), path);
+    }
     if (!searched.ok()) return fail(searched.code, searched.message);
-    if (result.method.empty()) result.method = "rrtconnect";
+    if (result.method.empty()) {
+      result.method = "rrtconnect";
+      result.mended_edges = ctx.mended;
+    }
   }
   result.path = path;
   result.path_length = PathLength(path);
