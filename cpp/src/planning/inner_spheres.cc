@@ -21,8 +21,8 @@ bool Keep(const Eigen::Vector3d& centre, double depth, double min_radius,
 
 }  // namespace
 
-std::vector<Sphere> InsideHull(const TriangleMesh& hull, const std::vector<Eigen::Vector3d>& centres,
-                               double min_radius) {
+std::vector<Sphere> InsideHull(const TriangleMesh& hull,
+                               const std::vector<Eigen::Vector3d>& centres, double min_radius) {
   std::vector<Sphere> out;
   if (hull.vertices.size() < 4 || hull.triangles.empty()) return out;
   Eigen::Vector3d inside = Eigen::Vector3d::Zero();  // the vertices' mean: inside a solid hull
@@ -52,8 +52,8 @@ std::vector<Sphere> InsideHull(const TriangleMesh& hull, const std::vector<Eigen
   return out;
 }
 
-std::vector<Sphere> InsideShape(const SceneBox& shape, const std::vector<Eigen::Vector3d>& centres,
-                                double min_radius) {
+std::vector<Sphere> InsideShape(const SceneBox& shape,
+                                const std::vector<Eigen::Vector3d>& centres, double min_radius) {
   std::vector<Sphere> out;
   const ShapeDistance distance(shape, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   if (!distance.exact()) return out;

@@ -18,13 +18,13 @@ namespace sati::planning::internal {
 /* Spheres about the given centres that lie inside the convex polytope whose boundary is hull
    (a convex hull's triangles, any orientation), each as large as the polytope allows at its
    centre; centres outside it, or whose sphere would be smaller than min_radius, are dropped. */
-std::vector<Sphere> InsideHull(const TriangleMesh& hull, const std::vector<Eigen::Vector3d>& centres,
-                               double min_radius);
+std::vector<Sphere> InsideHull(const TriangleMesh& hull,
+                               const std::vector<Eigen::Vector3d>& centres, double min_radius);
 
 /* The same for a shape with a closed-form distance (box, sphere, cylinder, capsule; its pose
    applied, centres in the same frame); none for the others. */
-std::vector<Sphere> InsideShape(const SceneBox& shape, const std::vector<Eigen::Vector3d>& centres,
-                                double min_radius);
+std::vector<Sphere> InsideShape(const SceneBox& shape,
+                                const std::vector<Eigen::Vector3d>& centres, double min_radius);
 
 /* The centres of spheres, for the functions above (a body's covering spheres' centres are
    spread along its length). */

@@ -16,7 +16,8 @@ namespace {
 using internal::Sphere;
 
 std::shared_ptr<fcl::Convexd> Solid(const internal::TriangleMesh& hull) {
-  auto vertices = std::make_shared<std::vector<fcl::Vector3d>>(hull.vertices.begin(), hull.vertices.end());
+  auto vertices =
+      std::make_shared<std::vector<fcl::Vector3d>>(hull.vertices.begin(), hull.vertices.end());
   auto faces = std::make_shared<std::vector<int>>();
   for (const auto& t : hull.triangles) faces->insert(faces->end(), {3, t[0], t[1], t[2]});
   return std::make_shared<fcl::Convexd>(vertices, static_cast<int>(hull.triangles.size()), faces);
@@ -80,7 +81,8 @@ TEST(InnerSpheresTest, ShapeInnerSpheresLieInsideAndOutsideCentresAreDropped) {
   SceneBox box, cyl, cap;
   box.shape = ShapeType::kBox;
   box.size = {0.3, 0.12, 0.06};
-  box.pose = Eigen::Translation3d(0.1, 0.0, 0.3) * Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, 1, 0).normalized());
+  box.pose = Eigen::Translation3d(0.1, 0.0, 0.3) *
+             Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, 1, 0).normalized());
   cyl.shape = ShapeType::kCylinder;
   cyl.radius = 0.05;
   cyl.length = 0.25;
@@ -93,7 +95,8 @@ TEST(InnerSpheresTest, ShapeInnerSpheresLieInsideAndOutsideCentresAreDropped) {
       case ShapeType::kBox:
         return (l.cwiseAbs() - 0.5 * s.size).maxCoeff() <= 1e-12;
       case ShapeType::kCylinder:
-        return std::hypot(l.x(), l.y()) <= s.radius + 1e-12 && std::abs(l.z()) <= 0.5 * s.length + 1e-12;
+        return std::hypot(l.x(), l.y()) <= s.radius + 1e-12 &&
+               std::abs(l.z()) <= 0.5 * s.length + 1e-12;
       default: {
         const double z = std::clamp(l.z(), -0.5 * s.length, 0.5 * s.length);
         return (l - Eigen::Vector3d(0, 0, z)).norm() <= s.radius + 1e-12;
@@ -102,7 +105,9 @@ TEST(InnerSpheresTest, ShapeInnerSpheresLieInsideAndOutsideCentresAreDropped) {
   };
   for (const SceneBox* s : {&box, &cyl, &cap}) {
     std::vector<Eigen::Vector3d> centres;
-    for (int i = 0; i < 2000; ++i) centres.push_back(s->pose * Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    for (int i = 0; i < 2000; ++i) {
+      centres.push_back(s->pose * Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    }
     const auto spheres = internal::InsideShape(*s, centres, 0.002);
     ASSERT_GT(spheres.size(), 20u);
     EXPECT_LT(spheres.size(), centres.size());  // some centres fall outside

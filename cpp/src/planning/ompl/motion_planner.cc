@@ -151,7 +151,9 @@ bool Certified(const GroupContext& ctx, const og::PathGeometric& path) {
    cannot be mended. */
 bool Mend(GroupContext& ctx, og::PathGeometric& path) {
   std::vector<Eigen::VectorXd> states;
-  for (std::size_t k = 0; k < path.getStateCount(); ++k) states.push_back(ctx.Values(path.getState(k)));
+  for (std::size_t k = 0; k < path.getStateCount(); ++k) {
+    states.push_back(ctx.Values(path.getState(k)));
+  }
   internal::MendParams params;
   params.resolution = ctx.resolution;
   params.clearance = ctx.clearance;
@@ -160,7 +162,8 @@ bool Mend(GroupContext& ctx, og::PathGeometric& path) {
   const ob::RealVectorBounds& bounds = ctx.space->getBounds();
   params.lower = Eigen::Map<const Eigen::VectorXd>(bounds.low.data(), bounds.low.size());
   params.upper = Eigen::Map<const Eigen::VectorXd>(bounds.high.data(), bounds.high.size());
-  const auto mended = internal::MendPath(*ctx.checker, *ctx.group, ctx.base, states, params, &ctx.mended);
+  const auto mended =
+      internal::MendPath(*ctx.checker, *ctx.group, ctx.base, states, params, &ctx.mended);
   if (!mended) return false;
   path.clear();
   ob::ScopedState<> s(ctx.space);
@@ -326,8 +329,9 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
   ctx.deadline = deadline;
   // Lazy first: the search checks sampled states only, and so does the simplifier; the
   // simplified path is then certified edge by edge, and if that fails the search's own path.
-  // Only if both fail (rare: an edge must slip between states motion_resolution apart) does the
-  // search run again with every motion certified.
+  // If both fail (an edge slipped past an obstacle between states motion_resolution apart),
+  // the simplified path's failing edges are mended; only if that fails too does the search run
+  // again with every motion certified. max_checks counts the motions of all of it.
   ob::PlannerStatus st;
   ctx.motion_checks = 0;
   ctx.mended = 0;
@@ -365,7 +369,8 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
       // a few checks (a seed repeats it).
       ctx.certify = true;
       ctx.check_limit = ctx.motion_checks + 2 * mended.getStateCount();
-      SeededSimplifier(ctx.si, goal_states, ctx.seed).reduceVertices(mended, mended.getStateCount());
+      SeededSimplifier(ctx.si, goal_states, ctx.seed)
+          .reduceVertices(mended, mended.getStateCount());
       ctx.check_limit = std::numeric_limits<std::uint64_t>::max();
       *geometric = mended;
       break;

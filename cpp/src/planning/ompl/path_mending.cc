@@ -29,7 +29,8 @@ class Mender {
     const double per_joint = 1.0 / std::sqrt(static_cast<double>(mid.size()));
     Eigen::VectorXd middle(mid.size());
     for (int t = 0; t < params_.tries && Clock::now() < params_.deadline; ++t) {
-      std::normal_distribution<double> offset(0.0, 0.5 * length * per_joint * (t + 1) / params_.tries);
+      const double spread = 0.5 * length * per_joint * (t + 1) / params_.tries;
+      std::normal_distribution<double> offset(0.0, spread);
       for (int i = 0; i < mid.size(); ++i) {
         middle[i] = std::clamp(mid[i] + offset(rng_), params_.lower[i], params_.upper[i]);
       }
