@@ -14,8 +14,9 @@ namespace sati::planning::internal {
 
 class FreeStates {
  public:
-  /* At most max_states are kept (later ones are forgotten: memory stays bounded). */
-  explicit FreeStates(std::size_t max_states = 1 << 18) : max_states_(max_states) {}
+  /* At most max_states are kept (later ones are forgotten: memory stays bounded, about 7 MB
+     for 7 joints; a second-long search in clutter adds about 10 000). */
+  explicit FreeStates(std::size_t max_states = 1 << 16) : max_states_(max_states) {}
 
   void Clear() { states_.clear(); }
   /* The n values at v are free (under the setting the search checks with). */
