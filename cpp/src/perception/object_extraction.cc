@@ -18,22 +18,28 @@ namespace {
 
 /* The indices of the points whose height above the table, n . p + d, lies in [lo, hi]; a
    non-finite coordinate gives a non-finite height, which fails both tests. With SSE2 four
-   points at a time (transposed into x, y, z lanes; the same float operations in the same order
-   as the scalar tail, so the same points), since this pass reads the whole VGA frame. */
-std::vector<int> HeightBand(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table, double lo, double hi) {
-  std::vector<int> band;
+   points at a time (four unaligned 16-byte loads transposed into x, y, z lanes; the same float
+   operations in the same order as the scalar tail, so the same points), since this pass reads
+   the whole VGA frame. The band is written into `band` (its storage reused across frames). */
+void HeightBand(const PointView& cloud, const Table& table, double lo, double hi, std::vector<int>& band) {
+  band.clear();
   const Eigen::Vector3f n = table.coefficients.head<3>().cast<float>();
   const float d = static_cast<float>(table.coefficients[3]);
   const float flo = static_cast<float>(lo), fhi = static_cast<float>(hi);
   const std::size_t size = cloud.size();
-  const pcl::PointXYZ* pts = cloud.points.data();
   std::size_t i = 0;
 #if defined(__SSE2__)
+  /* A 16-byte load at the last point reads 4 bytes past a packed buffer: it stays scalar. */
+  const std::size_t simd_end = size == 0 ? 0 : size - 1;
   const __m128 nx = _mm_set1_ps(n.x()), ny = _mm_set1_ps(n.y()), nz = _mm_set1_ps(n.z()), dd = _mm_set1_ps(d);
   const __m128 vlo = _mm_set1_ps(flo), vhi = _mm_set1_ps(fhi);
-  for (; i + 4 <= size; i += 4) {
-    __m128 x = _mm_load_ps(pts[i].data), y = _mm_load_ps(pts[i + 1].data);
-    __m128 z = _mm_load_ps(pts[i + 2].data), w = _mm_load_ps(pts[i + 3].data);
+  const std::size_t stride = cloud.stride_bytes();
+  for (; i + 4 <= simd_end; i += 4) {
+    const unsigned char* b = cloud.bytes(i);
+    __m128 x = _mm_loadu_ps(reinterpret_cast<const float*>(b));
+    __m128 y = _mm_loadu_ps(reinterpret_cast<const float*>(b + stride));
+    __m128 z = _mm_loadu_ps(reinterpret_cast<const float*>(b + 2 * stride));
+    __m128 w = _mm_loadu_ps(reinterpret_cast<const float*>(b + 3 * stride));
     _MM_TRANSPOSE4_PS(x, y, z, w);
     const __m128 h = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, x), _mm_mul_ps(ny, y)), _mm_mul_ps(nz, z)), dd);
     int mask = _mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(h, vlo), _mm_cmple_ps(h, vhi)));
@@ -45,11 +51,10 @@ std::vector<int> HeightBand(const pcl::PointCloud<pcl::PointXYZ>& cloud, const T
   }
 #endif
   for (; i < size; ++i) {
-    const auto& p = pts[i];
-    const float h = n.x() * p.x + n.y() * p.y + n.z() * p.z + d;  // NaN fails both tests
+    const Eigen::Vector3f p = cloud[i];
+    const float h = n.x() * p.x() + n.y() * p.y() + n.z() * p.z() + d;  // NaN fails both tests
     if (h >= flo && h <= fhi) band.push_back(static_cast<int>(i));
   }
-  return band;
 }
 
 /* Whether image neighbours a (the later pixel) and b belong to one object: closer than the
@@ -58,10 +63,10 @@ std::vector<int> HeightBand(const pcl::PointCloud<pcl::PointXYZ>& cloud, const T
 struct DepthScaledNear {
   float tolerance;
   bool scaled;
-  bool operator()(const pcl::PointXYZ& p, const pcl::PointXYZ& q) const {
+  bool operator()(const Eigen::Vector3f& p, const Eigen::Vector3f& q) const {
     float tol = tolerance;
-    if (scaled && p.z > 1.0f) tol *= p.z * p.z;
-    const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+    if (scaled && p.z() > 1.0f) tol *= p.z() * p.z();
+    const float dx = p.x() - q.x(), dy = p.y() - q.y(), dz = p.z() - q.z();
     return dx * dx + dy * dy + dz * dz < tol * tol;
   }
 };
@@ -96,10 +101,10 @@ void SortClusters(std::vector<std::vector<int>>& clusters) {
    pcl::OrganizedConnectedComponentSegmentation builds with that comparator on an image where
    every other pixel is NaN). Union-find over the candidates, with a slot image over their
    bounding box only: no copy of the cloud, no pass over the other pixels. */
-std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
                                                const std::vector<int>& indices,
                                                const SegmentParams& params) {
-  const int width = static_cast<int>(cloud.width);
+  const int width = static_cast<int>(cloud.width());
   /* Each candidate's image row: walked along for sorted indices (the band's), which saves a
      division per candidate; divided otherwise. */
   std::vector<int> row(indices.size());
@@ -148,10 +153,10 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
     int root = static_cast<int>(k);
     parent[k] = root;
     const std::size_t here = at[k];
-    const pcl::PointXYZ& p = cloud.points[static_cast<std::size_t>(indices[k])];
+    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(indices[k])];
     const int left = slot[here - 1], up = slot[here - stride];
-    if (left >= 0 && near(p, cloud.points[static_cast<std::size_t>(indices[k] - 1)])) parent[k] = root = Root(parent, left);
-    if (up >= 0 && near(p, cloud.points[static_cast<std::size_t>(indices[k] - width)])) {
+    if (left >= 0 && near(p, cloud[static_cast<std::size_t>(indices[k] - 1)])) parent[k] = root = Root(parent, left);
+    if (up >= 0 && near(p, cloud[static_cast<std::size_t>(indices[k] - width)])) {
       const int other = Root(parent, up);
       if (other < root) parent[static_cast<std::size_t>(root)] = other, parent[k] = other;
       else if (other > root) parent[static_cast<std::size_t>(other)] = root;
@@ -171,7 +176,7 @@ std::vector<std::vector<int>> ClusterOrganized(const pcl::PointCloud<pcl::PointX
     if (n > params.max_cluster_size || n < 3) continue;
     if (n < params.min_cluster_size) {
       double z = 0.0;
-      for (int i : m) z += cloud.points[static_cast<std::size_t>(i)].z;
+      for (int i : m) z += cloud.z(static_cast<std::size_t>(i));
       if (n < MinPointsAt(z / n, params)) continue;
     }
     clusters.push_back(std::move(m));
@@ -264,7 +269,7 @@ class CellSlots {
    coarse grid 2 / sqrt(3) = 1.15 tolerances wide: each coarse cell is compared with itself
    and the 13 neighbours after it, and union-find merges.
    Size limits count the original points. */
-std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
                                             const std::vector<int>& indices, const SegmentParams& params) {
   const float inv_leaf = static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance);
   CellSlots slot(indices.size() / 8);
@@ -273,8 +278,8 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
   std::uint64_t last_key = ~std::uint64_t{0};
   int s = -1;
   for (std::size_t k = 0; k < indices.size(); ++k) {
-    const auto& p = cloud.points[static_cast<std::size_t>(indices[k])];
-    const Eigen::Vector3i cell(FloorToInt(p.x * inv_leaf), FloorToInt(p.y * inv_leaf), FloorToInt(p.z * inv_leaf));
+    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(indices[k])];
+    const Eigen::Vector3i cell(FloorToInt(p.x() * inv_leaf), FloorToInt(p.y() * inv_leaf), FloorToInt(p.z() * inv_leaf));
     const std::uint64_t key = CellKey(cell);
     if (key != last_key) {  // a sensor's points come in scan order: neighbours often share a voxel
       bool fresh = false;
@@ -283,7 +288,7 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
       last_key = key;
     }
     Voxel& v = voxels[static_cast<std::size_t>(s)];
-    v.sum += p.getVector3fMap();
+    v.sum += p;
     ++v.count;
     voxel_of[k] = s;
   }
@@ -373,16 +378,22 @@ std::vector<std::vector<int>> ClusterKdTree(const pcl::PointCloud<pcl::PointXYZ>
 
 }  // namespace
 
-std::vector<int> ExtractBandPoints(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Table& table,
-                                   const SegmentParams& params) {
-  return HeightBand(cloud, table, params.object_min_height, params.object_max_height);
+std::vector<int> ExtractBandPoints(const PointView& cloud, const Table& table, const SegmentParams& params) {
+  std::vector<int> band;
+  ExtractBandPoints(cloud, table, params, band);
+  return band;
 }
 
-std::vector<std::vector<int>> DropCutByImageEdge(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                 std::vector<std::vector<int>> clusters, int margin) {
+void ExtractBandPoints(const PointView& cloud, const Table& table, const SegmentParams& params,
+                       std::vector<int>& band) {
+  HeightBand(cloud, table, params.object_min_height, params.object_max_height, band);
+}
+
+std::vector<std::vector<int>> DropCutByImageEdge(const PointView& cloud, std::vector<std::vector<int>> clusters,
+                                                 int margin) {
   if (margin <= 0 || clusters.empty() || !cloud.isOrganized()) return clusters;
-  const int width = static_cast<int>(cloud.width), height = static_cast<int>(cloud.height);
-  auto finite = [&](int r, int c) { return std::isfinite(cloud.points[static_cast<std::size_t>(r) * width + c].z); };
+  const int width = static_cast<int>(cloud.width()), height = static_cast<int>(cloud.height());
+  auto finite = [&](int r, int c) { return cloud.Finite(static_cast<std::size_t>(r) * width + c); };
   /* The valid region's bounding rows and columns, scanned inwards from each side (a full
      image stops at once). */
   auto row_has = [&](int r) {
@@ -432,27 +443,26 @@ std::vector<std::vector<int>> DropCutByImageEdge(const pcl::PointCloud<pcl::Poin
   return out;
 }
 
-std::vector<std::vector<int>> KeepObjectsOnTable(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                 std::vector<std::vector<int>> clusters, const Table& table) {
+std::vector<std::vector<int>> KeepObjectsOnTable(const PointView& cloud, std::vector<std::vector<int>> clusters,
+                                                 const Table& table) {
   if (table.hull.size() < 3) throw std::invalid_argument("KeepObjectsOnTable needs a hull of >= 3 vertices");
   const ConvexOutline outline(table.hull, table.normal);
   std::vector<std::vector<int>> out;
   for (auto& c : clusters) {
     const bool on_table = std::any_of(c.begin(), c.end(), [&](int i) {
-      return outline.Contains(cloud.points[static_cast<std::size_t>(i)].getVector3fMap().cast<double>());
+      return outline.Contains(cloud[static_cast<std::size_t>(i)].cast<double>());
     });
     if (on_table) out.push_back(std::move(c));
   }
   return out;
 }
 
-std::vector<std::vector<int>> ClusterObjects(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
-                                             const std::vector<int>& indices,
+std::vector<std::vector<int>> ClusterObjects(const PointView& cloud, const std::vector<int>& indices,
                                              const SegmentParams& params) {
   if (indices.empty()) return {};
   std::vector<std::vector<int>> clusters = params.clustering == ClusteringMethod::kOrganized
-                                               ? ClusterOrganized(*cloud, indices, params)
-                                               : ClusterKdTree(*cloud, indices, params);
+                                               ? ClusterOrganized(cloud, indices, params)
+                                               : ClusterKdTree(cloud, indices, params);
   SortClusters(clusters);
   return clusters;
 }

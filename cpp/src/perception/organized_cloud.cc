@@ -74,43 +74,47 @@ OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const 
   return out;
 }
 
-bool HasFinitePoint(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
-  return std::any_of(cloud.points.begin(), cloud.points.end(),
-                     [](const auto& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); });
+bool HasFinitePoint(const PointView& cloud) {
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (cloud.Finite(i)) return true;
+  return false;
 }
 
-std::size_t CountFinitePoints(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
+std::size_t CountFinitePoints(const PointView& cloud) {
   std::size_t n = 0;
-  for (const auto& p : cloud.points) n += std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  for (std::size_t i = 0; i < cloud.size(); ++i) n += cloud.Finite(i);
   return n;
 }
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr DecimateOrganized(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                      int factor) {
+pcl::PointCloud<pcl::PointXYZ>::Ptr DecimateOrganized(const PointView& cloud, int factor) {
   if (factor < 1) throw std::invalid_argument("decimation factor must be >= 1");
   const std::uint32_t k = static_cast<std::uint32_t>(factor);
-  const std::uint32_t w = (cloud.width + k - 1) / k;
-  const std::uint32_t h = (cloud.height + k - 1) / k;
+  const std::uint32_t width = cloud.width(), height = cloud.height();
+  const std::uint32_t w = (width + k - 1) / k;
+  const std::uint32_t h = (height + k - 1) / k;
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>(w, h));
   out->is_dense = false;
-  out->header = cloud.header;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   /* Each output pixel is the first finite point of its k x k block in row-major order, so
      that scattered missing returns do not punch holes into the decimated image (holes stop
      the integral-image normals from smoothing across them). */
   for (std::uint32_t r = 0; r < h; ++r) {
-    const std::uint32_t rows = std::min(k, cloud.height - r * k);
+    const std::uint32_t rows = std::min(k, height - r * k);
     for (std::uint32_t c = 0; c < w; ++c) {
-      const std::uint32_t cols = std::min(k, cloud.width - c * k);
-      const pcl::PointXYZ* pick = &cloud.points[static_cast<std::size_t>(r) * k * cloud.width + c * k];
-      for (std::uint32_t dr = 0; dr < rows && !std::isfinite(pick->z); ++dr)
+      const std::uint32_t cols = std::min(k, width - c * k);
+      std::size_t pick = static_cast<std::size_t>(r) * k * width + c * k;
+      bool found = cloud.Finite(pick);
+      for (std::uint32_t dr = 0; dr < rows && !found; ++dr)
         for (std::uint32_t dc = 0; dc < cols; ++dc) {
-          const pcl::PointXYZ* q = &cloud.points[(static_cast<std::size_t>(r) * k + dr) * cloud.width + c * k + dc];
-          if (std::isfinite(q->z)) {
-            pick = q;
+          const std::size_t q = (static_cast<std::size_t>(r) * k + dr) * width + c * k + dc;
+          if (cloud.Finite(q)) {
+            pick = q, found = true;
             break;
           }
         }
-      out->points[static_cast<std::size_t>(r) * w + c] = *pick;
+      pcl::PointXYZ& o = out->points[static_cast<std::size_t>(r) * w + c];
+      if (found) o.getVector3fMap() = cloud[pick];
+      else o.x = o.y = o.z = nan;
     }
   }
   return out;

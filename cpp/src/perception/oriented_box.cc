@@ -169,7 +169,7 @@ Eigen::Vector2d MinAreaDirection(const std::vector<Eigen::Vector2d>& pts) {
 
 }  // namespace
 
-OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
+OrientedBox FitPseudo2dBox(const PointView& cloud, const std::vector<int>& indices,
                            const Eigen::Vector4d& plane, const Eigen::Vector3d& reference_x,
                            double cell_size, double extent_quantile, double pca_min_height) {
   if (indices.size() < 3) throw std::invalid_argument("FitPseudo2dBox needs at least 3 points");
@@ -186,7 +186,7 @@ OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const st
   std::vector<double> h;  // height above the plane
   uv.reserve(indices.size()), raised.reserve(indices.size()), h.reserve(indices.size());
   for (int idx : indices) {
-    const Eigen::Vector3d p = cloud.points[idx].getVector3fMap().cast<double>();
+    const Eigen::Vector3d p = cloud[static_cast<std::size_t>(idx)].cast<double>();
     uv.emplace_back(p.dot(u), p.dot(v));
     h.push_back(n.dot(p) + d);
     if (h.back() >= pca_min_height) raised.push_back(uv.back());

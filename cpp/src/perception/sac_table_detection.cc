@@ -26,12 +26,11 @@ double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 
 /* Up to `count` finite points, drawn without replacement by a fixed-seed generator: the same
    cloud always gives the same plane. */
-pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const pcl::PointCloud<pcl::PointXYZ>& cloud, int count,
-                                                 std::size_t& finite) {
+pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int count, std::size_t& finite) {
   std::vector<int> valid;
   valid.reserve(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (pcl::isFinite(cloud.points[i])) valid.push_back(static_cast<int>(i));
+    if (cloud.Finite(i)) valid.push_back(static_cast<int>(i));
   finite = valid.size();
   std::mt19937 rng(12345u);
   if (static_cast<int>(valid.size()) > count) {
@@ -43,7 +42,10 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const pcl::PointCloud<pcl::Poin
   }
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
   out->reserve(valid.size());
-  for (int i : valid) out->push_back(cloud.points[static_cast<std::size_t>(i)]);
+  for (int i : valid) {
+    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(i)];
+    out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  }
   return out;
 }
 
@@ -62,7 +64,7 @@ struct Refitted {
    expected inlier count (the sample's, scaled), so about max_outline inliers are kept, and the
    plane is fitted to those (thousands of points spread over the plane fit it to well under the
    noise; the count is of every inlier). */
-Refitted Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4d& plane, double threshold,
+Refitted Refit(const PointView& cloud, const Eigen::Vector4d& plane, double threshold,
                std::size_t max_outline, std::size_t expected) {
   const Eigen::Vector3f n = plane.head<3>().cast<float>();
   const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
@@ -71,11 +73,13 @@ Refitted Refit(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Eigen::Vector4
   out.plane = plane;
   out.outline.reserve(expected / stride + 16);
   std::size_t k = 0, next_kept = 0;  // every stride-th inlier is kept (no division per inlier)
-  for (const auto& p : cloud.points)
-    if (std::abs(n.dot(p.getVector3fMap()) + d) <= t) {  // NaN fails
-      if (k == next_kept) out.outline.push_back(p), next_kept += stride;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f p = cloud[i];
+    if (std::abs(n.dot(p) + d) <= t) {  // NaN fails
+      if (k == next_kept) out.outline.push_back(pcl::PointXYZ(p.x(), p.y(), p.z())), next_kept += stride;
       ++k;
     }
+  }
   out.count = static_cast<int>(k);
   if (out.outline.size() < 3) return out;
   /* The moments about the first kept inlier, in double: no cancellation for clouds far from
@@ -188,14 +192,13 @@ SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const U
 
 }  // namespace
 
-TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const UpPrior& prior,
-                                      const SegmentParams& params) {
-  if (!cloud || cloud->size() < 3) throw std::invalid_argument("DetectTableUnorganized needs at least 3 points");
+TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& prior, const SegmentParams& params) {
+  if (cloud.size() < 3) throw std::invalid_argument("DetectTableUnorganized needs at least 3 points");
   TableDetection out;
   out.prior = prior;
   auto t0 = Clock::now();
   std::size_t finite = 0;
-  auto sample = FiniteSample(*cloud, params.sac_sample_points, finite);
+  auto sample = FiniteSample(cloud, params.sac_sample_points, finite);
   out.normals_ms = MsSince(t0);  // the unorganized path has no normals: this is the sampling
 
   t0 = Clock::now();
@@ -218,7 +221,7 @@ TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::Cons
     out.hull_ms = MsSince(t0);
     return out;
   }
-  const Refitted support = Refit(*cloud, choice.coefficients, params.sac_distance_threshold, kMaxOutlinePoints,
+  const Refitted support = Refit(cloud, choice.coefficients, params.sac_distance_threshold, kMaxOutlinePoints,
                                  static_cast<std::size_t>(candidates[static_cast<std::size_t>(choice.index)].support));
   if (support.count < 3 || AngleToUp(support.plane.head<3>(), prior) > prior.max_angle) {
     out.message = support.count < 3 ? "the support plane has a degenerate outline"

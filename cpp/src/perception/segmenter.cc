@@ -16,11 +16,11 @@ double MsSince(Clock::time_point t0) {
 
 bool IsFinite(const Eigen::Isometry3d& pose) { return pose.matrix().allFinite(); }
 
-std::optional<Eigen::Vector3d> MeanColor(const OrganizedCloud& cloud, const std::vector<int>& indices) {
-  if (!cloud.has_rgb()) return std::nullopt;
+std::optional<Eigen::Vector3d> MeanColor(const std::uint8_t* rgb, const std::vector<int>& indices) {
+  if (rgb == nullptr) return std::nullopt;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (int i : indices) {
-    const std::uint8_t* c = &cloud.rgb[3 * static_cast<std::size_t>(i)];
+    const std::uint8_t* c = rgb + 3 * static_cast<std::size_t>(i);
     sum += Eigen::Vector3d(c[0], c[1], c[2]);
   }
   return sum / static_cast<double>(indices.size());
@@ -43,17 +43,17 @@ Table TransformTable(const Table& t, const Eigen::Isometry3d& pose) {
 namespace {
 
 /* The table of either path, with its stage timings added to result. */
-TableDetection FindTable(const OrganizedCloud& cloud, const UpPrior& prior, const SegmentParams& params,
+TableDetection FindTable(const PointView& cloud, const UpPrior& prior, const SegmentParams& params,
                          SegmentResult& result) {
   if (result.method == "unorganized") {
-    TableDetection detection = DetectTableUnorganized(cloud.xyz, prior, params);
+    TableDetection detection = DetectTableUnorganized(cloud, prior, params);
     result.timing_ms.emplace_back("sample", detection.normals_ms);
     result.timing_ms.emplace_back("planes", detection.planes_ms);
     result.timing_ms.emplace_back("hull", detection.hull_ms);
     return detection;
   }
   const auto t0 = Clock::now();
-  const auto small = params.plane_decimation == 1 ? cloud.xyz : DecimateOrganized(*cloud.xyz, params.plane_decimation);
+  const auto small = DecimateOrganized(cloud, params.plane_decimation);
   result.timing_ms.emplace_back("decimate", MsSince(t0));
   if (small->width < 3 || small->height < 3)
     throw std::invalid_argument("the cloud is too small for plane_decimation " +
@@ -73,6 +73,14 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   if (!cloud.xyz || cloud.xyz->empty()) throw std::invalid_argument("the cloud is empty");
   if (cloud.has_rgb() && cloud.rgb.size() != 3 * cloud.xyz->size())
     throw std::invalid_argument("rgb must hold 3 bytes per point");
+  return Segment(cloud.points(), cloud.has_rgb() ? cloud.rgb.data() : nullptr, sensor_to_world, params, up_in_sensor);
+}
+
+SegmentResult Segment(const PointView& cloud, const std::uint8_t* rgb,
+                      const std::optional<Eigen::Isometry3d>& sensor_to_world, const SegmentParams& params,
+                      const std::optional<Eigen::Vector3d>& up_in_sensor) {
+  ValidateParams(params);
+  if (cloud.empty()) throw std::invalid_argument("the cloud is empty");
   if (sensor_to_world && !IsFinite(*sensor_to_world))
     throw std::invalid_argument("sensor_to_world is not finite");
 
@@ -81,7 +89,7 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   result.method = cloud.width() >= 3 && cloud.height() >= 3 ? "organized" : "unorganized";
   result.prior = ResolveUp(sensor_to_world, up_in_sensor, params);
   const auto t_start = Clock::now();
-  if (!HasFinitePoint(*cloud.xyz)) {
+  if (!HasFinitePoint(cloud)) {
     result.status = SegmentStatus::kNoValidPoints;
     result.message = "the cloud has no finite point (every point is NaN or infinite)";
     return result;
@@ -97,14 +105,17 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   const Table& table = *detection.table;
 
   auto t0 = Clock::now();
-  const std::vector<int> candidates = ExtractBandPoints(*cloud.xyz, table, params);
+  /* Reused across calls (the service segments one frame after another): no allocation and no
+     page faults for the band's indices per frame. */
+  thread_local std::vector<int> candidates;
+  ExtractBandPoints(cloud, table, params, candidates);
   result.timing_ms.emplace_back("band", MsSince(t0));
 
   t0 = Clock::now();
   SegmentParams cluster_params = params;
   if (result.method == "unorganized") cluster_params.clustering = ClusteringMethod::kKdTree;
-  auto clusters = KeepObjectsOnTable(*cloud.xyz, ClusterObjects(cloud.xyz, candidates, cluster_params), table);
-  if (result.method == "organized") clusters = DropCutByImageEdge(*cloud.xyz, std::move(clusters), params.edge_margin_px);
+  auto clusters = KeepObjectsOnTable(cloud, ClusterObjects(cloud, candidates, cluster_params), table);
+  if (result.method == "organized") clusters = DropCutByImageEdge(cloud, std::move(clusters), params.edge_margin_px);
   result.timing_ms.emplace_back("clustering", MsSince(t0));
 
   t0 = Clock::now();
@@ -116,13 +127,13 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
   for (std::size_t i = 0; i < clusters.size(); ++i) {
     DetectedObject obj;
     obj.id = static_cast<int>(i);
-    obj.box = FitPseudo2dBox(*cloud.xyz, clusters[i], table.coefficients, reference_x,
+    obj.box = FitPseudo2dBox(cloud, clusters[i], table.coefficients, reference_x,
                              params.box_pca_cell_size, params.box_extent_quantile,
                              params.box_pca_min_height);
     obj.box.center = pose * obj.box.center;
     obj.box.axes = pose.linear() * obj.box.axes;
     obj.point_count = static_cast<int>(clusters[i].size());
-    obj.mean_color = MeanColor(cloud, clusters[i]);
+    obj.mean_color = MeanColor(rgb, clusters[i]);
     if (params.return_indices) obj.indices = clusters[i];
     result.objects.push_back(std::move(obj));
   }

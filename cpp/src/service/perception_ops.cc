@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -20,7 +19,14 @@ using protocol::OpError;
 using protocol::Value;
 using protocol::View;
 
-void ReadCloud(const View& cloud, perception::OrganizedCloud& out) {
+/* The request's points and colours, viewed in place in the request buffer (which outlives the
+   handler): no conversion, no copy. */
+struct CloudArgs {
+  perception::PointView points;
+  const std::uint8_t* rgb = nullptr;
+};
+
+CloudArgs ReadCloud(const View& cloud) {
   const std::int64_t width = cloud["width"].as_int(), height = cloud["height"].as_int();
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   const std::string_view xyz = cloud["xyz"].as_bin();
@@ -36,7 +42,8 @@ void ReadCloud(const View& cloud, perception::OrganizedCloud& out) {
                             std::to_string(3 * n) + " expected");
     rgb = reinterpret_cast<const std::uint8_t*>(bytes.data());
   }
-  perception::AssignOrganizedCloud(static_cast<int>(width), static_cast<int>(height), xyz.data(), rgb, out);
+  return {perception::PointView(xyz.data(), 12, static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height)),
+          rgb};
 }
 
 Eigen::Isometry3d ReadPose(const View& pose) {
@@ -121,11 +128,9 @@ Value ObjectValue(const perception::DetectedObject& o) {
   return out;
 }
 
-/* The handler keeps its input cloud between requests so that a stream of same-sized clouds
-   is converted without allocating (handlers run one at a time on the service thread). */
-Value Segment(const View& args, perception::OrganizedCloud& cloud) {
+Value Segment(const View& args) {
   const auto t0 = std::chrono::steady_clock::now();
-  ReadCloud(args["cloud"], cloud);
+  const CloudArgs cloud = ReadCloud(args["cloud"]);
   std::optional<Eigen::Isometry3d> pose;
   if (auto p = args.find("sensor_to_world")) pose = ReadPose(*p);
   std::optional<Eigen::Vector3d> up;
@@ -139,7 +144,7 @@ Value Segment(const View& args, perception::OrganizedCloud& cloud) {
   try {  // the library states violated preconditions as std::invalid_argument
     const SegmentParams params = ReadParams(args.find("params"));
     input_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    r = perception::Segment(cloud, pose, params, up);
+    r = perception::Segment(cloud.points, cloud.rgb, pose, params, up);
   } catch (const std::invalid_argument& e) {
     throw InvalidArgument(e.what());
   }
@@ -162,8 +167,7 @@ Value Segment(const View& args, perception::OrganizedCloud& cloud) {
 }  // namespace
 
 void RegisterPerceptionOps(OpRegistry& registry) {
-  auto cloud = std::make_shared<perception::OrganizedCloud>();
-  registry.Add("segment", [cloud](const View& args) { return Segment(args, *cloud); });
+  registry.Add("segment", [](const View& args) { return Segment(args); });
 }
 
 }  // namespace sati::service

@@ -8,5 +8,6 @@ sati_add_gtest(perception_test
           table_detection_test.cc
           object_extraction_test.cc
           segmenter_test.cc
+          point_view_test.cc
           real_data_test.cc
   LIBS sati_perception)

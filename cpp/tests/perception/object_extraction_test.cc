@@ -53,9 +53,9 @@ TEST(ObjectExtractionTest, OrganizedAndKdTreeClustersMatch) {
   params.cluster_depth_scaled = false;  // the kd-tree has one tolerance for every depth
   const Fixture f = Prepare(scene, params);
   const auto candidates = ExtractBandPoints(*f.rendered.cloud.xyz, f.table, params);
-  const auto organized = ClusterObjects(f.rendered.cloud.xyz, candidates, params);
+  const auto organized = ClusterObjects(*f.rendered.cloud.xyz, candidates, params);
   params.clustering = ClusteringMethod::kKdTree;
-  const auto kdtree = ClusterObjects(f.rendered.cloud.xyz, candidates, params);
+  const auto kdtree = ClusterObjects(*f.rendered.cloud.xyz, candidates, params);
   ASSERT_EQ(organized.size(), 2u);
   ASSERT_EQ(kdtree.size(), 2u);
   for (std::size_t i = 0; i < 2; ++i) {
@@ -75,8 +75,8 @@ TEST(ObjectExtractionTest, ClusterSizeLimitsApply) {
   const Fixture f = Prepare(scene, params);
   const auto candidates = ExtractBandPoints(*f.rendered.cloud.xyz, f.table, params);
   params.max_cluster_size = 100;
-  EXPECT_TRUE(ClusterObjects(f.rendered.cloud.xyz, candidates, params).empty());
-  EXPECT_TRUE(ClusterObjects(f.rendered.cloud.xyz, {}, params).empty());
+  EXPECT_TRUE(ClusterObjects(*f.rendered.cloud.xyz, candidates, params).empty());
+  EXPECT_TRUE(ClusterObjects(*f.rendered.cloud.xyz, {}, params).empty());
 }
 
 }  // namespace

@@ -79,7 +79,7 @@ TEST(RealDataTest, GridClusteringMatchesPclEuclideanClusterExtraction) {
   ASSERT_TRUE(det.table.has_value()) << det.message;
   const std::vector<int> band = ExtractBandPoints(*cloud.xyz, *det.table, params);
   ASSERT_GT(band.size(), 20000u);
-  const auto dut = ClusterObjects(cloud.xyz, band, params);
+  const auto dut = ClusterObjects(*cloud.xyz, band, params);
 
   pcl::EuclideanClusterExtraction<pcl::PointXYZ> reference;
   pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);

@@ -9,6 +9,8 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "sati/perception/point_view.h"
+
 namespace sati::perception {
 
 /// An organized cloud in the sensor frame (x right, y down, z forward for a camera, but any
@@ -19,6 +21,8 @@ struct OrganizedCloud {
   std::vector<std::uint8_t> rgb;
 
   int width() const { return xyz ? static_cast<int>(xyz->width) : 0; }
+  /// The points as the pipeline reads them (empty without xyz).
+  PointView points() const { return xyz ? PointView(*xyz) : PointView(); }
   int height() const { return xyz ? static_cast<int>(xyz->height) : 0; }
   bool has_rgb() const { return !rgb.empty(); }
 };
@@ -37,16 +41,15 @@ OrganizedCloud MakeOrganizedCloud(int width, int height, const void* xyz, const 
 void AssignOrganizedCloud(int width, int height, const void* xyz, const std::uint8_t* rgb, OrganizedCloud& out);
 
 /// Whether any point has finite x, y and z (stops at the first one).
-bool HasFinitePoint(const pcl::PointCloud<pcl::PointXYZ>& cloud);
+bool HasFinitePoint(const PointView& cloud);
 
 /// Number of points with finite x, y and z.
-std::size_t CountFinitePoints(const pcl::PointCloud<pcl::PointXYZ>& cloud);
+std::size_t CountFinitePoints(const PointView& cloud);
 
 /// Sub-samples an organized cloud by factor in each image direction: the result has
 /// ceil(width/factor) x ceil(height/factor) pixels; pixel (r, c) is the first finite point
-/// (row-major) of the input's factor x factor block at (r*factor, c*factor), or NaN when the
-/// block has none. \throws std::invalid_argument if factor < 1.
-pcl::PointCloud<pcl::PointXYZ>::Ptr DecimateOrganized(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                      int factor);
+/// (row-major) of the input's factor x factor block at (r*factor, c*factor), or all-NaN when
+/// the block has none. \throws std::invalid_argument if factor < 1.
+pcl::PointCloud<pcl::PointXYZ>::Ptr DecimateOrganized(const PointView& cloud, int factor);
 
 }  // namespace sati::perception

@@ -9,6 +9,8 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "sati/perception/point_view.h"
+
 namespace sati::perception {
 
 /// A box resting on the table.
@@ -45,7 +47,7 @@ struct OrientedBox {
 /// \param[in] extent_quantile in [0, 0.5): M and N are this quantile and its complement of
 ///   the coordinates instead of the strict minimum and maximum (0), which depth noise inflates.
 /// \throws std::invalid_argument on fewer than 3 indices or a reference_x parallel to normal.
-OrientedBox FitPseudo2dBox(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
+OrientedBox FitPseudo2dBox(const PointView& cloud, const std::vector<int>& indices,
                            const Eigen::Vector4d& plane, const Eigen::Vector3d& reference_x,
                            double cell_size = 0.0, double extent_quantile = 0.0,
                            double pca_min_height = 0.0);

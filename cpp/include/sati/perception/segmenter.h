@@ -3,6 +3,7 @@
 /// The perception pipeline: table, objects and oriented boxes from one organized cloud.
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -12,6 +13,7 @@
 
 #include "sati/perception/organized_cloud.h"
 #include "sati/perception/oriented_box.h"
+#include "sati/perception/point_view.h"
 #include "sati/perception/segment_params.h"
 #include "sati/perception/table_detection.h"
 #include "sati/perception/up_prior.h"
@@ -62,6 +64,15 @@ struct SegmentResult {
 /// \throws std::invalid_argument on bad params, an empty cloud, a zero up or a non-finite pose.
 SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Isometry3d>& sensor_to_world,
                       const SegmentParams& params,
+                      const std::optional<Eigen::Vector3d>& up_in_sensor = std::nullopt);
+
+/// As above on points viewed in place (the `segment` op's request buffer: no conversion).
+/// \param[in] cloud the points, in the sensor frame; a point with a non-finite coordinate is
+///   a missing return.
+/// \param[in] rgb 3 bytes per point of cloud, row-major, or nullptr.
+/// 	hrows std::invalid_argument as above.
+SegmentResult Segment(const PointView& cloud, const std::uint8_t* rgb,
+                      const std::optional<Eigen::Isometry3d>& sensor_to_world, const SegmentParams& params,
                       const std::optional<Eigen::Vector3d>& up_in_sensor = std::nullopt);
 
 }  // namespace sati::perception

@@ -10,6 +10,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "sati/perception/point_view.h"
 #include "sati/perception/segment_params.h"
 #include "sati/perception/up_prior.h"
 
@@ -63,8 +64,7 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
 /// params.sac_sample_points points), refitted to every inlier of the full cloud, checked by
 /// ChooseSupportPlane, with the 2D convex hull of its inliers.
 /// \throws std::invalid_argument if the cloud has fewer than 3 points.
-TableDetection DetectTableUnorganized(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud, const UpPrior& prior,
-                                      const SegmentParams& params);
+TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& prior, const SegmentParams& params);
 
 /// Convex hull of points projected onto plane, counter-clockwise about its normal (qhull).
 /// \returns the vertices, or fewer than 3 when the points are degenerate.
