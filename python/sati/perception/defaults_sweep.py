@@ -29,17 +29,21 @@ from sati.perception.viewpoint import viewpoint_up
 
 SHARED_DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
 REAL = ("table_scene_mug_stereo_textured.pcd", "frame_20121214T142256.068683.pcd", "frame_20121214T142256.332395.pcd")
-#: The candidates: name -> params (the defaults are the empty map).
+#: The candidates: name -> params (the defaults are the empty map). The earlier rows ran at the
+#: old default decimation 4 (docs/perception.md), which they keep.
 CANDIDATES: dict[str, dict[str, Any]] = {
-    "covariance_matrix, smoothing 20 (default)": {},
-    "average_3d_gradient, smoothing 20": {"normal_method": "average_3d_gradient"},
-    "average_3d_gradient, smoothing 10": {"normal_method": "average_3d_gradient", "normal_smoothing_size": 10.0},
-    "average_3d_gradient, smoothing 30": {"normal_method": "average_3d_gradient", "normal_smoothing_size": 30.0},
-    "covariance_matrix, smoothing 30": {"normal_method": "covariance_matrix", "normal_smoothing_size": 30.0},
-    "average_depth_change": {"normal_method": "average_depth_change"},
-    "average_3d_gradient, angular 0.1, curvature 0.02": {"normal_method": "average_3d_gradient",
+    "covariance_matrix, decimation 5, smoothing 25 (default)": {},
+    "covariance_matrix, decimation 4, smoothing 20": {"plane_decimation": 4, "normal_smoothing_size": 20.0},
+    "covariance_matrix, decimation 5, smoothing 20": {"plane_decimation": 5, "normal_smoothing_size": 20.0},
+    "covariance_matrix, decimation 6, smoothing 20": {"plane_decimation": 6, "normal_smoothing_size": 20.0},
+    "average_3d_gradient, smoothing 20": {"plane_decimation": 4, "normal_method": "average_3d_gradient"},
+    "average_3d_gradient, smoothing 10": {"plane_decimation": 4, "normal_method": "average_3d_gradient", "normal_smoothing_size": 10.0},
+    "average_3d_gradient, smoothing 30": {"plane_decimation": 4, "normal_method": "average_3d_gradient", "normal_smoothing_size": 30.0},
+    "covariance_matrix, smoothing 30": {"plane_decimation": 4, "normal_method": "covariance_matrix", "normal_smoothing_size": 30.0},
+    "average_depth_change": {"plane_decimation": 4, "normal_method": "average_depth_change"},
+    "average_3d_gradient, angular 0.1, curvature 0.02": {"plane_decimation": 4, "normal_method": "average_3d_gradient",
                                                           "plane_angular_threshold": 0.1, "plane_max_curvature": 0.02},
-    "average_3d_gradient, angular 0.05": {"normal_method": "average_3d_gradient", "plane_angular_threshold": 0.05},
+    "average_3d_gradient, angular 0.05": {"plane_decimation": 4, "normal_method": "average_3d_gradient", "plane_angular_threshold": 0.05},
     "average_3d_gradient, decimation 2": {"normal_method": "average_3d_gradient", "plane_decimation": 2},
 }
 
