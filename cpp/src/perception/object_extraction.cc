@@ -432,12 +432,21 @@ std::vector<std::vector<int>> DropCutByImageEdge(const PointView& cloud, std::ve
   const bool top = covered(true, r0, 1), bottom = covered(true, r1, -1);
   const bool left = covered(false, c0, 1), right = covered(false, c1, -1);
   std::vector<std::vector<int>> out;
+  auto near_edge = [&](int r, int c) {
+    return (top && r - r0 < margin) || (bottom && r1 - r < margin) || (left && c - c0 < margin) ||
+           (right && c1 - c < margin);
+  };
   for (auto& cluster : clusters) {
-    const bool cut = std::any_of(cluster.begin(), cluster.end(), [&](int i) {
-      const int r = i / width, c = i % width;
-      return (top && r - r0 < margin) || (bottom && r1 - r < margin) || (left && c - c0 < margin) ||
-             (right && c1 - c < margin);
-    });
+    bool cut = false;
+    if (std::is_sorted(cluster.begin(), cluster.end())) {  // ClusterObjects' are: rows walked, no division per point
+      int r = cluster.empty() ? 0 : cluster.front() / width, row_start = r * width;
+      for (std::size_t k = 0; k < cluster.size() && !cut; ++k) {
+        while (cluster[k] >= row_start + width) ++r, row_start += width;
+        cut = near_edge(r, cluster[k] - row_start);
+      }
+    } else {
+      cut = std::any_of(cluster.begin(), cluster.end(), [&](int i) { return near_edge(i / width, i % width); });
+    }
     if (!cut) out.push_back(std::move(cluster));
   }
   return out;

@@ -42,27 +42,32 @@ Table TransformTable(const Table& t, const Eigen::Isometry3d& pose) {
 
 namespace {
 
-/* The table of either path, with its stage timings added to result. */
-TableDetection FindTable(const PointView& cloud, const UpPrior& prior, const SegmentParams& params,
-                         SegmentResult& result) {
+/* The table of either path into detection, with its stage timings added to result; false when
+   the cloud has no finite point. */
+bool FindTable(const PointView& cloud, const UpPrior& prior, const SegmentParams& params, SegmentResult& result,
+               TableDetection& detection) {
   if (result.method == "unorganized") {
-    TableDetection detection = DetectTableUnorganized(cloud, prior, params);
+    if (!HasFinitePoint(cloud)) return false;
+    detection = DetectTableUnorganized(cloud, prior, params);
     result.timing_ms.emplace_back("sample", detection.normals_ms);
     result.timing_ms.emplace_back("planes", detection.planes_ms);
     result.timing_ms.emplace_back("hull", detection.hull_ms);
-    return detection;
+    return true;
   }
   const auto t0 = Clock::now();
   const auto small = DecimateOrganized(cloud, params.plane_decimation);
   result.timing_ms.emplace_back("decimate", MsSince(t0));
+  /* Each block keeps a finite point when it has one: the decimated cloud has a finite point
+     exactly when the cloud has (no extra pass over the full frame). */
+  if (!HasFinitePoint(*small)) return false;
   if (small->width < 3 || small->height < 3)
     throw std::invalid_argument("the cloud is too small for plane_decimation " +
                                 std::to_string(params.plane_decimation));
-  TableDetection detection = DetectTable(small, prior, params);
+  detection = DetectTable(small, prior, params);
   result.timing_ms.emplace_back("normals", detection.normals_ms);
   result.timing_ms.emplace_back("planes", detection.planes_ms);
   result.timing_ms.emplace_back("hull", detection.hull_ms);
-  return detection;
+  return true;
 }
 
 }  // namespace
@@ -89,13 +94,13 @@ SegmentResult Segment(const PointView& cloud, const std::uint8_t* rgb,
   result.method = cloud.width() >= 3 && cloud.height() >= 3 ? "organized" : "unorganized";
   result.prior = ResolveUp(sensor_to_world, up_in_sensor, params);
   const auto t_start = Clock::now();
-  if (!HasFinitePoint(cloud)) {
+  TableDetection detection;
+  if (!FindTable(cloud, result.prior, params, result, detection)) {
     result.status = SegmentStatus::kNoValidPoints;
     result.message = "the cloud has no finite point (every point is NaN or infinite)";
+    result.timing_ms.clear();
     return result;
   }
-
-  TableDetection detection = FindTable(cloud, result.prior, params, result);
   if (!detection.table) {
     result.status = SegmentStatus::kNoTable;
     result.message = detection.message;
