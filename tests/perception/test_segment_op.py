@@ -96,7 +96,7 @@ def test_real_mug_scene_has_one_mug_sized_object(core: CoreProcess) -> None:
     assert len(seg.objects) == 1
     size = seg.objects[0].size
     assert 0.06 < size[0] < 0.16 and 0.04 < size[1] < 0.14 and 0.06 < size[2] < 0.16  # a mug, handle included
-    assert seg.table.inlier_count * 5**2 > 100000  # > 100k of 307k pixels at the default decimation 5
+    assert seg.table.inlier_count * 4**2 > 100000  # > 100k of 307k pixels at the default decimation 4
 
 
 def test_no_supporting_plane_is_no_table(core: CoreProcess) -> None:

@@ -29,11 +29,11 @@ from sati.perception.viewpoint import viewpoint_up
 
 SHARED_DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
 REAL = ("table_scene_mug_stereo_textured.pcd", "frame_20121214T142256.068683.pcd", "frame_20121214T142256.332395.pcd")
-#: The candidates: name -> params (the defaults are the empty map). The earlier rows ran at the
-#: old default decimation 4 (docs/perception.md), which they keep.
+#: The candidates: name -> params (the defaults, decimation 4, are the empty map; rows that
+#: name decimation 4 keep it should the default change).
 CANDIDATES: dict[str, dict[str, Any]] = {
-    "covariance_matrix, decimation 5, smoothing 25 (default)": {},
-    "covariance_matrix, decimation 4, smoothing 20": {"plane_decimation": 4, "normal_smoothing_size": 20.0},
+    "covariance_matrix, smoothing 20 (default)": {},
+    "covariance_matrix, decimation 5, smoothing 25": {"plane_decimation": 5, "normal_smoothing_size": 25.0},
     "covariance_matrix, decimation 5, smoothing 20": {"plane_decimation": 5, "normal_smoothing_size": 20.0},
     "covariance_matrix, decimation 6, smoothing 20": {"plane_decimation": 6, "normal_smoothing_size": 20.0},
     "average_3d_gradient, smoothing 20": {"plane_decimation": 4, "normal_method": "average_3d_gradient"},

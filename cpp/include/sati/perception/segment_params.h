@@ -21,18 +21,18 @@ enum class ClusteringMethod {
 /// otherwise; lengths in metres, angles in radians.
 struct SegmentParams {
   /// Normals and planes are computed on the cloud sub-sampled by this factor in each image
-  /// direction (1 = full resolution). Objects are always extracted at full resolution. 5 (128 x 96
-  /// for VGA) gives the planes and boxes of 4 at 0.6x the normals' and planes' time; 6 tilts the
-  /// plane by up to 1.6 deg (docs/perception.md, "Defaults by measurement").
-  int plane_decimation = 5;
+  /// direction (1 = full resolution). Objects are always extracted at full resolution. 5 (with
+  /// smoothing 25) gave the same planes at 0.6x the normals' and planes' time but slightly
+  /// different boxes and a flaky engine pick; 6 tilts the plane by up to 1.6 deg
+  /// (docs/perception.md, "Decimation 5").
+  int plane_decimation = 4;
   /// covariance_matrix holds on every shared real cloud and variation at smoothing 20 and 30;
   /// average_3d_gradient only at 20, not at 10 or 30 (docs/perception.md, "Defaults by
   /// measurement").
   NormalMethod normal_method = NormalMethod::kCovarianceMatrix;
   /// Integral-image smoothing window, full-resolution pixels (divided by plane_decimation: 5
-  /// decimated pixels, as 20 at decimation 4 gave; 20 at decimation 5, 4 pixels, tilted a real
-  /// plane by 0.45 deg).
-  double normal_smoothing_size = 25.0;
+  /// decimated pixels; with decimation 5 keep 25, as 20 there tilted a real plane by 0.45 deg).
+  double normal_smoothing_size = 20.0;
   /// Depth change (relative to depth) beyond which neighbours are not smoothed together.
   double max_depth_change_factor = 0.02;
   /// Smallest planar region, in full-resolution points (divided by plane_decimation^2).
