@@ -135,21 +135,24 @@ class CertifiedMotionValidator : public ob::MotionValidator {
 };
 
 /* True when every edge of path is certified free. The edges' sampled states passed when the
-   search or the simplifier made them, so only the certification is run. */
-bool Certified(const GroupContext& ctx, const og::PathGeometric& path) {
+   search or the simplifier made them, so only the certification is run. certified: the edges
+   certified before the first that was not (all of them when true). */
+bool Certified(const GroupContext& ctx, const og::PathGeometric& path, std::size_t* certified) {
+  *certified = 0;
   for (std::size_t k = 1; k < path.getStateCount(); ++k) {
     if (Clock::now() >= ctx.deadline ||
         MotionCollidesBetween(*ctx.checker, *ctx.group, ctx.base, ctx.Values(path.getState(k - 1)),
                               ctx.Values(path.getState(k)), ctx.resolution, ctx.deadline)) {
       return false;
     }
+    ++*certified;
   }
   return true;
 }
 
-/* Mends path's edges that fail their certification (internal::MendPath); false when one
-   cannot be mended. */
-bool Mend(GroupContext& ctx, og::PathGeometric& path) {
+/* Mends path's edges that fail their certification (internal::MendPath), after its first
+   certified edges (Certified's count); false when one cannot be mended. */
+bool Mend(GroupContext& ctx, og::PathGeometric& path, std::size_t certified) {
   std::vector<Eigen::VectorXd> states;
   for (std::size_t k = 0; k < path.getStateCount(); ++k) {
     states.push_back(ctx.Values(path.getState(k)));
@@ -163,7 +166,8 @@ bool Mend(GroupContext& ctx, og::PathGeometric& path) {
   params.lower = Eigen::Map<const Eigen::VectorXd>(bounds.low.data(), bounds.low.size());
   params.upper = Eigen::Map<const Eigen::VectorXd>(bounds.high.data(), bounds.high.size());
   const auto mended =
-      internal::MendPath(*ctx.checker, *ctx.group, ctx.base, states, params, &ctx.mended);
+      internal::MendPath(*ctx.checker, *ctx.group, ctx.base, states, certified, params,
+                         &ctx.mended);
   if (!mended) return false;
   path.clear();
   ob::ScopedState<> s(ctx.space);
@@ -352,19 +356,20 @@ Status MotionPlanner::Impl::Search(GroupContext& ctx, const Eigen::VectorXd& sta
     if (st != ob::PlannerStatus::EXACT_SOLUTION) break;
     geometric = pdef->getSolutionPath()->as<og::PathGeometric>();
     std::optional<og::PathGeometric> simplified;
+    std::size_t simplified_certified = 0, found_certified = 0;
     if (params.simplify) {
       const og::PathGeometric found(*geometric);
       Simplify(ctx, goal_states, params, deadline, *geometric);
-      if (Certified(ctx, *geometric)) break;
+      if (Certified(ctx, *geometric, &simplified_certified)) break;
       simplified = *geometric;
       *geometric = found;
     }
     // A certifying search checked every motion of its path in full.
-    if (certify || Certified(ctx, *geometric)) break;
+    if (certify || Certified(ctx, *geometric, &found_certified)) break;
     // A middle state on each edge that slips past an obstacle mends most paths, for far less
     // than the certifying search.
     og::PathGeometric& mended = simplified ? *simplified : *geometric;
-    if (Mend(ctx, mended)) {
+    if (Mend(ctx, mended, simplified ? simplified_certified : found_certified)) {
       // The middle states add corners: drop the vertices a certified motion can skip, with
       // a few checks (a seed repeats it).
       ctx.certify = true;
@@ -494,7 +499,8 @@ PlanResult MotionPlanner::Plan(const PlanRequest& req, const PlannerParams& para
     if (clearance) {  // a few checks with clearance, then the exact shapes only
       ctx.clearance = true;
       searched = impl_->Search(ctx, start, goals, params,
-                               Clock::now() + (deadline - Clock::now()) / 2, params.clearance_checks, path);
+                               Clock::now() + (deadline - Clock::now()) / 2,
+                               params.clearance_checks, path);
       result.clearance_applied = searched.ok();
       ctx.clearance = false;
       if (!searched.ok() && params.try_direct &&

@@ -71,12 +71,14 @@ std::optional<std::vector<Eigen::VectorXd>> MendPath(const CollisionChecker& che
                                                      const Group& group,
                                                      const Eigen::VectorXd& base,
                                                      const std::vector<Eigen::VectorXd>& path,
+                                                     std::size_t certified,
                                                      const MendParams& params, int* mended) {
   if (path.empty()) return path;
   Mender mender(checker, group, base, params);
-  std::vector<Eigen::VectorXd> out = {path.front()};
+  const std::size_t kept = std::min(path.size(), certified + 1);  // the certified edges' states
+  std::vector<Eigen::VectorXd> out(path.begin(), path.begin() + static_cast<std::ptrdiff_t>(kept));
   int count = 0;
-  for (std::size_t k = 1; k < path.size(); ++k) {
+  for (std::size_t k = kept; k < path.size(); ++k) {
     if (!mender.Edge(out.back(), path[k], true, out, count)) return std::nullopt;
   }
   if (mended != nullptr) *mended = count;

@@ -26,13 +26,15 @@ struct MendParams {
 
 /* path (the group's variables, base supplying the rest) with every edge that fails its
    certification replaced by two through a free middle state; the edges must have passed the
-   quick check (MotionInCollision without certify). Every edge of the result is certified free.
-   Empty when an edge cannot be mended within the tries or the deadline. mended: the number of
-   edges replaced. */
+   quick check (MotionInCollision without certify), and the first `certified` of them are known
+   to certify (they are kept as they are). Every edge of the result is certified free. Empty
+   when an edge cannot be mended within the tries or the deadline. mended: the number of edges
+   replaced. */
 std::optional<std::vector<Eigen::VectorXd>> MendPath(const CollisionChecker& checker,
                                                      const Group& group,
                                                      const Eigen::VectorXd& base,
                                                      const std::vector<Eigen::VectorXd>& path,
+                                                     std::size_t certified,
                                                      const MendParams& params, int* mended);
 
 }  // namespace sati::planning::internal
