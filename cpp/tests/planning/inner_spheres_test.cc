@@ -6,9 +6,8 @@
 #include <memory>
 #include <random>
 
-#include "fcl/convex_hull.h"
 #include "fcl/mesh_loader.h"
-#include "test_robot.h"
+#include "test_hulls.h"
 
 namespace sati::planning {
 namespace {
@@ -51,23 +50,19 @@ void ExpectInside(const internal::TriangleMesh& hull, const Sphere& s, const std
 TEST(InnerSpheresTest, PandaLinkInnerSpheresLieInsideTheirHulls) {
   std::mt19937 rng(9);
   int meshes = 0;
-  for (const auto& link : testing::Panda().model->links()) {
-    for (const auto& g : link.collision) {
-      if (g.type != GeometryType::kMesh) continue;
-      const auto hull = internal::ConvexHull(internal::LoadTriangleMesh(g.mesh_path, g.mesh_scale));
-      const auto cover = internal::CoverHull(hull);
-      const auto inside = internal::InsideHull(hull, internal::Centres(cover), 0.005);
-      ++meshes;
-      if (link.name.find("finger") != std::string::npos) continue;  // too thin for 5 mm
-      ASSERT_FALSE(inside.empty()) << link.name;
-      double largest = 0.0, cover_largest = 0.0;
-      for (const auto& s : inside) {
-        ExpectInside(hull, s, link.name, rng);
-        largest = std::max(largest, s.radius);
-      }
-      for (const auto& s : cover) cover_largest = std::max(cover_largest, s.radius);
-      EXPECT_GT(largest, 0.3 * cover_largest) << link.name;
+  for (const auto& m : testing::PandaMeshHulls()) {
+    const auto cover = internal::CoverHull(m.hull);
+    const auto inside = internal::InsideHull(m.hull, internal::Centres(cover), 0.005);
+    ++meshes;
+    if (m.link.find("finger") != std::string::npos) continue;  // too thin for 5 mm
+    ASSERT_FALSE(inside.empty()) << m.link;
+    double largest = 0.0, cover_largest = 0.0;
+    for (const auto& s : inside) {
+      ExpectInside(m.hull, s, m.link, rng);
+      largest = std::max(largest, s.radius);
     }
+    for (const auto& s : cover) cover_largest = std::max(cover_largest, s.radius);
+    EXPECT_GT(largest, 0.3 * cover_largest) << m.link;
   }
   EXPECT_GE(meshes, 8);
 }

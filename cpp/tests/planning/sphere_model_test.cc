@@ -5,10 +5,8 @@
 
 #include <random>
 
-#include "fcl/convex_hull.h"
-#include "fcl/mesh_loader.h"
 #include "shape_distance.h"
-#include "test_robot.h"
+#include "test_hulls.h"
 
 namespace sati::planning {
 namespace {
@@ -49,18 +47,14 @@ std::vector<Eigen::Vector3d> HullPoints(const std::vector<Eigen::Vector3d>& v, s
 TEST(SphereModelTest, PandaLinkSpheresContainTheirMeshes) {
   std::mt19937 rng(3);
   int meshes = 0;
-  for (const auto& link : testing::Panda().model->links()) {
-    for (const auto& g : link.collision) {
-      if (g.type != GeometryType::kMesh) continue;
-      const auto hull = internal::ConvexHull(internal::LoadTriangleMesh(g.mesh_path, g.mesh_scale));
-      const auto spheres = internal::CoverHull(hull);
-      ASSERT_FALSE(spheres.empty()) << link.name;
-      EXPECT_LE(spheres.size(), 24u) << link.name;
-      for (const auto& p : HullPoints(hull.vertices, rng, 4000)) {
-        ASSERT_TRUE(Covered(spheres, p)) << link.name << " point " << p.transpose();
-      }
-      ++meshes;
+  for (const auto& m : testing::PandaMeshHulls()) {
+    const auto spheres = internal::CoverHull(m.hull);
+    ASSERT_FALSE(spheres.empty()) << m.link;
+    EXPECT_LE(spheres.size(), 24u) << m.link;
+    for (const auto& p : HullPoints(m.hull.vertices, rng, 4000)) {
+      ASSERT_TRUE(Covered(spheres, p)) << m.link << " point " << p.transpose();
     }
+    ++meshes;
   }
   EXPECT_GE(meshes, 8);
 }

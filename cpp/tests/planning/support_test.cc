@@ -6,9 +6,7 @@
 #include <functional>
 #include <random>
 
-#include "fcl/convex_hull.h"
-#include "fcl/mesh_loader.h"
-#include "test_robot.h"
+#include "test_hulls.h"
 
 namespace sati::planning {
 namespace {
@@ -32,18 +30,14 @@ double Scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Isometry3d&
 TEST(SupportTest, HullWalkMatchesAFullScanOnEveryPandaMesh) {
   std::mt19937 rng(5);
   int meshes = 0;
-  for (const auto& link : testing::Panda().model->links()) {
-    for (const auto& g : link.collision) {
-      if (g.type != GeometryType::kMesh) continue;
-      const auto hull = internal::ConvexHull(internal::LoadTriangleMesh(g.mesh_path, g.mesh_scale));
-      const Support walk = Support::Points(hull.vertices, g.origin, hull.triangles);
-      int hint = 0;
-      for (int k = 0; k < 2000; ++k) {
-        const Eigen::Vector3d d = RandomDirection(rng);
-        ASSERT_NEAR(walk(d, &hint), Scan(hull.vertices, g.origin, d), 1e-12) << link.name;
-      }
-      ++meshes;
+  for (const auto& m : testing::PandaMeshHulls()) {
+    const Support walk = Support::Points(m.hull.vertices, m.origin, m.hull.triangles);
+    int hint = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const Eigen::Vector3d d = RandomDirection(rng);
+      ASSERT_NEAR(walk(d, &hint), Scan(m.hull.vertices, m.origin, d), 1e-12) << m.link;
     }
+    ++meshes;
   }
   EXPECT_GE(meshes, 8);
 }

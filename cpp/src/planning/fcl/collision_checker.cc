@@ -221,8 +221,8 @@ struct CollisionChecker::Impl {
   // Two robot bodies' approach rates (robot.size() squared, filled as asked): they depend on
   // the robot only, while the pair lists are made again for every scene.
   mutable std::vector<std::unique_ptr<Arms>> robot_pair_arms;
-  /* The approach rate of bodies a (robot or attached, on link la) and b (robot): the joints
-     below their common ancestor. */
+  /* The approach rate of bodies a (robot or attached) and b (robot): through the joints below
+     their links' common ancestor. */
   Arms RelativeArms(const Body& a, const Body& b) const;
   mutable std::vector<Eigen::Isometry3d> poses;
   mutable std::uint64_t generation = 1;  // bumped whenever poses change
