@@ -101,12 +101,9 @@ void SortClusters(std::vector<std::vector<int>>& clusters) {
    pcl::OrganizedConnectedComponentSegmentation builds with that comparator on an image where
    every other pixel is NaN). Union-find over the candidates, with a slot image over their
    bounding box only: no copy of the cloud, no pass over the other pixels. */
-std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
-                                               const std::vector<int>& indices,
-                                               const SegmentParams& params) {
-  const int width = static_cast<int>(cloud.width());
-  /* Each candidate's image row: walked along for sorted indices (the band's), which saves a
-     division per candidate; divided otherwise. */
+/* Each pixel index's image row (width pixels a row): walked along for sorted indices (the
+   band's, and ClusterObjects' clusters), which saves a division per index; divided otherwise. */
+std::vector<int> ImageRows(const std::vector<int>& indices, int width) {
   std::vector<int> row(indices.size());
   if (std::is_sorted(indices.begin(), indices.end())) {
     int r = indices.empty() ? 0 : indices.front() / width, row_end = (r + 1) * width;
@@ -117,6 +114,14 @@ std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
   } else {
     for (std::size_t k = 0; k < indices.size(); ++k) row[k] = indices[k] / width;
   }
+  return row;
+}
+
+std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
+                                               const std::vector<int>& indices,
+                                               const SegmentParams& params) {
+  const int width = static_cast<int>(cloud.width());
+  const std::vector<int> row = ImageRows(indices, width);
   int c0 = std::numeric_limits<int>::max(), c1 = -1;
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const int c = indices[k] - row[k] * width;
@@ -437,16 +442,9 @@ std::vector<std::vector<int>> DropCutByImageEdge(const PointView& cloud, std::ve
            (right && c1 - c < margin);
   };
   for (auto& cluster : clusters) {
+    const std::vector<int> rows = ImageRows(cluster, width);
     bool cut = false;
-    if (std::is_sorted(cluster.begin(), cluster.end())) {  // ClusterObjects' are: rows walked, no division per point
-      int r = cluster.empty() ? 0 : cluster.front() / width, row_start = r * width;
-      for (std::size_t k = 0; k < cluster.size() && !cut; ++k) {
-        while (cluster[k] >= row_start + width) ++r, row_start += width;
-        cut = near_edge(r, cluster[k] - row_start);
-      }
-    } else {
-      cut = std::any_of(cluster.begin(), cluster.end(), [&](int i) { return near_edge(i / width, i % width); });
-    }
+    for (std::size_t k = 0; k < cluster.size() && !cut; ++k) cut = near_edge(rows[k], cluster[k] - rows[k] * width);
     if (!cut) out.push_back(std::move(cluster));
   }
   return out;

@@ -70,7 +70,7 @@ SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Is
 /// \param[in] cloud the points, in the sensor frame; a point with a non-finite coordinate is
 ///   a missing return.
 /// \param[in] rgb 3 bytes per point of cloud, row-major, or nullptr.
-/// 	hrows std::invalid_argument as above.
+/// \throws std::invalid_argument as above.
 SegmentResult Segment(const PointView& cloud, const std::uint8_t* rgb,
                       const std::optional<Eigen::Isometry3d>& sensor_to_world, const SegmentParams& params,
                       const std::optional<Eigen::Vector3d>& up_in_sensor = std::nullopt);
