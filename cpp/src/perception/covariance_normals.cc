@@ -79,33 +79,61 @@ void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<Cell
   }
 }
 
-/* The smallest eigenvalue of the symmetric m (entries in [-1, 1]) and, when the matrix is not
-   degenerate, its eigenvector as PCL takes it: the longest cross product of two rows of
-   m - lambda I. The eigenvalue is the smallest root of det(lambda I - m), found by Newton's
-   method from 0: the polynomial is increasing and concave left of its smallest root, so the
-   iterates approach it from below. As PCL, a determinant below float epsilon or a root <= 0
-   gives 0. */
-float SmallestEigen(const Eigen::Matrix3f& m, Eigen::Vector3f& vector) {
-  const double a = m(0, 0), b = m(0, 1), c = m(0, 2), d = m(1, 1), e = m(1, 2), f = m(2, 2);
-  const double c0 = a * d * f + 2.0 * b * c * e - a * e * e - d * c * c - f * b * b;
-  const double c1 = a * d - b * b + a * f - c * c + d * f - e * e, c2 = a + d + f;
-  double lambda = 0.0;
-  if (std::abs(c0) >= std::numeric_limits<float>::epsilon()) {
-    for (int it = 0; it < 16; ++it) {
-      const double p = ((lambda - c2) * lambda + c1) * lambda - c0;
-      const double dp = (3.0 * lambda - 2.0 * c2) * lambda + c1;
-      if (dp <= 0.0) break;
-      const double step = p / dp;
-      lambda -= step;
+/* One window waiting for its eigen solve: the covariance scaled to entries in [-1, 1] (a, b,
+   c, d, e, f = m00, m01, m02, m11, m12, m22), its scale and trace, the pixel, and the Newton state. */
+struct Window {
+  float m[6];
+  float scale;
+  float trace;  ///< of the unscaled covariance
+  std::size_t index;
+  double c0, c1, c2, lambda;
+  bool active;
+};
+
+/* The smallest eigenvalue of each window's m, the smallest root of det(lambda I - m) =
+   lambda^3 - c2 lambda^2 + c1 lambda - c0, by Newton's method from 0: the polynomial is
+   increasing and concave left of its smallest root, so the iterates approach it from below.
+   As PCL, a determinant below float epsilon or a root <= 0 gives 0. The windows of a row are
+   iterated together, one step of each per sweep, so the steps of different windows (a chain of
+   dependent divisions each) overlap in the pipeline; every window takes exactly the steps it
+   would take alone (the same operations in the same order, the same exits), so the roots are
+   the same to the bit. */
+void SmallestEigenvalues(std::vector<Window>& windows) {
+  for (Window& w : windows) {
+    const double a = w.m[0], b = w.m[1], c = w.m[2], d = w.m[3], e = w.m[4], f = w.m[5];
+    w.c0 = a * d * f + 2.0 * b * c * e - a * e * e - d * c * c - f * b * b;
+    w.c1 = a * d - b * b + a * f - c * c + d * f - e * e;
+    w.c2 = a + d + f;
+    w.lambda = 0.0;
+    w.active = std::abs(w.c0) >= std::numeric_limits<float>::epsilon();
+  }
+  bool any = true;
+  for (int it = 0; it < 16 && any; ++it) {
+    any = false;
+    for (Window& w : windows) {
+      const double lambda = w.lambda;
+      const double p = ((lambda - w.c2) * lambda + w.c1) * lambda - w.c0;
+      const double dp = (3.0 * lambda - 2.0 * w.c2) * lambda + w.c1;
+      const bool step_taken = w.active && dp > 0.0;
+      const double step = step_taken ? p / dp : 0.0;
+      w.lambda = lambda - step;
       /* Quadratic convergence: after a step below 1e-5 the root is within ~1e-10 / gap (the
          matrix is scaled to entries in [-1, 1]), below the float rounding of the shifted
          matrix the eigenvector is taken from; PCL's float roots are no closer. */
-      if (std::abs(step) <= 1e-5) break;
+      w.active = step_taken && std::abs(step) > 1e-5;
+      any = any || w.active;
     }
-    if (!(lambda > 0.0)) lambda = 0.0;
   }
-  Eigen::Matrix3f shifted = m;
-  shifted.diagonal().array() -= static_cast<float>(lambda);
+  for (Window& w : windows)
+    if (!(w.lambda > 0.0)) w.lambda = 0.0;
+}
+
+/* The eigenvector of the window's smallest eigenvalue as PCL takes it, the longest cross
+   product of two rows of m - lambda I, turned towards the sensor at p, and the curvature. */
+void StoreNormal(const Window& w, const pcl::PointXYZ& p, pcl::Normal& out) {
+  Eigen::Matrix3f shifted;
+  shifted << w.m[0], w.m[1], w.m[2], w.m[1], w.m[3], w.m[4], w.m[2], w.m[4], w.m[5];
+  shifted.diagonal().array() -= static_cast<float>(w.lambda);
   const Eigen::Vector3f r0 = shifted.row(0), r1 = shifted.row(1), r2 = shifted.row(2);
   const Eigen::Vector3f crosses[3] = {r0.cross(r1), r0.cross(r2), r1.cross(r2)};
   int best = 0;
@@ -114,40 +142,34 @@ float SmallestEigen(const Eigen::Matrix3f& m, Eigen::Vector3f& vector) {
     const float norm = crosses[k].norm();
     if (norm > best_norm) best_norm = norm, best = k;
   }
-  vector = crosses[best] / best_norm;  // 0 / 0 = NaN for a degenerate window, as PCL
-  return static_cast<float>(lambda);
+  Eigen::Vector3f normal = crosses[best] / best_norm;  // 0 / 0 = NaN for a degenerate window, as PCL
+  const float eigenvalue = static_cast<float>(w.lambda) * w.scale;
+  if (-p.x * normal.x() - p.y * normal.y() - p.z * normal.z() < 0) normal = -normal;  // towards the sensor
+  out.normal_x = normal.x(), out.normal_y = normal.y(), out.normal_z = normal.z();
+  out.curvature = eigenvalue > 0.0f ? std::abs(eigenvalue / w.trace) : 0.0f;
 }
 
-/* The normal of the r x r window starting at (x0, y0), as PCL's computePointNormal. */
-void WindowNormal(const std::vector<Cell>& cells, std::size_t stride, int x0, int y0, int r, const pcl::PointXYZ& p,
-                  pcl::Normal& out) {
+/* The scaled covariance of the r x r window starting at (x0, y0), as PCL's computePointNormal;
+   false for a window without points. */
+bool WindowCovariance(const std::vector<Cell>& cells, std::size_t stride, int x0, int y0, int r, Window& out) {
   const Cell& ul = cells[static_cast<std::size_t>(y0) * stride + x0];
   const Cell& ur = cells[static_cast<std::size_t>(y0) * stride + x0 + r];
   const Cell& ll = cells[static_cast<std::size_t>(y0 + r) * stride + x0];
   const Cell& lr = cells[static_cast<std::size_t>(y0 + r) * stride + x0 + r];
   const unsigned count = lr.n + ul.n - ur.n - ll.n;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  if (count == 0) {
-    out.normal_x = out.normal_y = out.normal_z = out.curvature = nan;
-    return;
-  }
+  if (count == 0) return false;
   float s[9];
   for (int k = 0; k < 9; ++k) s[k] = static_cast<float>(lr.s[k] + ul.s[k] - ur.s[k] - ll.s[k]);
   const float n = static_cast<float>(count);
-  Eigen::Matrix3f cov;
-  cov(0, 0) = s[3] - s[0] * s[0] / n;
-  cov(0, 1) = cov(1, 0) = s[4] - s[0] * s[1] / n;
-  cov(0, 2) = cov(2, 0) = s[5] - s[0] * s[2] / n;
-  cov(1, 1) = s[6] - s[1] * s[1] / n;
-  cov(1, 2) = cov(2, 1) = s[7] - s[1] * s[2] / n;
-  cov(2, 2) = s[8] - s[2] * s[2] / n;
-  float scale = cov.cwiseAbs().maxCoeff();
+  const float cov[6] = {s[3] - s[0] * s[0] / n, s[4] - s[0] * s[1] / n, s[5] - s[0] * s[2] / n,
+                        s[6] - s[1] * s[1] / n, s[7] - s[1] * s[2] / n, s[8] - s[2] * s[2] / n};
+  float scale = 0.0f;
+  for (float v : cov) scale = std::max(scale, std::abs(v));
   if (scale <= std::numeric_limits<float>::min()) scale = 1.0f;
-  Eigen::Vector3f normal;
-  const float eigenvalue = SmallestEigen(cov / scale, normal) * scale;
-  if (-p.x * normal.x() - p.y * normal.y() - p.z * normal.z() < 0) normal = -normal;  // towards the sensor
-  out.normal_x = normal.x(), out.normal_y = normal.y(), out.normal_z = normal.z();
-  out.curvature = eigenvalue > 0.0f ? std::abs(eigenvalue / (cov(0, 0) + cov(1, 1) + cov(2, 2))) : 0.0f;
+  for (int k = 0; k < 6; ++k) out.m[k] = cov[k] / scale;
+  out.scale = scale;
+  out.trace = cov[0] + cov[3] + cov[5];
+  return true;
 }
 
 }  // namespace
@@ -168,7 +190,9 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
   DistanceMap(cloud, max_depth_change_factor, dist);
   IntegralImage(cloud, cells);
   const std::size_t stride = static_cast<std::size_t>(w) + 1;
-  for (int ri = border; ri < h - border; ++ri)
+  thread_local std::vector<Window> windows;
+  for (int ri = border; ri < h - border; ++ri) {
+    windows.clear();
     for (int ci = border; ci < w - border; ++ci) {
       const std::size_t index = static_cast<std::size_t>(ri) * w + ci;
       const float depth = cloud.points[index].z;
@@ -176,8 +200,13 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
       const float smoothing = std::min(dist[index], smoothing_size + depth / 10.0f);
       if (!(smoothing > 2.0f)) continue;
       const int r = static_cast<int>(smoothing);
-      WindowNormal(cells, stride, ci - r / 2, ri - r / 2, r, cloud.points[index], normals.points[index]);
+      Window window;
+      window.index = index;
+      if (WindowCovariance(cells, stride, ci - r / 2, ri - r / 2, r, window)) windows.push_back(window);
     }
+    SmallestEigenvalues(windows);
+    for (const Window& window : windows) StoreNormal(window, cloud.points[window.index], normals.points[window.index]);
+  }
 }
 
 }  // namespace sati::perception
