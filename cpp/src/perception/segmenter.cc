@@ -74,7 +74,6 @@ bool FindTable(const PointView& cloud, const UpPrior& prior, const SegmentParams
 
 SegmentResult Segment(const OrganizedCloud& cloud, const std::optional<Eigen::Isometry3d>& sensor_to_world,
                       const SegmentParams& params, const std::optional<Eigen::Vector3d>& up_in_sensor) {
-  ValidateParams(params);
   if (!cloud.xyz || cloud.xyz->empty()) throw std::invalid_argument("the cloud is empty");
   if (cloud.has_rgb() && cloud.rgb.size() != 3 * cloud.xyz->size())
     throw std::invalid_argument("rgb must hold 3 bytes per point");
