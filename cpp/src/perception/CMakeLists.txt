@@ -6,6 +6,7 @@ add_library(sati_perception STATIC
   covariance_normals.cc
   convex_outline.cc
   plane_choice.cc
+  plane_regions.cc
   table_detection.cc
   sac_table_detection.cc
   object_extraction.cc

@@ -3,6 +3,7 @@
 #include "sati/perception/covariance_normals.h"
 #include "sati/perception/organized_cloud.h"
 #include "sati/perception/plane_choice.h"
+#include "sati/perception/plane_regions.h"
 
 #include <algorithm>
 #include <chrono>
@@ -10,7 +11,6 @@
 #include <stdexcept>
 
 #include <pcl/features/integral_image_normal.h>
-#include <pcl/segmentation/organized_multi_plane_segmentation.h>
 #include <pcl/surface/convex_hull.h>
 
 namespace sati::perception {
@@ -62,11 +62,11 @@ pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::Poi
 /* Convex hull of the region, projected onto the plane (qhull in 2D). Only the leftmost and
    rightmost inlier of each image row can be a hull vertex (the image of a plane is a
    projective map of it, which keeps convexity), so qhull sees two points per row. */
-std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                       const pcl::PointIndices& inliers, const Eigen::Vector4d& plane) {
+std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& inliers,
+                                       const Eigen::Vector4d& plane) {
   const int width = static_cast<int>(cloud.width);
   std::vector<int> left(cloud.height, -1), right(cloud.height, -1);
-  for (int idx : inliers.indices) {
+  for (int idx : inliers) {
     const int r = idx / width;
     if (left[r] < 0 || idx < left[r]) left[r] = idx;
     if (idx > right[r]) right[r] = idx;
@@ -79,8 +79,6 @@ std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& clo
   }
   return ProjectedHull(extremes, plane);
 }
-
-using Regions = std::vector<pcl::PlanarRegion<pcl::PointXYZ>, Eigen::aligned_allocator<pcl::PlanarRegion<pcl::PointXYZ>>>;
 
 /* Unit plane coefficients with the cloud's origin (the sensor) on the positive side. */
 Eigen::Vector4d UnitSensorSide(const Eigen::Vector4f& raw) {
@@ -95,18 +93,18 @@ Eigen::Vector4d UnitSensorSide(const Eigen::Vector4f& raw) {
    objects beyond the cut. A region joins a group when its normal is within
    plane_angular_threshold of the group's plane and its centroid within
    plane_distance_threshold of it. */
-std::vector<std::vector<int>> CoplanarGroups(const Regions& regions, const SegmentParams& params) {
+std::vector<std::vector<int>> CoplanarGroups(const std::vector<PlaneRegion>& regions, const SegmentParams& params) {
   std::vector<int> order(regions.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::stable_sort(order.begin(), order.end(),
-                   [&regions](int a, int b) { return regions[a].getCount() > regions[b].getCount(); });
+                   [&regions](int a, int b) { return regions[a].inliers.size() > regions[b].inliers.size(); });
   const double min_cos = std::cos(params.plane_angular_threshold);
   std::vector<std::vector<int>> groups;
   for (int r : order) {
-    const Eigen::Vector4d c = UnitSensorSide(regions[r].getCoefficients());
-    const Eigen::Vector3d centroid = regions[r].getCentroid().cast<double>();
+    const Eigen::Vector4d c = UnitSensorSide(regions[r].coefficients);
+    const Eigen::Vector3d centroid = regions[r].centroid.cast<double>();
     auto joins = [&](const std::vector<int>& g) {
-      const Eigen::Vector4d p = UnitSensorSide(regions[g.front()].getCoefficients());
+      const Eigen::Vector4d p = UnitSensorSide(regions[g.front()].coefficients);
       return p.head<3>().dot(c.head<3>()) >= min_cos &&
              std::abs(p.head<3>().dot(centroid) + p[3]) <= params.plane_distance_threshold;
     };
@@ -118,9 +116,9 @@ std::vector<std::vector<int>> CoplanarGroups(const Regions& regions, const Segme
 }
 
 /* The inliers of a group's regions. */
-pcl::PointIndices GroupInliers(const std::vector<int>& group, const std::vector<pcl::PointIndices>& inliers) {
-  pcl::PointIndices members;
-  for (int r : group) members.indices.insert(members.indices.end(), inliers[r].indices.begin(), inliers[r].indices.end());
+std::vector<int> GroupInliers(const std::vector<int>& group, const std::vector<PlaneRegion>& regions) {
+  std::vector<int> members;
+  for (int r : group) members.insert(members.end(), regions[r].inliers.begin(), regions[r].inliers.end());
   return members;
 }
 
@@ -168,18 +166,12 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
 
   t0 = Clock::now();
   const int k2 = params.plane_decimation * params.plane_decimation;
-  pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
-  mps.setMinInliers(static_cast<unsigned>(std::max(3, params.plane_min_inliers / k2 / kFragmentsPerPlane)));
-  mps.setAngularThreshold(params.plane_angular_threshold);
-  mps.setDistanceThreshold(params.plane_distance_threshold);
-  mps.setMaximumCurvature(params.plane_max_curvature);
-  mps.setInputNormals(normals);
-  mps.setInputCloud(cloud);
-  Regions regions;
-  std::vector<pcl::ModelCoefficients> coefficients;
-  std::vector<pcl::PointIndices> inliers, label_indices, contours;
-  pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
-  mps.segmentAndRefine(regions, coefficients, inliers, labels, label_indices, contours);
+  PlaneRegionParams region_params;
+  region_params.min_inliers = static_cast<unsigned>(std::max(3, params.plane_min_inliers / k2 / kFragmentsPerPlane));
+  region_params.angular_threshold = params.plane_angular_threshold;
+  region_params.distance_threshold = params.plane_distance_threshold;
+  region_params.maximum_curvature = params.plane_max_curvature;
+  const std::vector<PlaneRegion> regions = SegmentPlaneRegions(*cloud, *normals, region_params);
   out.planes_found = static_cast<int>(regions.size());
   out.planes_ms = MsSince(t0);
 
@@ -190,10 +182,11 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   const double min_cos = std::cos(prior.max_angle);
   for (const auto& group : groups) {
     /* The group's plane is its largest region's; its support is every member's. */
-    PlaneCandidate c{UnitSensorSide(regions[group.front()].getCoefficients()), 0, 0, Eigen::Vector3d::Zero()};
+    PlaneCandidate c{UnitSensorSide(regions[group.front()].coefficients), 0, 0, Eigen::Vector3d::Zero()};
     for (int r : group) {
-      c.support += static_cast<int>(regions[r].getCount());
-      c.centroid += regions[r].getCentroid().cast<double>() * static_cast<double>(regions[r].getCount());
+      const auto count = static_cast<int>(regions[r].inliers.size());
+      c.support += count;
+      c.centroid += regions[r].centroid.cast<double>() * static_cast<double>(count);
     }
     c.centroid /= std::max(1, c.support);
     /* Only a plane inside the cone can win; counting what stands on it is one pass over the
@@ -206,7 +199,7 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   /* What a raised plane carries decides whether it is the work surface (ChooseSupportPlane). */
   for (int i : RaisedCandidates(candidates, prior, valid, min_support, params)) {
     PlaneCandidate& c = candidates[static_cast<std::size_t>(i)];
-    const pcl::PointIndices members = GroupInliers(groups[static_cast<std::size_t>(i)], inliers);
+    const std::vector<int> members = GroupInliers(groups[static_cast<std::size_t>(i)], regions);
     c.carried = CountPointsOver(*cloud, c.coefficients, PlaneHull(*cloud, members, c.coefficients), params);
   }
   const PlaneChoice choice = ChooseSupportPlane(candidates, prior, valid, min_support, 1.0 / k2, params);
@@ -223,9 +216,9 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   table.normal = table.coefficients.head<3>();
   table.inlier_count = candidates[static_cast<std::size_t>(choice.index)].support;
   Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-  for (int r : best) weighted += regions[r].getCentroid().cast<double>() * static_cast<double>(regions[r].getCount());
+  for (int r : best) weighted += regions[r].centroid.cast<double>() * static_cast<double>(regions[r].inliers.size());
   table.centroid = weighted / static_cast<double>(table.inlier_count);
-  table.hull = PlaneHull(*cloud, GroupInliers(best, inliers), table.coefficients);
+  table.hull = PlaneHull(*cloud, GroupInliers(best, regions), table.coefficients);
   out.hull_ms = MsSince(t0);
   if (table.hull.size() < 3) {
     out.message = "the largest plane has a degenerate outline";

@@ -10,4 +10,5 @@ sati_add_gtest(perception_test
           segmenter_test.cc
           point_view_test.cc
           real_data_test.cc
+          plane_regions_test.cc
   LIBS sati_perception)

@@ -45,7 +45,7 @@ struct TableDetection {
 };
 
 /// Finds the table in an organized cloud: normals by integral images, planar regions by
-/// pcl::OrganizedMultiPlaneSegmentation::segmentAndRefine, then the region ChooseSupportPlane
+/// SegmentPlaneRegions (pcl::OrganizedMultiPlaneSegmentation::segmentAndRefine's regions), then the region ChooseSupportPlane
 /// picks with the prior, and its convex hull.
 /// \param[in] cloud organized cloud, already decimated as wanted (see DecimateOrganized).
 /// \param[in] prior which way is up, in the cloud's frame (ResolveUp).
