@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace sati::planning {
 namespace {
@@ -27,6 +28,24 @@ TEST(FreeStatesTest, KnowsExactlyTheAddedStatesUpToTheCap) {
   EXPECT_FALSE(known.Contains(e, 3));
   known.Clear();
   EXPECT_FALSE(known.Contains(a, 3));
+  known.Add(a, 2);  // after a Clear, a search of another dimension
+  EXPECT_TRUE(known.Contains(a, 2));
+  EXPECT_FALSE(known.Contains(a, 3));
+}
+
+/* Many states (the table grows past its first size) are all kept and found, and no other. */
+TEST(FreeStatesTest, ThousandsOfStatesAreAllFound) {
+  internal::FreeStates known;
+  std::vector<double> values;
+  for (int i = 0; i < 5000; ++i)
+    for (int k = 0; k < 7; ++k) values.push_back(std::sin(0.37 * i + k));
+  for (int i = 0; i < 5000; ++i) known.Add(&values[7 * i], 7);
+  for (int i = 0; i < 5000; ++i) ASSERT_TRUE(known.Contains(&values[7 * i], 7)) << i;
+  for (int i = 0; i < 5000; ++i) {
+    std::vector<double> other(values.begin() + 7 * i, values.begin() + 7 * i + 7);
+    other[3] += 1e-9;
+    ASSERT_FALSE(known.Contains(other.data(), 7)) << i;
+  }
 }
 
 }  // namespace

@@ -204,6 +204,32 @@ std::unique_ptr<fcl::CollisionObjectd> MakeShape(const SceneBox& s, double pad) 
   return std::make_unique<fcl::CollisionObjectd>(g);
 }
 
+/* A link's box, sphere or cylinder as the world shape it is, at its origin in the link
+   frame; empty for a mesh. The one mapping of link primitives to shapes (inner spheres and
+   support functions take shapes). */
+std::optional<SceneBox> LinkPrimitive(const CollisionGeometry& g) {
+  SceneBox s;
+  s.pose = g.origin;
+  switch (g.type) {
+    case GeometryType::kBox:
+      s.shape = ShapeType::kBox;
+      s.size = g.size;
+      return s;
+    case GeometryType::kSphere:
+      s.shape = ShapeType::kSphere;
+      s.radius = g.size.x();
+      return s;
+    case GeometryType::kCylinder:
+      s.shape = ShapeType::kCylinder;
+      s.radius = g.size.x();
+      s.length = g.size.y();
+      return s;
+    case GeometryType::kMesh:
+      break;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 struct CollisionChecker::Impl {
@@ -541,31 +567,17 @@ CollisionChecker::Impl::Shaped CollisionChecker::Impl::MakeGeometry(
 std::vector<internal::Sphere> CollisionChecker::Impl::Inside(const CollisionGeometry& g,
                                                              const Shaped& shaped) const {
   const std::vector<Eigen::Vector3d> centres = internal::Centres(shaped.spheres);
-  SceneBox primitive;
-  switch (g.type) {
-    case GeometryType::kBox:
-      primitive.shape = ShapeType::kBox;
-      primitive.size = g.size;
-      break;
-    case GeometryType::kSphere:
-      primitive.shape = ShapeType::kSphere;
-      primitive.radius = g.size.x();
-      break;
-    case GeometryType::kCylinder:
-      primitive.shape = ShapeType::kCylinder;
-      primitive.radius = g.size.x();
-      primitive.length = g.size.y();
-      break;
-    case GeometryType::kMesh:
-      // FCL counts a mesh's inside only when it checks the mesh's convex hull.
-      if (params.shape != CollisionShape::kConvex || shaped.hull_triangles.empty()) return {};
-      return internal::Transformed(
-          internal::InsideHull(internal::TriangleMesh{shaped.hull, shaped.hull_triangles},
-                               centres, kMinInsideRadius),
-          g.origin);
+  if (const auto primitive = LinkPrimitive(g)) {
+    SceneBox local = *primitive;
+    local.pose = Eigen::Isometry3d::Identity();  // the centres are in the geometry's frame
+    return internal::Transformed(internal::InsideShape(local, centres, kMinInsideRadius), g.origin);
   }
-  return internal::Transformed(internal::InsideShape(primitive, centres, kMinInsideRadius),
-                               g.origin);
+  // FCL counts a mesh's inside only when it checks the mesh's convex hull.
+  if (params.shape != CollisionShape::kConvex || shaped.hull_triangles.empty()) return {};
+  return internal::Transformed(
+      internal::InsideHull(internal::TriangleMesh{shaped.hull, shaped.hull_triangles}, centres,
+                           kMinInsideRadius),
+      g.origin);
 }
 
 CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
@@ -591,20 +603,9 @@ CollisionChecker::CollisionChecker(std::shared_ptr<const RobotModel> model,
       body.spheres = internal::Transformed(shaped.spheres, g.origin);
       body.bound = internal::Enclosing(body.spheres);
       body.inside = impl_->Inside(g, shaped);
-      switch (g.type) {
-        case GeometryType::kBox:
-          body.support = internal::Support::Box(g.size, g.origin);
-          break;
-        case GeometryType::kSphere:
-          body.support = internal::Support::Sphere(g.size.x(), g.origin);
-          break;
-        case GeometryType::kCylinder:
-          body.support = internal::Support::Cylinder(g.size.x(), g.size.y(), g.origin);
-          break;
-        case GeometryType::kMesh:
-          body.support = internal::Support::Points(shaped.hull, g.origin, shaped.hull_triangles);
-          break;
-      }
+      const auto primitive = LinkPrimitive(g);
+      body.support = primitive ? internal::Support::Of(*primitive)
+                               : internal::Support::Points(shaped.hull, g.origin, shaped.hull_triangles);
       body.name = links[l].name;
       body.radius = BodyRadius(*body.obj, body.local);
       body.arms = internal::MotionArms(*impl_->model, body.link, body.radius);
