@@ -56,6 +56,11 @@ void DistanceMap(const pcl::PointCloud<pcl::PointXYZ>& cloud, float factor, std:
   }
 }
 
+/* Each cell is the cell above plus the running sum of its row: one addition per value on the
+   row's dependency chain (the four-term update, above + left - above-left, has three). Sums of
+   float terms of 24 significant bits over a frame stay exact in double unless the terms span
+   more than about 2^25 in magnitude; any other difference of the two orders is double
+   rounding, far below the float covariance that is taken from the cells. */
 void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<Cell>& cells) {
   const std::size_t w = cloud.width, h = cloud.height, stride = w + 1;
   cells.resize(stride * (h + 1));
@@ -64,17 +69,19 @@ void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<Cell
     const Cell* prev = &cells[r * stride];
     Cell* cur = &cells[(r + 1) * stride];
     cur[0] = Cell{};
+    double run[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    unsigned run_n = 0;
     for (std::size_t c = 0; c < w; ++c) {
-      Cell& out = cur[c + 1];
-      for (int k = 0; k < 9; ++k) out.s[k] = prev[c + 1].s[k] + cur[c].s[k] - prev[c].s[k];
-      out.n = prev[c + 1].n + cur[c].n - prev[c].n;
       const pcl::PointXYZ& p = cloud.points[r * w + c];
       if (std::isfinite(p.x + p.y + p.z)) {
-        out.s[0] += p.x, out.s[1] += p.y, out.s[2] += p.z;
-        out.s[3] += p.x * p.x, out.s[4] += p.x * p.y, out.s[5] += p.x * p.z;
-        out.s[6] += p.y * p.y, out.s[7] += p.y * p.z, out.s[8] += p.z * p.z;
-        ++out.n;
+        run[0] += p.x, run[1] += p.y, run[2] += p.z;
+        run[3] += p.x * p.x, run[4] += p.x * p.y, run[5] += p.x * p.z;
+        run[6] += p.y * p.y, run[7] += p.y * p.z, run[8] += p.z * p.z;
+        ++run_n;
       }
+      Cell& out = cur[c + 1];
+      for (int k = 0; k < 9; ++k) out.s[k] = prev[c + 1].s[k] + run[k];
+      out.n = prev[c + 1].n + run_n;
     }
   }
 }
