@@ -167,24 +167,31 @@ std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
       else if (other > root) parent[static_cast<std::size_t>(other)] = root;
     }
   }
-  /* Components in the order of their first candidate, each with its points in input order. */
+  /* Components in the order of their first candidate, each with its points in input order;
+     only those within the size limits get storage (a noisy band has thousands of specks). */
   std::vector<int> component(indices.size());
-  std::vector<std::vector<int>> members;
+  std::vector<int> sizes;
+  std::vector<double> depth_sums;
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const auto root = static_cast<std::size_t>(Root(parent, static_cast<int>(k)));
-    if (root == k) component[k] = static_cast<int>(members.size()), members.emplace_back();
-    members[static_cast<std::size_t>(component[root])].push_back(indices[k]);
+    if (root == k) component[k] = static_cast<int>(sizes.size()), sizes.push_back(0), depth_sums.push_back(0.0);
+    const auto c = static_cast<std::size_t>(component[root]);
+    component[k] = static_cast<int>(c);
+    ++sizes[c];
+    depth_sums[c] += cloud.z(static_cast<std::size_t>(indices[k]));
   }
+  std::vector<int> slot_of(sizes.size(), -1);
   std::vector<std::vector<int>> clusters;
-  for (auto& m : members) {
-    const int n = static_cast<int>(m.size());
+  for (std::size_t c = 0; c < sizes.size(); ++c) {
+    const int n = sizes[c];
     if (n > params.max_cluster_size || n < 3) continue;
-    if (n < params.min_cluster_size) {
-      double z = 0.0;
-      for (int i : m) z += cloud.z(static_cast<std::size_t>(i));
-      if (n < MinPointsAt(z / n, params)) continue;
-    }
-    clusters.push_back(std::move(m));
+    if (n < params.min_cluster_size && n < MinPointsAt(depth_sums[c] / n, params)) continue;
+    slot_of[c] = static_cast<int>(clusters.size());
+    clusters.emplace_back().reserve(static_cast<std::size_t>(n));
+  }
+  for (std::size_t k = 0; k < indices.size(); ++k) {
+    const int s = slot_of[static_cast<std::size_t>(component[k])];
+    if (s >= 0) clusters[static_cast<std::size_t>(s)].push_back(indices[k]);
   }
   return clusters;
 }
@@ -441,10 +448,16 @@ std::vector<std::vector<int>> DropCutByImageEdge(const PointView& cloud, std::ve
     return (top && r - r0 < margin) || (bottom && r1 - r < margin) || (left && c - c0 < margin) ||
            (right && c1 - c < margin);
   };
+  /* Each side's test is monotone in the row or the column, so a cluster has a pixel near an
+     edge exactly when its bounding rows and columns do. */
   for (auto& cluster : clusters) {
     const std::vector<int> rows = ImageRows(cluster, width);
-    bool cut = false;
-    for (std::size_t k = 0; k < cluster.size() && !cut; ++k) cut = near_edge(rows[k], cluster[k] - rows[k] * width);
+    int rmin = height, rmax = -1, cmin = width, cmax = -1;
+    for (std::size_t k = 0; k < cluster.size(); ++k) {
+      const int r = rows[k], c = cluster[k] - rows[k] * width;
+      rmin = std::min(rmin, r), rmax = std::max(rmax, r), cmin = std::min(cmin, c), cmax = std::max(cmax, c);
+    }
+    const bool cut = near_edge(rmin, cmin) || near_edge(rmax, cmax);
     if (!cut) out.push_back(std::move(cluster));
   }
   return out;
