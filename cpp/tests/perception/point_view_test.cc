@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -58,6 +59,43 @@ TEST(PointViewTest, ReadsPackedUnalignedTriplesAndPclClouds) {
   EXPECT_TRUE(view.isOrganized());
   EXPECT_EQ(view.width(), 3u);
   EXPECT_FLOAT_EQ(view[5].z(), 7.0f);
+}
+
+/* The band of a wire buffer (the vectorised loops, 8 and 4 points at a time, and the scalar
+   tail) is exactly the points whose float height n . p + d, computed in that order, lies in
+   the band: heights spread around both limits, missing returns spelled as NaN and +-inf in
+   any coordinate, sizes that leave every tail length, one byte off alignment. */
+TEST(PointViewTest, BandOfTheWireBufferIsExactlyThePointsInTheBand) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  Table table;
+  table.coefficients << 0.2, -0.6, -0.7745967, 0.9;
+  table.coefficients.head<3>().normalize();
+  const Eigen::Vector3f n = table.coefficients.head<3>().cast<float>();
+  const auto d = static_cast<float>(table.coefficients[3]);
+  SegmentParams params;
+  const auto lo = static_cast<float>(params.object_min_height), hi = static_cast<float>(params.object_max_height);
+  const float bad[3] = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
+                        -std::numeric_limits<float>::infinity()};
+  std::size_t in_band = 0;
+  for (std::size_t size : {1u, 7u, 8u, 9u, 15u, 1003u, 4096u, 30001u}) {
+    std::vector<unsigned char> bytes(1 + 12 * size);
+    std::vector<int> expected;
+    for (std::size_t i = 0; i < size; ++i) {
+      /* A point at a chosen height above the plane: around lo, around hi, or anywhere. */
+      const float target = i % 3 == 0 ? lo + 1e-3f * u(rng) : (i % 3 == 1 ? hi + 1e-3f * u(rng) : u(rng));
+      Eigen::Vector3f p(u(rng), u(rng), 1.5f + u(rng));
+      p += (target - (n.dot(p) + d)) * n;
+      if (i % 17 == 5) p[static_cast<int>(i % 3)] = bad[i % 3];
+      std::memcpy(&bytes[1 + 12 * i], p.data(), 12);
+      const float h = n.x() * p.x() + n.y() * p.y() + n.z() * p.z() + d;
+      if (h >= lo && h <= hi) expected.push_back(static_cast<int>(i));
+    }
+    const PointView view(bytes.data() + 1, 12, static_cast<std::uint32_t>(size), 1);
+    EXPECT_EQ(ExtractBandPoints(view, table, params), expected) << size << " points";
+    in_band += expected.size();
+  }
+  EXPECT_GT(in_band, 10000u);
 }
 
 /* The segment op reads the request buffer in place: the same band, objects and boxes as the
