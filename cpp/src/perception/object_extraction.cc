@@ -7,6 +7,7 @@
 #include <limits>
 #include <cstdint>
 #include <stdexcept>
+#include <tuple>
 
 #if defined(__SSE2__)
 #include <xmmintrin.h>
@@ -189,13 +190,6 @@ std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
   return clusters;
 }
 
-/* One voxel of ClusterKdTree's reduction: its cell, the sum and the number of its points. */
-struct Voxel {
-  Eigen::Vector3i cell;
-  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-  int count = 0;
-};
-
 /* floor(v) as an int, for |v| < 2^31 (one conversion and a compare; plain SSE2 has no
    rounding instruction). */
 inline int FloorToInt(float v) {
@@ -203,177 +197,249 @@ inline int FloorToInt(float v) {
   return i - (static_cast<float>(i) > v);
 }
 
-/* Packs voxel coordinates (21 bits each, wrapping) into one hash key. */
-std::uint64_t CellKey(const Eigen::Vector3i& c) {
-  const auto bits = [](int v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(v) & 0x1FFFFF); };
-  return bits(c.x()) << 42 | bits(c.y()) << 21 | bits(c.z());
+/* floor(v / 2) for any int (a coarse cell is 2 x 2 x 2 voxels). */
+inline int FloorHalf(int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); }
+
+/* Number of bits to hold every value in [0, v]. */
+int BitsFor(std::uint64_t v) {
+  int bits = 0;
+  while (v >> bits) ++bits;
+  return bits;
 }
 
-/* Cell key -> dense slot, open addressing with linear probing (std::unordered_map allocates a
-   node per cell and was most of the clustering time of a flattened VGA floor). The table grows
-   at half load, so it can start small and stay in cache (a floor's band has ~5 points per
-   voxel). */
-class CellSlots {
- public:
-  explicit CellSlots(std::size_t expected) { Reset(std::max<std::size_t>(16, expected)); }
-  /* The slot of key, inserted as next_slot (and fresh = true) when absent. Keys must be
-     < 2^63 (CellKey uses 63 bits). */
-  int FindOrInsert(std::uint64_t key, int next_slot, bool& fresh) {
-    for (std::size_t i = Hash(key);; i = (i + 1) & mask_) {
-      if (keys_[i] == key) return fresh = false, slots_[i];
-      if (keys_[i] == kEmpty) {
-        keys_[i] = key, slots_[i] = next_slot, fresh = true;
-        if (2 * ++size_ > keys_.size()) Grow();
-        return next_slot;
-      }
+/* Stable LSD radix sort of values by their bits [lo, hi), 11 bits a pass (a 2048-bucket
+   histogram stays in L1); scratch is working storage. */
+void RadixSortBits(std::vector<std::uint64_t>& values, std::vector<std::uint64_t>& scratch, int lo, int hi) {
+  constexpr int kDigit = 11;
+  std::vector<std::uint32_t> count(std::size_t{1} << kDigit);
+  scratch.resize(values.size());
+  for (int shift = lo; shift < hi; shift += kDigit) {
+    const std::uint64_t mask = (std::uint64_t{1} << std::min(kDigit, hi - shift)) - 1;
+    std::fill(count.begin(), count.end(), 0u);
+    for (std::uint64_t v : values) ++count[(v >> shift) & mask];
+    std::uint32_t sum = 0;
+    for (auto& c : count) {
+      const std::uint32_t n = c;
+      c = sum, sum += n;
     }
+    for (std::uint64_t v : values) scratch[count[(v >> shift) & mask]++] = v;
+    values.swap(scratch);
   }
-  /* The slot of key, or -1. */
-  int Find(std::uint64_t key) const {
-    for (std::size_t i = Hash(key);; i = (i + 1) & mask_) {
-      if (keys_[i] == key) return slots_[i];
-      if (keys_[i] == kEmpty) return -1;
-    }
-  }
+}
 
- private:
-  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
-  std::size_t Hash(std::uint64_t key) const {
-    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
-  }
-  void Reset(std::size_t expected) {
-    std::size_t capacity = 16;
-    while (capacity < 2 * expected) capacity *= 2;
-    keys_.assign(capacity, kEmpty);
-    slots_.assign(capacity, -1);
-    mask_ = capacity - 1;
-    size_ = 0;
-  }
-  void Grow() {
-    const std::vector<std::uint64_t> keys = std::move(keys_);
-    const std::vector<int> slots = std::move(slots_);
-    Reset(keys.size());
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-      if (keys[i] == kEmpty) continue;
-      std::size_t j = Hash(keys[i]);
-      while (keys_[j] != kEmpty) j = (j + 1) & mask_;
-      keys_[j] = keys[i], slots_[j] = slots[i], ++size_;
-    }
-  }
-  std::vector<std::uint64_t> keys_;
-  std::vector<int> slots_;
-  std::size_t mask_ = 0;
-  std::size_t size_ = 0;
+/* Working storage of ClusterKdTree, kept between calls (the service segments one frame after
+   another: no allocation and no page faults per frame). A run is a stretch of consecutive
+   points of indices in one voxel (a sensor's scan order makes them ~2 points long). */
+struct VoxelScratch {
+  std::vector<Eigen::Vector3i> run_cell;  // per run: its voxel's cell
+  std::vector<int> run_start;             // per run: its first point (+ one past the last)
+  std::vector<std::uint64_t> order;       // (voxel key << run bits) | run, sorted by key
+  std::vector<std::uint64_t> spare;       // radix sort's second buffer
+  std::vector<int> voxel_of;              // per run: its voxel
+  std::vector<Eigen::Vector3f> sum;       // per voxel, in key order
+  std::vector<int> count;                 // per voxel
+  std::vector<float> cx, cy, cz;          // per voxel: centroid, padded by 3 for 4-wide loads
+  std::vector<int> parent;                // union-find over the voxels
+  std::vector<Eigen::Vector3i> coarse;    // per coarse cell, in lexicographic order
+  std::vector<int> start;                 // per coarse cell: its first voxel (+ one past the end)
 };
 
-/* Euclidean clustering (pcl::EuclideanClusterExtraction's rule: join points within the
-   tolerance) over voxel centroids instead of every point, on a hash grid instead of a
-   kd-tree. The voxels are tolerance / sqrt(3) wide, so the points of one voxel lie within
-   the tolerance of each other and belong together anyway; two voxels join when their
-   centroids are within the tolerance, which puts them in the same or adjacent cells of a
-   coarse grid 2 / sqrt(3) = 1.15 tolerances wide: each coarse cell is compared with itself
-   and the 13 neighbours after it, and union-find merges.
-   Size limits count the original points. */
-std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
-                                            const std::vector<int>& indices, const SegmentParams& params) {
-  const float inv_leaf = static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance);
-  CellSlots slot(indices.size() / 8);
-  std::vector<Voxel> voxels;
-  std::vector<int> voxel_of(indices.size());  // per point of indices
-  std::uint64_t last_key = ~std::uint64_t{0};
-  int s = -1;
+/* The runs of indices (s.run_cell, s.run_start) and the bounding box of their cells. */
+void FindRuns(const PointView& cloud, const std::vector<int>& indices, float inv_leaf, VoxelScratch& s,
+              Eigen::Vector3i& lo, Eigen::Vector3i& hi) {
+  s.run_cell.clear(), s.run_start.clear();
+  lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max()), hi = -lo;
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const Eigen::Vector3f p = cloud[static_cast<std::size_t>(indices[k])];
-    const Eigen::Vector3i cell(FloorToInt(p.x() * inv_leaf), FloorToInt(p.y() * inv_leaf), FloorToInt(p.z() * inv_leaf));
-    const std::uint64_t key = CellKey(cell);
-    if (key != last_key) {  // a sensor's points come in scan order: neighbours often share a voxel
-      bool fresh = false;
-      s = slot.FindOrInsert(key, static_cast<int>(voxels.size()), fresh);
-      if (fresh) voxels.push_back(Voxel{cell, Eigen::Vector3f::Zero(), 0});
-      last_key = key;
+    const Eigen::Vector3i c(FloorToInt(p.x() * inv_leaf), FloorToInt(p.y() * inv_leaf), FloorToInt(p.z() * inv_leaf));
+    if (s.run_cell.empty() || c != s.run_cell.back()) {
+      s.run_cell.push_back(c), s.run_start.push_back(static_cast<int>(k));
+      lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
     }
-    Voxel& v = voxels[static_cast<std::size_t>(s)];
-    v.sum += p;
-    ++v.count;
-    voxel_of[k] = s;
   }
-  std::vector<Eigen::Vector3f> centroid(voxels.size());
-  std::vector<int> parent(voxels.size());
-  for (std::size_t i = 0; i < voxels.size(); ++i) {
-    centroid[i] = voxels[i].sum / static_cast<float>(voxels[i].count);
-    parent[i] = static_cast<int>(i);
+  s.run_start.push_back(static_cast<int>(indices.size()));
+}
+
+/* The runs in lexicographic order of their voxel's coarse cell (2 x 2 x 2 voxels), then of
+   the voxel's octant in it, then of the run (s.order's low bits): one stable radix sort of
+   packed keys (a hash table's random accesses were most of the clustering time of a
+   flattened VGA floor), or std::sort when the keys do not fit in 64 bits; returns the mask of
+   the run bits. */
+std::uint64_t SortRuns(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, VoxelScratch& s) {
+  const std::size_t runs = s.run_cell.size();
+  const Eigen::Vector3i base = lo.unaryExpr([](int v) { return FloorHalf(v); });
+  int bits[3];
+  for (int a = 0; a < 3; ++a)
+    bits[a] = BitsFor(static_cast<std::uint64_t>(static_cast<std::int64_t>(FloorHalf(hi[a])) - base[a]));
+  const int run_bits = BitsFor(runs - 1), key_bits = bits[0] + bits[1] + bits[2] + 3;
+  s.order.resize(runs);
+  if (run_bits + key_bits > 64) {
+    /* A band kilometres wide: the same order by comparisons. */
+    auto tuple = [&s](std::uint64_t r) {
+      const Eigen::Vector3i& c = s.run_cell[r];
+      return std::make_tuple(FloorHalf(c.x()), FloorHalf(c.y()), FloorHalf(c.z()), c.x() & 1, c.y() & 1, c.z() & 1, r);
+    };
+    for (std::size_t r = 0; r < runs; ++r) s.order[r] = r;
+    std::sort(s.order.begin(), s.order.end(), [&](std::uint64_t a, std::uint64_t b) { return tuple(a) < tuple(b); });
+    return ~std::uint64_t{0};
   }
-  /* The voxels by coarse cell (2 x 2 x 2 voxels, 1.15 tolerances wide): centroids within the
-     tolerance are in the same or adjacent coarse cells. Each coarse cell's voxels are one
-     run of `members` (counting sort by cell). */
-  CellSlots coarse(voxels.size());  // ~8 slots per coarse cell: the 13 look-ups per cell mostly miss, cheaply
-  std::vector<Eigen::Vector3i> coarse_cells;
-  std::vector<int> coarse_of(voxels.size()), start;
-  for (std::size_t i = 0; i < voxels.size(); ++i) {
-    const Eigen::Vector3i cc = voxels[i].cell.unaryExpr([](int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); });
-    bool fresh = false;
-    coarse_of[i] = coarse.FindOrInsert(CellKey(cc), static_cast<int>(coarse_cells.size()), fresh);
-    if (fresh) coarse_cells.push_back(cc), start.push_back(0);
-    ++start[static_cast<std::size_t>(coarse_of[i])];
+  for (std::size_t r = 0; r < runs; ++r) {
+    const Eigen::Vector3i& c = s.run_cell[r];
+    std::uint64_t key = 0;
+    for (int a = 0; a < 3; ++a) key = key << bits[a] | static_cast<std::uint64_t>(FloorHalf(c[a]) - base[a]);
+    key = key << 3 | static_cast<std::uint64_t>((c.x() & 1) << 2 | (c.y() & 1) << 1 | (c.z() & 1));
+    s.order[r] = key << run_bits | r;
   }
-  start.push_back(0);
-  for (std::size_t c = 0, sum = 0; c < start.size(); ++c) {
-    const std::size_t count = static_cast<std::size_t>(start[c]);
-    start[c] = static_cast<int>(sum), sum += count;
+  RadixSortBits(s.order, s.spare, run_bits, run_bits + key_bits);
+  return (std::uint64_t{1} << run_bits) - 1;
+}
+
+/* The voxels (cells tolerance / sqrt(3) wide) of the points of indices: s.voxel_of per run,
+   the voxels in SortRuns' order with their point sums (added in the order of indices) and
+   counts, and the coarse cells with the run of their voxels (s.coarse, s.start). */
+void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv_leaf, VoxelScratch& s) {
+  Eigen::Vector3i lo, hi;
+  FindRuns(cloud, indices, inv_leaf, s, lo, hi);
+  const std::uint64_t run_mask = SortRuns(lo, hi, s);
+  s.voxel_of.resize(s.run_cell.size());
+  s.count.clear(), s.coarse.clear(), s.start.clear();
+  const Eigen::Vector3i none = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
+  Eigen::Vector3i voxel = none;
+  for (std::uint64_t entry : s.order) {
+    const auto r = static_cast<std::size_t>(entry & run_mask);
+    const Eigen::Vector3i& c = s.run_cell[r];
+    if (c != voxel) {
+      const Eigen::Vector3i cc = c.unaryExpr([](int v) { return FloorHalf(v); });
+      if (s.coarse.empty() || cc != s.coarse.back()) s.coarse.push_back(cc), s.start.push_back(static_cast<int>(s.count.size()));
+      s.count.push_back(0);
+      voxel = c;
+    }
+    s.count.back() += s.run_start[r + 1] - s.run_start[r];
+    s.voxel_of[r] = static_cast<int>(s.count.size()) - 1;
   }
-  std::vector<int> members(voxels.size()), fill(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < voxels.size(); ++i)
-    members[static_cast<std::size_t>(fill[static_cast<std::size_t>(coarse_of[i])]++)] = static_cast<int>(i);
-  const float tol2 = static_cast<float>(params.cluster_tolerance * params.cluster_tolerance);
-  auto join = [&](int a, int b) {
-    /* Already one set, seen without walking to the roots: most neighbours after the first
-       joins of a surface. */
-    if (parent[static_cast<std::size_t>(a)] == parent[static_cast<std::size_t>(b)]) return;
-    if ((centroid[static_cast<std::size_t>(a)] - centroid[static_cast<std::size_t>(b)]).squaredNorm() > tol2) return;
-    const int ra = Root(parent, a), rb = Root(parent, b);
-    if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
+  s.start.push_back(static_cast<int>(s.count.size()));
+  s.sum.assign(s.count.size(), Eigen::Vector3f::Zero());
+  for (std::size_t r = 0; r + 1 < s.run_start.size(); ++r) {
+    Eigen::Vector3f& sum = s.sum[static_cast<std::size_t>(s.voxel_of[r])];
+    for (int k = s.run_start[r]; k < s.run_start[r + 1]; ++k) sum += cloud[static_cast<std::size_t>(indices[static_cast<std::size_t>(k)])];
+  }
+}
+
+/* The voxels b in [b0, b1) whose centroid is within the tolerance of a's, as bits of a mask per
+   4 (the same float operations as Eigen's squaredNorm: x^2 + (y^2 + z^2)), passed to visit. */
+template <typename Visit>
+void ForNear(const VoxelScratch& s, int a, int b0, int b1, float tol2, Visit&& visit) {
+#if defined(__SSE2__)
+  const __m128 ax = _mm_set1_ps(s.cx[static_cast<std::size_t>(a)]), ay = _mm_set1_ps(s.cy[static_cast<std::size_t>(a)]);
+  const __m128 az = _mm_set1_ps(s.cz[static_cast<std::size_t>(a)]), t = _mm_set1_ps(tol2);
+  for (int b = b0; b < b1; b += 4) {
+    const __m128 dx = _mm_sub_ps(ax, _mm_loadu_ps(s.cx.data() + b));
+    const __m128 dy = _mm_sub_ps(ay, _mm_loadu_ps(s.cy.data() + b));
+    const __m128 dz = _mm_sub_ps(az, _mm_loadu_ps(s.cz.data() + b));
+    const __m128 d2 = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_add_ps(_mm_mul_ps(dy, dy), _mm_mul_ps(dz, dz)));
+    int mask = _mm_movemask_ps(_mm_cmple_ps(d2, t));
+    if (b1 - b < 4) mask &= (1 << (b1 - b)) - 1;
+    while (mask != 0) {
+      visit(b + __builtin_ctz(static_cast<unsigned>(mask)));
+      mask &= mask - 1;
+    }
+  }
+#else
+  const auto i = static_cast<std::size_t>(a);
+  for (int b = b0; b < b1; ++b) {
+    const auto j = static_cast<std::size_t>(b);
+    const float dx = s.cx[i] - s.cx[j], dy = s.cy[i] - s.cy[j], dz = s.cz[i] - s.cz[j];
+    if (dx * dx + (dy * dy + dz * dz) <= tol2) visit(b);
+  }
+#endif
+}
+
+/* Joins the voxels whose centroids are within the tolerance (union-find in s.parent, roots
+   the smallest voxel). Such centroids lie in the same or adjacent coarse cells (1.15
+   tolerances wide): each coarse cell is compared with itself and the 13 neighbours after it
+   in lexicographic order, which lie in 5 columns (x + dx, y + dy, z - 1 .. z + 1) whose cells
+   are consecutive in the sorted list; a cursor per column walks it once. */
+void JoinVoxels(float tol2, VoxelScratch& s) {
+  const std::size_t voxels = s.count.size();
+  s.parent.resize(voxels);
+  for (std::size_t i = 0; i < voxels; ++i) s.parent[i] = static_cast<int>(i);
+  auto before = [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {  // lexicographic a < b
+    return a.x() != b.x() ? a.x() < b.x() : a.y() != b.y() ? a.y() < b.y() : a.z() < b.z();
   };
-  for (std::size_t c = 0; c < coarse_cells.size(); ++c) {
-    const int* here = members.data() + start[c];
-    const int n_here = start[c + 1] - start[c];
-    for (int a = 0; a < n_here; ++a)
-      for (int b = a + 1; b < n_here; ++b) join(here[a], here[b]);
-    for (int dx = 0; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          if (dx == 0 && (dy < 0 || (dy == 0 && dz <= 0))) continue;  // each pair of cells once
-          const int other = coarse.Find(CellKey(coarse_cells[c] + Eigen::Vector3i(dx, dy, dz)));
-          if (other < 0) continue;
-          const int* there = members.data() + start[static_cast<std::size_t>(other)];
-          const int n_there = start[static_cast<std::size_t>(other) + 1] - start[static_cast<std::size_t>(other)];
-          for (int a = 0; a < n_here; ++a)
-            for (int b = 0; b < n_there; ++b) join(here[a], there[b]);
-        }
+  constexpr int kColumns[5][3] = {{0, 0, 1}, {0, 1, -1}, {1, -1, -1}, {1, 0, -1}, {1, 1, -1}};  // dx, dy, first dz
+  std::size_t cursor[5] = {0, 0, 0, 0, 0};
+  const std::size_t cells = s.coarse.size();
+  std::pair<int, int> ranges[6];  // the cell's own voxels after a, then each column's
+  for (std::size_t c = 0; c < cells; ++c) {
+    const Eigen::Vector3i& here = s.coarse[c];
+    int n_ranges = 1;
+    for (int j = 0; j < 5; ++j) {
+      const Eigen::Vector3i first = here + Eigen::Vector3i(kColumns[j][0], kColumns[j][1], kColumns[j][2]);
+      std::size_t& q = cursor[j];
+      while (q < cells && before(s.coarse[q], first)) ++q;
+      std::size_t o = q;
+      while (o < cells && s.coarse[o].x() == first.x() && s.coarse[o].y() == first.y() && s.coarse[o].z() <= here.z() + 1)
+        ++o;
+      if (o > q) ranges[n_ranges++] = {s.start[q], s.start[o]};
+    }
+    const int end = s.start[c + 1];
+    for (int a = s.start[c]; a < end; ++a) {
+      /* a's root, kept current: a neighbour hanging off it directly is already joined. */
+      int ra = Root(s.parent, a);
+      ranges[0] = {a + 1, end};
+      for (int i = 0; i < n_ranges; ++i)
+        ForNear(s, a, ranges[i].first, ranges[i].second, tol2, [&](int b) {
+          if (s.parent[static_cast<std::size_t>(b)] == ra) return;
+          const int rb = Root(s.parent, b);
+          if (rb < ra) s.parent[static_cast<std::size_t>(ra)] = rb, ra = rb;
+          else if (rb > ra) s.parent[static_cast<std::size_t>(rb)] = ra;
+        });
+    }
   }
+}
+
+/* Euclidean clustering (pcl::EuclideanClusterExtraction's rule: join points within the
+   tolerance) over voxel centroids instead of every point (Voxelize, JoinVoxels). The voxels
+   are tolerance / sqrt(3) wide, so the points of one voxel lie within the tolerance of each
+   other and belong together anyway; two voxels join when their centroids are within the
+   tolerance. Size limits count the original points. */
+std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
+                                            const std::vector<int>& indices, const SegmentParams& params) {
+  thread_local VoxelScratch s;
+  Voxelize(cloud, indices, static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance), s);
+  const std::size_t voxels = s.count.size();
+  s.cx.resize(voxels + 3), s.cy.resize(voxels + 3), s.cz.resize(voxels + 3);
+  for (std::size_t i = 0; i < voxels; ++i) {
+    const Eigen::Vector3f centroid = s.sum[i] / static_cast<float>(s.count[i]);
+    s.cx[i] = centroid.x(), s.cy[i] = centroid.y(), s.cz[i] = centroid.z();
+  }
+  JoinVoxels(static_cast<float>(params.cluster_tolerance * params.cluster_tolerance), s);
   /* Points per root voxel, then each cluster's points in the order of indices. */
-  std::vector<int> cluster_of(voxels.size(), -1), sizes;
+  std::vector<int> cluster_of(voxels, -1), sizes;
   std::vector<double> depth_sum;
-  for (std::size_t i = 0; i < voxels.size(); ++i) {
-    const auto root = static_cast<std::size_t>(Root(parent, static_cast<int>(i)));
+  for (std::size_t i = 0; i < voxels; ++i) {
+    const auto root = static_cast<std::size_t>(Root(s.parent, static_cast<int>(i)));
     if (cluster_of[root] < 0)
       cluster_of[root] = static_cast<int>(sizes.size()), sizes.push_back(0), depth_sum.push_back(0.0);
-    sizes[static_cast<std::size_t>(cluster_of[root])] += voxels[i].count;
-    depth_sum[static_cast<std::size_t>(cluster_of[root])] += voxels[i].sum.z();
+    sizes[static_cast<std::size_t>(cluster_of[root])] += s.count[i];
+    depth_sum[static_cast<std::size_t>(cluster_of[root])] += s.sum[i].z();
   }
   std::vector<std::vector<int>> points_of(sizes.size());
   for (std::size_t c = 0; c < sizes.size(); ++c)
     if (sizes[c] >= 3 && sizes[c] >= MinPointsAt(depth_sum[c] / sizes[c], params) &&
         sizes[c] <= params.max_cluster_size)
       points_of[c].reserve(static_cast<std::size_t>(sizes[c]));
-  /* Each voxel's kept cluster (-1: dropped by size), then one look-up per point. */
-  std::vector<int> kept_of(voxels.size());
-  for (std::size_t i = 0; i < voxels.size(); ++i) {
-    const int c = cluster_of[static_cast<std::size_t>(Root(parent, static_cast<int>(i)))];
+  /* Each voxel's kept cluster (-1: dropped by size), then one look-up per run. */
+  std::vector<int> kept_of(voxels);
+  for (std::size_t i = 0; i < voxels; ++i) {
+    const int c = cluster_of[static_cast<std::size_t>(Root(s.parent, static_cast<int>(i)))];
     kept_of[i] = points_of[static_cast<std::size_t>(c)].capacity() > 0 ? c : -1;
   }
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    const int c = kept_of[static_cast<std::size_t>(voxel_of[k])];
-    if (c >= 0) points_of[static_cast<std::size_t>(c)].push_back(indices[k]);
+  for (std::size_t r = 0; r + 1 < s.run_start.size(); ++r) {
+    const int c = kept_of[static_cast<std::size_t>(s.voxel_of[r])];
+    if (c >= 0)
+      points_of[static_cast<std::size_t>(c)].insert(points_of[static_cast<std::size_t>(c)].end(),
+                                                    indices.begin() + s.run_start[r], indices.begin() + s.run_start[r + 1]);
   }
   std::vector<std::vector<int>> clusters;
   for (auto& m : points_of)

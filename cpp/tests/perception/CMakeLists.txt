@@ -10,4 +10,5 @@ sati_add_gtest(perception_test
           segmenter_test.cc
           point_view_test.cc
           real_data_test.cc
+          voxel_clustering_test.cc
   LIBS sati_perception)
