@@ -9,6 +9,8 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "sati/perception/convex_outline.h"
+
 namespace sati::perception {
 namespace {
 
@@ -79,58 +81,10 @@ double Quantile(std::vector<double>& values, double q) {
   return values[k];
 }
 
-double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-}
-
-/* The convex hull's vertices of pts (Andrew's monotone chain). The points strictly inside the
-   polygon of the 8 extremes along x, y, x + y and x - y cannot be vertices and are dropped
-   first (Akl-Toussaint): a cluster of 10^5 points keeps a few hundred, so the sort is cheap. */
-std::vector<Eigen::Vector2d> ConvexHull2d(const std::vector<Eigen::Vector2d>& pts) {
-  /* The first point of largest x, x + y, y, y - x, -x, -x - y, -y and x - y (the directions
-     (1, 0), (1, 1), ... in angular order), in one pass: a negated direction's first maximum is
-     the first minimum of its positive one. */
-  std::size_t arg[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  const auto keys = [](const Eigen::Vector2d& p) {
-    return std::array<double, 4>{p.x(), p.x() + p.y(), p.y(), p.y() - p.x()};
-  };
-  std::array<double, 4> hi = keys(pts.front()), lo = hi;
-  for (std::size_t i = 1; i < pts.size(); ++i) {
-    const std::array<double, 4> k = keys(pts[i]);
-    for (int d = 0; d < 4; ++d) {
-      if (k[d] > hi[d]) hi[d] = k[d], arg[d] = i;
-      if (k[d] < lo[d]) lo[d] = k[d], arg[d + 4] = i;
-    }
-  }
-  std::vector<Eigen::Vector2d> poly;
-  for (std::size_t e : arg) {
-    const Eigen::Vector2d& extreme = pts[e];
-    if (poly.empty() || (extreme - poly.back()).squaredNorm() > 0) poly.push_back(extreme);
-  }
-  /* The extremes in angular order of their directions form a convex, counter-clockwise polygon. */
-  auto strictly_inside = [&poly](const Eigen::Vector2d& p) {
-    if (poly.size() < 3) return false;
-    for (std::size_t i = 0, j = 1; i < poly.size(); ++i, j = j + 1 == poly.size() ? 0 : j + 1)
-      if (Cross(poly[i], poly[j], p) <= 0) return false;
-    return true;
-  };
-  std::vector<Eigen::Vector2d> kept;
-  for (const auto& p : pts)
-    if (!strictly_inside(p)) kept.push_back(p);
-  std::sort(kept.begin(), kept.end(),
-            [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
-  if (kept.size() < 3) return kept;
-  std::vector<Eigen::Vector2d> hull(2 * kept.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < kept.size(); ++i) {  // lower chain
-    while (k >= 2 && Cross(hull[k - 2], hull[k - 1], kept[i]) <= 0) --k;
-    hull[k++] = kept[i];
-  }
-  for (std::size_t i = kept.size() - 1, t = k + 1; i > 0; --i) {  // upper chain
-    while (k >= t && Cross(hull[k - 2], hull[k - 1], kept[i - 1]) <= 0) --k;
-    hull[k++] = kept[i - 1];
-  }
-  hull.resize(k - 1);
+/* The convex hull's vertices of pts, counter-clockwise. */
+std::vector<Eigen::Vector2d> HullPoints(const std::vector<Eigen::Vector2d>& pts) {
+  std::vector<Eigen::Vector2d> hull;
+  for (std::size_t i : ConvexHull2d(pts)) hull.push_back(pts[i]);
   return hull;
 }
 
@@ -197,7 +151,7 @@ OrientedBox FitPseudo2dBox(const PointView& cloud, const std::vector<int>& indic
   Eigen::Vector2d major = eig.eigenvectors().col(1);  // eigenvalues ascend
   /* A near-square footprint has two nearly equal eigenvalues and PCA's axes are then set by
      noise; its sides are found as the minimum-area rectangle instead. */
-  if (eig.eigenvalues()(0) > kNearIsotropic * eig.eigenvalues()(1)) major = MinAreaDirection(ConvexHull2d(pca_points));
+  if (eig.eigenvalues()(0) > kNearIsotropic * eig.eigenvalues()(1)) major = MinAreaDirection(HullPoints(pca_points));
   /* The sign convention: x . u > 0, or x . v > 0 when x is perpendicular to u. */
   if (major.x() < 0 || (major.x() == 0 && major.y() < 0)) major = -major;
   const Eigen::Vector2d minor(-major.y(), major.x());  // z x x in the (u, v) plane

@@ -2,6 +2,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <random>
 #include <stdexcept>
 
@@ -11,6 +13,7 @@
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
+#include "sati/perception/convex_outline.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
 #include "sati/perception/up_prior.h"
@@ -24,28 +27,66 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxOutlinePoints = 5000;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-/* Up to `count` finite points, drawn without replacement by a fixed-seed generator: the same
-   cloud always gives the same plane. */
-pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int count, std::size_t& finite) {
-  std::vector<int> valid;
-  valid.reserve(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (cloud.Finite(i)) valid.push_back(static_cast<int>(i));
-  finite = valid.size();
-  std::mt19937 rng(12345u);
-  if (static_cast<int>(valid.size()) > count) {
-    for (int i = 0; i < count; ++i) {
-      std::uniform_int_distribution<std::size_t> pick(static_cast<std::size_t>(i), valid.size() - 1);
-      std::swap(valid[static_cast<std::size_t>(i)], valid[pick(rng)]);
+/* The number of finite points of cloud; with packed points one test of the exponent bits
+   per coordinate over the whole buffer (vectorised by the compiler). */
+std::size_t CountFinite(const PointView& cloud) {
+  std::size_t finite = 0;
+  if (cloud.stride_bytes() == 3 * sizeof(float)) {
+    const std::size_t floats = 3 * cloud.size();
+    const unsigned char* bytes = cloud.bytes(0);
+    std::size_t bad = 0;  // coordinates that are NaN or infinite (all exponent bits set)
+    for (std::size_t i = 0; i < floats; ++i) {
+      std::uint32_t bits;
+      std::memcpy(&bits, bytes + i * sizeof(float), sizeof bits);
+      bad += (bits & 0x7f800000u) == 0x7f800000u;
     }
-    valid.resize(static_cast<std::size_t>(count));
+    if (bad == 0) return cloud.size();
   }
+  for (std::size_t i = 0; i < cloud.size(); ++i) finite += cloud.Finite(i);
+  return finite;
+}
+
+/* Up to `count` finite points, drawn without replacement by a fixed-seed generator: the same
+   cloud always gives the same plane. A partial Fisher-Yates shuffle of the finite points'
+   indices; when every point is finite those are 0..n-1, kept between calls and put back
+   after the draw (no pass building the list). */
+pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int count, std::size_t& finite) {
+  finite = CountFinite(cloud);
+  thread_local std::vector<int> identity;  // identity[i] == i outside this function
+  std::vector<int> listed;
+  const bool all = finite == cloud.size();
+  if (all) {
+    const std::size_t had = identity.size();
+    if (had < cloud.size()) {
+      identity.resize(cloud.size());
+      for (std::size_t i = had; i < identity.size(); ++i) identity[i] = static_cast<int>(i);
+    }
+  } else {
+    listed.reserve(finite);
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+      if (cloud.Finite(i)) listed.push_back(static_cast<int>(i));
+  }
+  int* valid = all ? identity.data() : listed.data();
+  const std::size_t drawn = std::min(finite, static_cast<std::size_t>(std::max(0, count)));
+  /* Allocated before the shuffle: nothing below throws while identity is out of order. */
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
-  out->reserve(valid.size());
-  for (int i : valid) {
-    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(i)];
+  out->reserve(drawn);
+  std::vector<std::size_t> picked;  // the positions swapped, to put back
+  if (finite > drawn) {
+    std::mt19937 rng(12345u);
+    picked.resize(drawn);  // before the first swap
+    for (std::size_t i = 0; i < drawn; ++i) {
+      std::uniform_int_distribution<std::size_t> pick(i, finite - 1);
+      picked[i] = pick(rng);
+      std::swap(valid[i], valid[picked[i]]);
+    }
+  }
+  for (std::size_t i = 0; i < drawn; ++i) {
+    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(valid[i])];
     out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   }
+  if (all)
+    for (std::size_t i = 0; i < picked.size(); ++i) identity[i] = static_cast<int>(i), identity[picked[i]] = static_cast<int>(picked[i]);
   return out;
 }
 
@@ -212,7 +253,7 @@ TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& pri
   const double scale = static_cast<double>(finite) / sample->size();
   for (int i : RaisedCandidates(candidates, prior, static_cast<int>(finite), 3, params)) {
     PlaneCandidate& c = candidates[static_cast<std::size_t>(i)];
-    const auto hull = ProjectedHull(planes.inliers[static_cast<std::size_t>(i)], c.coefficients);
+    const auto hull = PlaneConvexHull(planes.inliers[static_cast<std::size_t>(i)], c.coefficients);
     c.carried = static_cast<int>(CountPointsOver(*sample, c.coefficients, hull, params) * scale);
   }
   const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(finite), 3, 1.0, params);
@@ -236,7 +277,7 @@ TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& pri
   table.confidence = choice.confidence;
   table.inlier_count = support.count;
   table.centroid = support.mean;
-  table.hull = ProjectedHull(support.outline, table.coefficients);
+  table.hull = PlaneConvexHull(support.outline, table.coefficients);
   out.hull_ms = MsSince(t0);
   if (table.hull.size() < 3) {
     out.message = "the support plane has a degenerate outline";

@@ -11,4 +11,5 @@ sati_add_gtest(perception_test
           point_view_test.cc
           real_data_test.cc
           voxel_clustering_test.cc
+          convex_outline_test.cc
   LIBS sati_perception)
