@@ -14,6 +14,7 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "sati/perception/convex_outline.h"
+#include "sati/perception/object_extraction.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
 #include "sati/perception/up_prior.h"
@@ -107,21 +108,23 @@ struct Refitted {
    noise; the count is of every inlier). */
 Refitted Refit(const PointView& cloud, const Eigen::Vector4d& plane, double threshold,
                std::size_t max_outline, std::size_t expected) {
-  const Eigen::Vector3f n = plane.head<3>().cast<float>();
-  const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
   const std::size_t stride = std::max<std::size_t>(1, expected / std::max<std::size_t>(1, max_outline));
   Refitted out;
   out.plane = plane;
-  out.outline.reserve(expected / stride + 16);
-  std::size_t k = 0, next_kept = 0;  // every stride-th inlier is kept (no division per inlier)
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Eigen::Vector3f p = cloud[i];
-    if (std::abs(n.dot(p) + d) <= t) {  // NaN fails
-      if (k == next_kept) out.outline.push_back(pcl::PointXYZ(p.x(), p.y(), p.z())), next_kept += stride;
-      ++k;
-    }
+  /* The inliers are the points at heights in [-t, t] above the plane: the object band's pass
+     (vectorised; |h| <= t is -t <= h <= t exactly), into storage kept between calls. */
+  Table band_plane;
+  band_plane.coefficients = plane;
+  SegmentParams band;
+  band.object_min_height = -threshold, band.object_max_height = threshold;
+  thread_local std::vector<int> inliers;
+  ExtractBandPoints(cloud, band_plane, band, inliers);
+  out.outline.reserve(inliers.size() / stride + 1);
+  for (std::size_t k = 0; k < inliers.size(); k += stride) {  // every stride-th inlier
+    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(inliers[k])];
+    out.outline.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   }
-  out.count = static_cast<int>(k);
+  out.count = static_cast<int>(inliers.size());
   if (out.outline.size() < 3) return out;
   /* The moments about the first kept inlier, in double: no cancellation for clouds far from
      the origin, and only the 6 distinct second moments. */
