@@ -3,11 +3,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <random>
 #include <stdexcept>
 
 #include <Eigen/Eigenvalues>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 #include <pcl/common/point_tests.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
@@ -28,21 +30,30 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxOutlinePoints = 5000;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-/* The number of finite points of cloud; with packed points one test of the exponent bits
-   per coordinate over the whole buffer (vectorised by the compiler). */
+/* Whether every point of cloud is finite: with packed points, v * 0 over the whole buffer
+   sums to 0 exactly when no coordinate is NaN or infinite (both give NaN), four at a time. */
+bool AllFinite(const PointView& cloud) {
+  if (cloud.stride_bytes() != 3 * sizeof(float)) return false;  // the caller counts per point
+  const std::size_t floats = 3 * cloud.size();
+  const auto* v = reinterpret_cast<const float*>(cloud.bytes(0));
+  std::size_t i = 0;
+  float tail = 0.0f;
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps();
+  __m128 acc = zero;
+  for (; i + 4 <= floats; i += 4) acc = _mm_add_ps(acc, _mm_mul_ps(_mm_loadu_ps(v + i), zero));
+  alignas(16) float lanes[4];
+  _mm_store_ps(lanes, acc);
+  tail = lanes[0] + lanes[1] + lanes[2] + lanes[3];
+#endif
+  for (; i < floats; ++i) tail += v[i] * 0.0f;
+  return tail == 0.0f;
+}
+
+/* The number of finite points of cloud. */
 std::size_t CountFinite(const PointView& cloud) {
+  if (AllFinite(cloud)) return cloud.size();
   std::size_t finite = 0;
-  if (cloud.stride_bytes() == 3 * sizeof(float)) {
-    const std::size_t floats = 3 * cloud.size();
-    const unsigned char* bytes = cloud.bytes(0);
-    std::size_t bad = 0;  // coordinates that are NaN or infinite (all exponent bits set)
-    for (std::size_t i = 0; i < floats; ++i) {
-      std::uint32_t bits;
-      std::memcpy(&bits, bytes + i * sizeof(float), sizeof bits);
-      bad += (bits & 0x7f800000u) == 0x7f800000u;
-    }
-    if (bad == 0) return cloud.size();
-  }
   for (std::size_t i = 0; i < cloud.size(); ++i) finite += cloud.Finite(i);
   return finite;
 }
