@@ -247,17 +247,21 @@ struct VoxelScratch {
 /* The runs of indices (s.run_cell, s.run_start) and the bounding box of their cells. */
 void FindRuns(const PointView& cloud, const std::vector<int>& indices, float inv_leaf, VoxelScratch& s,
               Eigen::Vector3i& lo, Eigen::Vector3i& hi) {
-  s.run_cell.clear(), s.run_start.clear();
+  const std::size_t n = indices.size();
+  s.run_cell.resize(n), s.run_start.resize(n + 1);  // at most one run per point; trimmed below
   lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max()), hi = -lo;
-  for (std::size_t k = 0; k < indices.size(); ++k) {
+  std::size_t runs = 0;
+  Eigen::Vector3i last = lo;  // no cell: FloorToInt(v) < INT_MAX for |v| < 2^31
+  for (std::size_t k = 0; k < n; ++k) {
     const Eigen::Vector3f p = cloud[static_cast<std::size_t>(indices[k])];
     const Eigen::Vector3i c(FloorToInt(p.x() * inv_leaf), FloorToInt(p.y() * inv_leaf), FloorToInt(p.z() * inv_leaf));
-    if (s.run_cell.empty() || c != s.run_cell.back()) {
-      s.run_cell.push_back(c), s.run_start.push_back(static_cast<int>(k));
-      lo = lo.cwiseMin(c), hi = hi.cwiseMax(c);
+    if (c != last) {
+      s.run_cell[runs] = c, s.run_start[runs] = static_cast<int>(k), ++runs;
+      lo = lo.cwiseMin(c), hi = hi.cwiseMax(c), last = c;
     }
   }
-  s.run_start.push_back(static_cast<int>(indices.size()));
+  s.run_cell.resize(runs), s.run_start.resize(runs + 1);
+  s.run_start[runs] = static_cast<int>(n);
 }
 
 /* The runs in lexicographic order of their voxel's coarse cell (2 x 2 x 2 voxels), then of
