@@ -305,8 +305,11 @@ void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv
   Eigen::Vector3i lo, hi;
   FindRuns(cloud, indices, inv_leaf, s, lo, hi);
   const std::uint64_t run_mask = SortRuns(lo, hi, s);
-  s.voxel_of.resize(s.run_cell.size());
-  s.count.clear(), s.coarse.clear(), s.start.clear();
+  const std::size_t runs = s.run_cell.size();
+  /* At most one voxel and one coarse cell per run: sized once, trimmed below (indexed writes,
+     no push_back per voxel). */
+  s.voxel_of.resize(runs), s.count.resize(runs), s.coarse.resize(runs), s.start.resize(runs + 1);
+  std::size_t voxels = 0, cells = 0;
   const Eigen::Vector3i none = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
   Eigen::Vector3i voxel = none;
   for (std::uint64_t entry : s.order) {
@@ -314,14 +317,15 @@ void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv
     const Eigen::Vector3i& c = s.run_cell[r];
     if (c != voxel) {
       const Eigen::Vector3i cc = c.unaryExpr([](int v) { return FloorHalf(v); });
-      if (s.coarse.empty() || cc != s.coarse.back()) s.coarse.push_back(cc), s.start.push_back(static_cast<int>(s.count.size()));
-      s.count.push_back(0);
+      if (cells == 0 || cc != s.coarse[cells - 1]) s.coarse[cells] = cc, s.start[cells] = static_cast<int>(voxels), ++cells;
+      s.count[voxels++] = 0;
       voxel = c;
     }
-    s.count.back() += s.run_start[r + 1] - s.run_start[r];
-    s.voxel_of[r] = static_cast<int>(s.count.size()) - 1;
+    s.count[voxels - 1] += s.run_start[r + 1] - s.run_start[r];
+    s.voxel_of[r] = static_cast<int>(voxels) - 1;
   }
-  s.start.push_back(static_cast<int>(s.count.size()));
+  s.count.resize(voxels), s.coarse.resize(cells), s.start.resize(cells + 1);
+  s.start[cells] = static_cast<int>(voxels);
   s.sum.assign(s.count.size(), Eigen::Vector3f::Zero());
   for (std::size_t r = 0; r + 1 < s.run_start.size(); ++r) {
     Eigen::Vector3f& sum = s.sum[static_cast<std::size_t>(s.voxel_of[r])];

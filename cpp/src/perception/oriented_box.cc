@@ -49,7 +49,8 @@ Eigen::Matrix2d CellCovariance(const std::vector<Eigen::Vector2d>& pts, double c
     for (auto& c : centres) c = Eigen::Vector2d((std::floor(c.x() / cell) + 0.5) * cell, (std::floor(c.y() / cell) + 0.5) * cell);
     return PointCovariance(centres);
   }
-  std::vector<std::uint8_t> occupied(nx * ny, 0);
+  thread_local std::vector<std::uint8_t> occupied;  // kept between calls
+  occupied.assign(nx * ny, 0);
   for (const auto& q : pts) {
     const auto i = std::min(nx - 1, static_cast<std::size_t>((q.x() - origin.x()) / cell));
     const auto j = std::min(ny - 1, static_cast<std::size_t>((q.y() - origin.y()) / cell));
@@ -136,8 +137,11 @@ OrientedBox FitPseudo2dBox(const PointView& cloud, const std::vector<int>& indic
   const Eigen::Vector3d v = n.cross(u);
 
   /* 2D PCA of the projected points, each occupied grid cell counted once (cell_size > 0). */
-  std::vector<Eigen::Vector2d> uv, raised;
-  std::vector<double> h;  // height above the plane
+  /* Kept between calls (a floor's big clusters are tens of thousands of points: no allocation
+     and no page faults per object and frame). */
+  thread_local std::vector<Eigen::Vector2d> uv, raised;
+  thread_local std::vector<double> h;  // height above the plane
+  uv.clear(), raised.clear(), h.clear();
   uv.reserve(indices.size()), raised.reserve(indices.size()), h.reserve(indices.size());
   for (int idx : indices) {
     const Eigen::Vector3d p = cloud[static_cast<std::size_t>(idx)].cast<double>();
@@ -157,7 +161,8 @@ OrientedBox FitPseudo2dBox(const PointView& cloud, const std::vector<int>& indic
   const Eigen::Vector2d minor(-major.y(), major.x());  // z x x in the (u, v) plane
 
   /* M and N along the box axes (trimmed by extent_quantile); the bottom is the plane. */
-  std::vector<double> a, b;
+  thread_local std::vector<double> a, b;
+  a.clear(), b.clear();
   a.reserve(uv.size()), b.reserve(uv.size());
   for (const auto& q : uv) {
     a.push_back(q.dot(major));
