@@ -78,8 +78,10 @@ std::vector<Eigen::Vector3d> PlaneConvexHull(const pcl::PointCloud<pcl::PointXYZ
   /* An orthonormal basis (u, v) of the plane with u x v = n: counter-clockwise in (u, v) is
      counter-clockwise about n. */
   const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);
-  std::vector<Eigen::Vector3d> projected;
-  std::vector<Eigen::Vector2d> uv;
+  /* Kept between calls: thousands of points per call, no page faults per frame. */
+  thread_local std::vector<Eigen::Vector3d> projected;
+  thread_local std::vector<Eigen::Vector2d> uv;
+  projected.clear(), uv.clear();
   projected.reserve(points.size()), uv.reserve(points.size());
   double magnitude = 0.0;
   for (const auto& pt : points.points) {
