@@ -16,7 +16,6 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "sati/perception/convex_outline.h"
-#include "sati/perception/object_extraction.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
 #include "sati/perception/up_prior.h"
