@@ -2,15 +2,20 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <stdexcept>
 
 #include <Eigen/Eigenvalues>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 #include <pcl/common/point_tests.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
+#include "sati/perception/convex_outline.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
 #include "sati/perception/up_prior.h"
@@ -24,28 +29,75 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxOutlinePoints = 5000;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
+/* Whether every point of cloud is finite: with packed points, v * 0 over the whole buffer
+   sums to 0 exactly when no coordinate is NaN or infinite (both give NaN), four at a time. */
+bool AllFinite(const PointView& cloud) {
+  if (cloud.stride_bytes() != 3 * sizeof(float)) return false;  // the caller counts per point
+  const std::size_t floats = 3 * cloud.size();
+  const auto* v = reinterpret_cast<const float*>(cloud.bytes(0));
+  std::size_t i = 0;
+  float tail = 0.0f;
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps();
+  __m128 acc = zero;
+  for (; i + 4 <= floats; i += 4) acc = _mm_add_ps(acc, _mm_mul_ps(_mm_loadu_ps(v + i), zero));
+  alignas(16) float lanes[4];
+  _mm_store_ps(lanes, acc);
+  tail = lanes[0] + lanes[1] + lanes[2] + lanes[3];
+#endif
+  for (; i < floats; ++i) tail += v[i] * 0.0f;
+  return tail == 0.0f;
+}
+
+/* The number of finite points of cloud. */
+std::size_t CountFinite(const PointView& cloud) {
+  if (AllFinite(cloud)) return cloud.size();
+  std::size_t finite = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) finite += cloud.Finite(i);
+  return finite;
+}
+
 /* Up to `count` finite points, drawn without replacement by a fixed-seed generator: the same
-   cloud always gives the same plane. */
+   cloud always gives the same plane. A partial Fisher-Yates shuffle of the finite points'
+   indices; when every point is finite those are 0..n-1, kept between calls and put back
+   after the draw (no pass building the list). */
 pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int count, std::size_t& finite) {
-  std::vector<int> valid;
-  valid.reserve(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (cloud.Finite(i)) valid.push_back(static_cast<int>(i));
-  finite = valid.size();
-  std::mt19937 rng(12345u);
-  if (static_cast<int>(valid.size()) > count) {
-    for (int i = 0; i < count; ++i) {
-      std::uniform_int_distribution<std::size_t> pick(static_cast<std::size_t>(i), valid.size() - 1);
-      std::swap(valid[static_cast<std::size_t>(i)], valid[pick(rng)]);
+  finite = CountFinite(cloud);
+  thread_local std::vector<int> identity;  // identity[i] == i outside this function
+  std::vector<int> listed;
+  const bool all = finite == cloud.size();
+  if (all) {
+    const std::size_t had = identity.size();
+    if (had < cloud.size()) {
+      identity.resize(cloud.size());
+      for (std::size_t i = had; i < identity.size(); ++i) identity[i] = static_cast<int>(i);
     }
-    valid.resize(static_cast<std::size_t>(count));
+  } else {
+    listed.reserve(finite);
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+      if (cloud.Finite(i)) listed.push_back(static_cast<int>(i));
   }
+  int* valid = all ? identity.data() : listed.data();
+  const std::size_t drawn = std::min(finite, static_cast<std::size_t>(std::max(0, count)));
+  /* Allocated before the shuffle: nothing below throws while identity is out of order. */
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
-  out->reserve(valid.size());
-  for (int i : valid) {
-    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(i)];
+  out->reserve(drawn);
+  std::vector<std::size_t> picked;  // the positions swapped, to put back
+  if (finite > drawn) {
+    std::mt19937 rng(12345u);
+    picked.resize(drawn);  // before the first swap
+    for (std::size_t i = 0; i < drawn; ++i) {
+      std::uniform_int_distribution<std::size_t> pick(i, finite - 1);
+      picked[i] = pick(rng);
+      std::swap(valid[i], valid[picked[i]]);
+    }
+  }
+  for (std::size_t i = 0; i < drawn; ++i) {
+    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(valid[i])];
     out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   }
+  if (all)
+    for (std::size_t i = 0; i < picked.size(); ++i) identity[i] = static_cast<int>(i), identity[picked[i]] = static_cast<int>(picked[i]);
   return out;
 }
 
@@ -66,17 +118,49 @@ struct Refitted {
    noise; the count is of every inlier). */
 Refitted Refit(const PointView& cloud, const Eigen::Vector4d& plane, double threshold,
                std::size_t max_outline, std::size_t expected) {
-  const Eigen::Vector3f n = plane.head<3>().cast<float>();
-  const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
   const std::size_t stride = std::max<std::size_t>(1, expected / std::max<std::size_t>(1, max_outline));
   Refitted out;
   out.plane = plane;
-  out.outline.reserve(expected / stride + 16);
+  const Eigen::Vector3f n = plane.head<3>().cast<float>();
+  const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
   std::size_t k = 0, next_kept = 0;  // every stride-th inlier is kept (no division per inlier)
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
+  out.outline.reserve(expected / stride + 16);
+  auto keep = [&](std::size_t i) {
     const Eigen::Vector3f p = cloud[i];
-    if (std::abs(n.dot(p) + d) <= t) {  // NaN fails
-      if (k == next_kept) out.outline.push_back(pcl::PointXYZ(p.x(), p.y(), p.z())), next_kept += stride;
+    out.outline.push_back(pcl::PointXYZ(p.x(), p.y(), p.z())), next_kept += stride;
+  };
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  if (cloud.stride_bytes() == 3 * sizeof(float)) {
+    /* Packed points, four at a time: three 16-byte loads (x0 y0 z0 x1 | y1 z1 x2 y2 |
+       z2 x3 y3 z3) shuffled into x, y, z lanes, the scalar loop's float operations in its
+       order (the same inliers), and a count of the mask's bits; points are read one by one
+       only where a kept inlier lies. */
+    const __m128 nx = _mm_set1_ps(n.x()), ny = _mm_set1_ps(n.y()), nz = _mm_set1_ps(n.z()), dd = _mm_set1_ps(d);
+    const __m128 vt = _mm_set1_ps(t), sign = _mm_set1_ps(-0.0f);
+    const auto* f = reinterpret_cast<const float*>(cloud.bytes(0));
+    for (; i + 4 <= cloud.size(); i += 4, f += 12) {
+      const __m128 v0 = _mm_loadu_ps(f), v1 = _mm_loadu_ps(f + 4), v2 = _mm_loadu_ps(f + 8);
+      const __m128 x = _mm_shuffle_ps(v0, _mm_shuffle_ps(v1, v2, _MM_SHUFFLE(1, 1, 2, 2)), _MM_SHUFFLE(2, 0, 3, 0));
+      const __m128 y = _mm_shuffle_ps(_mm_shuffle_ps(v0, v1, _MM_SHUFFLE(0, 0, 1, 1)),
+                                      _mm_shuffle_ps(v1, v2, _MM_SHUFFLE(2, 2, 3, 3)), _MM_SHUFFLE(2, 0, 2, 0));
+      const __m128 z = _mm_shuffle_ps(_mm_shuffle_ps(v0, v1, _MM_SHUFFLE(1, 1, 2, 2)), v2, _MM_SHUFFLE(3, 0, 2, 0));
+      const __m128 h = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, x), _mm_mul_ps(ny, y)), _mm_mul_ps(nz, z)), dd);
+      auto mask = static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(_mm_andnot_ps(sign, h), vt)));
+      const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
+      if (k + hits <= next_kept) {
+        k += hits;
+        continue;
+      }
+      for (; mask != 0; mask &= mask - 1, ++k)  // a kept inlier among these four
+        if (k == next_kept) keep(i + static_cast<std::size_t>(__builtin_ctz(mask)));
+    }
+  }
+#endif
+  for (; i < cloud.size(); ++i) {
+    const Eigen::Vector3f p = cloud[i];
+    if (std::abs(n.x() * p.x() + n.y() * p.y() + n.z() * p.z() + d) <= t) {  // NaN fails
+      if (k == next_kept) keep(i);
       ++k;
     }
   }
@@ -212,7 +296,7 @@ TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& pri
   const double scale = static_cast<double>(finite) / sample->size();
   for (int i : RaisedCandidates(candidates, prior, static_cast<int>(finite), 3, params)) {
     PlaneCandidate& c = candidates[static_cast<std::size_t>(i)];
-    const auto hull = ProjectedHull(planes.inliers[static_cast<std::size_t>(i)], c.coefficients);
+    const auto hull = PlaneConvexHull(planes.inliers[static_cast<std::size_t>(i)], c.coefficients);
     c.carried = static_cast<int>(CountPointsOver(*sample, c.coefficients, hull, params) * scale);
   }
   const PlaneChoice choice = ChooseSupportPlane(candidates, prior, static_cast<int>(finite), 3, 1.0, params);
@@ -236,7 +320,7 @@ TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& pri
   table.confidence = choice.confidence;
   table.inlier_count = support.count;
   table.centroid = support.mean;
-  table.hull = ProjectedHull(support.outline, table.coefficients);
+  table.hull = PlaneConvexHull(support.outline, table.coefficients);
   out.hull_ms = MsSince(t0);
   if (table.hull.size() < 3) {
     out.message = "the support plane has a degenerate outline";
