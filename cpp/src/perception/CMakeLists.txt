@@ -9,6 +9,9 @@ add_library(sati_perception STATIC
   plane_regions.cc
   table_detection.cc
   sac_table_detection.cc
+  height_band.cc
+  organized_clustering.cc
+  voxel_clustering.cc
   object_extraction.cc
   oriented_box.cc
   segmenter.cc)
