@@ -13,7 +13,7 @@ import pytest
 
 from sati.engine.held_tilt import HandGeometry, measure_tilt
 from sati.engine.poses import Pose, rotation_matrix
-from sati.engine.verification import VerifyParams
+from sati.engine.verify_params import VerifyParams
 
 #: The hand points straight down over the table at the lift pose; the camera looks at it from
 #: above and behind, as the head camera does.

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from sati.engine.poses import rotation_matrix
-from sati.engine.verification import VerifyParams
+from sati.engine.verify_params import VerifyParams
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from sati.bench.planner_outcome import Outcome, text_of
 from sati.bench.stats import summarize
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
@@ -133,18 +134,6 @@ def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float,
 # -- the planners ----------------------------------------------------------------------------
 
 
-@dataclass
-class Outcome:
-    """One planner on one problem: success, time (s), the path (rows of the arm's joints)."""
-
-    ok: bool
-    seconds: float
-    path: np.ndarray | None = None
-    error: str = ""
-    method: str = ""          # sati: "direct" or "rrtconnect"
-    wall_seconds: float = 0.0  # sati: the request's round trip, client side
-
-
 class SatiPlanner:
     """The core (a CoreProcess) with the dual-arm robot loaded."""
 
@@ -235,10 +224,6 @@ class MplibPlanner:
             return Outcome(False, seconds, error=str(res["status"])[:60])
         ok = seconds <= self.timeout
         return Outcome(ok, seconds, np.asarray(res["position"])[:, : len(idx)], error="" if ok else "over time")
-
-
-def text_of(name: str | bytes) -> str:
-    return name.decode() if isinstance(name, bytes) else name
 
 
 class PybulletPlanningPlanner:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from sati.bench import mbm
-from sati.bench.planning import Outcome, text_of
+from sati.bench.planner_outcome import Outcome, text_of
 from sati.bench.stats import summarize
 
 #: VAMP (Thomason et al., ICRA 2024), Panda on the MBM set, as the issue quotes it for this

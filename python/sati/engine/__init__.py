@@ -4,7 +4,7 @@ from sati.engine.actions.registry import ACTIONS, REGISTRY, actions_by_state
 from sati.engine.params import EngineParams, RetryParams
 from sati.engine.session import ActionHandle, Session
 from sati.engine.types import ActionError, ActionResult, Event, PerceivedObject, State
-from sati.engine.verification import VerifyParams
+from sati.engine.verify_params import VerifyParams
 
 #: The actions valid in each state (derived from the registry).
 ACTIONS_BY_STATE = actions_by_state()

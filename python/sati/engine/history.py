@@ -30,6 +30,8 @@ class HistoryEntry:
         subject_before: that object as it was before the action (for undo).
         t_hand_obj: for pick: the object's pose in the hand at the grasp.
         undone: set when a later undo reversed this entry.
+        undoable: the action is one that undo can reverse (its Action.reversible, recorded when
+            the entry was made).
     """
 
     action: str
@@ -42,9 +44,9 @@ class HistoryEntry:
     t_hand_obj: Pose | None = None
     undone: bool = False
     extra: dict[str, Any] = field(default_factory=dict)
+    undoable: bool = False
 
     @property
     def reversible(self) -> bool:
-        from sati.engine.actions.registry import reversible
-
-        return self.result.ok and not self.undone and reversible(self.action)
+        """Whether undo may reverse this entry now: a success of an undoable action, not undone."""
+        return self.result.ok and not self.undone and self.undoable

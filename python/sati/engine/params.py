@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from sati.engine.clutter import ClutterParams
 from sati.engine.offsets import MotionParams
-from sati.engine.verification import VerifyParams
+from sati.engine.verify_params import VerifyParams
 from sati.engine.world_model import AssociationParams
 
 

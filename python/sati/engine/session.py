@@ -418,7 +418,7 @@ class Session:
             args = {"of": outcome.undoes.action, "by": outcome.by[0], **outcome.by[1]}
         return HistoryEntry(action=action.name, args=args, result=result, before=before,
                             after=self._snapshot(outcome.state), subject=subject.id if subject else None,
-                            subject_before=subject, t_hand_obj=outcome.t_hand_obj)
+                            subject_before=subject, t_hand_obj=outcome.t_hand_obj, undoable=action.reversible)
 
     def _run_action(self, handle: ActionHandle, action: Action, typed: Any, args: dict[str, Any],
                     before: Snapshot) -> None:

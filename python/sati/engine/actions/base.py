@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from sati.engine.errors import ActionFailed
+from sati.engine.motion import PlanningFailed
 from sati.engine.poses import Pose
 from sati.engine.types import PerceivedObject, State
 
@@ -188,3 +189,15 @@ class Action:
 def args_dict(args: Any) -> dict[str, Any]:
     """Typed arguments back to the plain keyword form (for the log and the history)."""
     return dataclasses.asdict(args) if dataclasses.is_dataclass(args) else dict(args or {})
+
+
+def first_motion(ws: Workspace, sides: tuple[str, ...], goal: Pose, what: str) -> list[Any]:
+    """The first joint-space plan of one of ``sides`` to ``goal`` (for a preview)."""
+    now = ws.robot.joint_state()
+    ws.motion.sync_scene(ws.world)
+    for side in sides:
+        try:
+            return [ws.motion.plan_to_pose(side, goal, now)]
+        except PlanningFailed:
+            continue
+    raise ActionFailed("unreachable", f"no motion found {what}")

@@ -11,8 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sati.engine.actions.base import Action, ArgField, Outcome, show_xy
-from sati.engine.actions.pick import first_motion
+from sati.engine.actions.base import Action, ArgField, Outcome, first_motion, show_xy
 from sati.engine.arms import arms_for
 from sati.engine.context import ActionContext, end_state, top_down
 from sati.engine.errors import ActionFailed
