@@ -1,6 +1,6 @@
 #pragma once
 /* internal: what both clusterings (organized_clustering.cc, voxel_clustering.cc) share: the
-   union-find root and the smallest object at a depth. */
+   union-find root and the size limits of a cluster. */
 
 #include <cstddef>
 #include <vector>
@@ -18,12 +18,16 @@ inline int Root(std::vector<int>& parent, int i) {
   return i;
 }
 
-/* The smallest object at mean depth z: min_cluster_size at up to 1 m, and min_cluster_size /
-   z^2 beyond with cluster_depth_scaled (an object's pixel count falls as 1 / z^2, as its
-   points' spacing grows as z: the same rule as the tolerance's). */
-inline double MinPointsAt(double z, const SegmentParams& params) {
+/* Whether a cluster of n points whose depths sum to depth_sum is kept: at least 3 and at most
+   max_cluster_size points, and at least min_cluster_size, or with cluster_depth_scaled
+   min_cluster_size / z^2 at its mean depth z > 1 m (an object's pixel count falls as 1 / z^2,
+   as its points' spacing grows as z: the same rule as the tolerance's). */
+inline bool WithinSizeLimits(int n, double depth_sum, const SegmentParams& params) {
+  if (n < 3 || n > params.max_cluster_size) return false;
+  if (n >= params.min_cluster_size) return true;
+  const double z = depth_sum / n;
   const double scale = params.cluster_depth_scaled && z > 1.0 ? z * z : 1.0;
-  return params.min_cluster_size / scale;
+  return n >= params.min_cluster_size / scale;
 }
 
 }  // namespace sati::perception::internal

@@ -105,11 +105,9 @@ std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
   std::vector<int> slot_of(sizes.size(), -1);
   std::vector<std::vector<int>> clusters;
   for (std::size_t c = 0; c < sizes.size(); ++c) {
-    const int n = sizes[c];
-    if (n > params.max_cluster_size || n < 3) continue;
-    if (n < params.min_cluster_size && n < MinPointsAt(depth_sums[c] / n, params)) continue;
+    if (!WithinSizeLimits(sizes[c], depth_sums[c], params)) continue;
     slot_of[c] = static_cast<int>(clusters.size());
-    clusters.emplace_back().reserve(static_cast<std::size_t>(n));
+    clusters.emplace_back().reserve(static_cast<std::size_t>(sizes[c]));
   }
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const int s = slot_of[static_cast<std::size_t>(component[k])];

@@ -214,10 +214,9 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
   table.angle_to_up = choice.angle_to_up;
   table.confidence = choice.confidence;
   table.normal = table.coefficients.head<3>();
-  table.inlier_count = candidates[static_cast<std::size_t>(choice.index)].support;
-  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-  for (int r : best) weighted += regions[r].centroid.cast<double>() * static_cast<double>(regions[r].inliers.size());
-  table.centroid = weighted / static_cast<double>(table.inlier_count);
+  const PlaneCandidate& chosen = candidates[static_cast<std::size_t>(choice.index)];
+  table.inlier_count = chosen.support;
+  table.centroid = chosen.centroid;  // the support-weighted centroid of the group's regions
   table.hull = PlaneHull(*cloud, GroupInliers(best, regions), table.coefficients);
   out.hull_ms = MsSince(t0);
   if (table.hull.size() < 3) {

@@ -256,8 +256,7 @@ std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
   }
   std::vector<std::vector<int>> points_of(sizes.size());
   for (std::size_t c = 0; c < sizes.size(); ++c)
-    if (sizes[c] >= 3 && sizes[c] >= MinPointsAt(depth_sum[c] / sizes[c], params) &&
-        sizes[c] <= params.max_cluster_size)
+    if (WithinSizeLimits(sizes[c], depth_sum[c], params))
       points_of[c].reserve(static_cast<std::size_t>(sizes[c]));
   /* Each voxel's kept cluster (-1: dropped by size), then one look-up per run. */
   std::vector<int> kept_of(voxels);
