@@ -15,6 +15,7 @@
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
+#include "height_scan.h"
 #include "sati/perception/convex_outline.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
@@ -129,41 +130,16 @@ Refitted Refit(const PointView& cloud, const Eigen::Vector4d& plane, double thre
     const Eigen::Vector3f p = cloud[i];
     out.outline.push_back(pcl::PointXYZ(p.x(), p.y(), p.z())), next_kept += stride;
   };
-  std::size_t i = 0;
-#if defined(__SSE2__)
-  if (cloud.stride_bytes() == 3 * sizeof(float)) {
-    /* Packed points, four at a time: three 16-byte loads (x0 y0 z0 x1 | y1 z1 x2 y2 |
-       z2 x3 y3 z3) shuffled into x, y, z lanes, the scalar loop's float operations in its
-       order (the same inliers), and a count of the mask's bits; points are read one by one
-       only where a kept inlier lies. */
-    const __m128 nx = _mm_set1_ps(n.x()), ny = _mm_set1_ps(n.y()), nz = _mm_set1_ps(n.z()), dd = _mm_set1_ps(d);
-    const __m128 vt = _mm_set1_ps(t), sign = _mm_set1_ps(-0.0f);
-    const auto* f = reinterpret_cast<const float*>(cloud.bytes(0));
-    for (; i + 4 <= cloud.size(); i += 4, f += 12) {
-      const __m128 v0 = _mm_loadu_ps(f), v1 = _mm_loadu_ps(f + 4), v2 = _mm_loadu_ps(f + 8);
-      const __m128 x = _mm_shuffle_ps(v0, _mm_shuffle_ps(v1, v2, _MM_SHUFFLE(1, 1, 2, 2)), _MM_SHUFFLE(2, 0, 3, 0));
-      const __m128 y = _mm_shuffle_ps(_mm_shuffle_ps(v0, v1, _MM_SHUFFLE(0, 0, 1, 1)),
-                                      _mm_shuffle_ps(v1, v2, _MM_SHUFFLE(2, 2, 3, 3)), _MM_SHUFFLE(2, 0, 2, 0));
-      const __m128 z = _mm_shuffle_ps(_mm_shuffle_ps(v0, v1, _MM_SHUFFLE(1, 1, 2, 2)), v2, _MM_SHUFFLE(3, 0, 2, 0));
-      const __m128 h = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, x), _mm_mul_ps(ny, y)), _mm_mul_ps(nz, z)), dd);
-      auto mask = static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(_mm_andnot_ps(sign, h), vt)));
-      const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
-      if (k + hits <= next_kept) {
-        k += hits;
-        continue;
-      }
-      for (; mask != 0; mask &= mask - 1, ++k)  // a kept inlier among these four
-        if (k == next_kept) keep(i + static_cast<std::size_t>(__builtin_ctz(mask)));
+  /* The band [-t, t] is |h| <= t (NaN fails both). */
+  internal::ScanHeightBand(cloud, n, d, -t, t, [&](std::size_t first, unsigned mask) {
+    const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
+    if (k + hits <= next_kept) {
+      k += hits;
+      return;
     }
-  }
-#endif
-  for (; i < cloud.size(); ++i) {
-    const Eigen::Vector3f p = cloud[i];
-    if (std::abs(n.x() * p.x() + n.y() * p.y() + n.z() * p.z() + d) <= t) {  // NaN fails
-      if (k == next_kept) keep(i);
-      ++k;
-    }
-  }
+    for (; mask != 0; mask &= mask - 1, ++k)  // a kept inlier in this block
+      if (k == next_kept) keep(first + static_cast<std::size_t>(__builtin_ctz(mask)));
+  });
   out.count = static_cast<int>(k);
   if (out.outline.size() < 3) return out;
   /* The moments about the first kept inlier, in double: no cancellation for clouds far from
