@@ -4,13 +4,16 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 #include <tuple>
 
 #if defined(__SSE2__)
-#include <xmmintrin.h>
+#include <emmintrin.h>
 #endif
 
 #include "cluster_rules.h"
+#include "height_scan.h"  // CpuHasAvx2
 
 namespace sati::perception::internal {
 namespace {
@@ -32,69 +35,155 @@ int BitsFor(std::uint64_t v) {
   return bits;
 }
 
-/* Stable LSD radix sort of values by their bits [lo, hi), 11 bits a pass (a 2048-bucket
-   histogram stays in L1); scratch is working storage. */
+/* Stable LSD radix sort of values by their bits [lo, hi) in as few passes of at most 12 bits
+   as they need (a 4096-bucket histogram stays in L1; a frame's 24 key bits take 2 passes,
+   not 11 + 11 + 2), every pass's histogram counted in one first read; scratch is working
+   storage. */
 void RadixSortBits(std::vector<std::uint64_t>& values, std::vector<std::uint64_t>& scratch, int lo, int hi) {
-  constexpr int kDigit = 11;
-  std::vector<std::uint32_t> count(std::size_t{1} << kDigit);
+  constexpr int kMaxDigit = 12;
+  const int passes = (hi - lo + kMaxDigit - 1) / kMaxDigit;
+  if (passes == 0) return;
+  const int digit = (hi - lo + passes - 1) / passes;
+  const std::uint64_t mask = (std::uint64_t{1} << digit) - 1;
+  thread_local std::vector<std::uint32_t> count;
+  count.assign(static_cast<std::size_t>(passes) << digit, 0u);
+  for (std::uint64_t v : values)
+    for (int p = 0; p < passes; ++p) ++count[(static_cast<std::size_t>(p) << digit) + ((v >> (lo + p * digit)) & mask)];
   scratch.resize(values.size());
-  for (int shift = lo; shift < hi; shift += kDigit) {
-    const std::uint64_t mask = (std::uint64_t{1} << std::min(kDigit, hi - shift)) - 1;
-    std::fill(count.begin(), count.end(), 0u);
-    for (std::uint64_t v : values) ++count[(v >> shift) & mask];
+  for (int p = 0; p < passes; ++p) {
+    std::uint32_t* c = count.data() + (static_cast<std::size_t>(p) << digit);
     std::uint32_t sum = 0;
-    for (auto& c : count) {
-      const std::uint32_t n = c;
-      c = sum, sum += n;
+    for (std::size_t b = 0; b <= mask; ++b) {
+      const std::uint32_t n = c[b];
+      c[b] = sum, sum += n;
     }
-    for (std::uint64_t v : values) scratch[count[(v >> shift) & mask]++] = v;
+    const int shift = lo + p * digit;
+    for (std::uint64_t v : values) scratch[c[(v >> shift) & mask]++] = v;
     values.swap(scratch);
   }
 }
+
+/* A point or a point sum as 4 floats (the 4th 0), a voxel cell as 4 ints (the 4th 0): one
+   16-byte register each. */
+struct alignas(16) Float4 {
+  float v[4];
+};
+struct alignas(16) Cell4 {
+  int v[4];
+  bool operator!=(const Cell4& o) const { return v[0] != o.v[0] || v[1] != o.v[1] || v[2] != o.v[2]; }
+};
 
 /* Working storage of ClusterKdTree, kept between calls (the service segments one frame after
    another: no allocation and no page faults per frame). A run is a stretch of consecutive
    points of indices in one voxel (a sensor's scan order makes them ~2 points long). */
 struct VoxelScratch {
-  std::vector<Eigen::Vector3i> run_cell;  // per run: its voxel's cell
-  std::vector<int> run_start;             // per run: its first point (+ one past the last)
-  std::vector<std::uint64_t> order;       // (voxel key << run bits) | run, sorted by key
+  std::vector<Cell4> run_cell;            // per run: its voxel's cell
+  std::vector<Float4> run_sum;            // per run: the sum of its points
+  std::vector<int> run_start;             // per run: its first entry (+ one past the last)
+  std::vector<std::uint64_t> order;       // (key << run bits) | run, sorted by key
   std::vector<std::uint64_t> spare;       // radix sort's second buffer
   std::vector<int> voxel_of;              // per run: its voxel
-  std::vector<Eigen::Vector3f> sum;       // per voxel, in key order
+  std::vector<Float4> sum;                // per voxel, in key order
   std::vector<int> count;                 // per voxel
-  std::vector<float> cx, cy, cz;          // per voxel: centroid, padded by 3 for 4-wide loads
+  std::vector<float> cx, cy, cz;          // per voxel: centroid
   std::vector<int> parent;                // union-find over the voxels
   std::vector<Eigen::Vector3i> coarse;    // per coarse cell, in lexicographic order
   std::vector<int> start;                 // per coarse cell: its first voxel (+ one past the end)
+  std::vector<float> nx, ny, nz;          // JoinVoxels: one coarse cell's candidates, padded by 7
+  std::vector<int> nid;                   // ... and their voxels
+  std::vector<int> near;                  // ... those near one voxel
 };
 
-/* The runs of indices (s.run_cell, s.run_start) and the bounding box of their cells. */
+/* Point i of cloud as 4 floats, the 4th 0. A 16-byte load is in bounds for every point but the
+   last (each holds at least 3 floats), which is copied. */
+inline Float4 LoadPoint(const PointView& cloud, std::size_t i) {
+  Float4 p{{0.0f, 0.0f, 0.0f, 0.0f}};
+#if defined(__SSE2__)
+  if (i + 1 < cloud.size()) {
+    const __m128 lanes = _mm_loadu_ps(reinterpret_cast<const float*>(cloud.bytes(i)));
+    _mm_store_ps(p.v, _mm_and_ps(lanes, _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1))));
+    return p;
+  }
+#endif
+  std::memcpy(p.v, cloud.bytes(i), 3 * sizeof(float));
+  return p;
+}
+
+/* The cell of p in voxels of side 1 / inv_leaf: FloorToInt of each coordinate times inv_leaf
+   (the same float product and rounding four lanes at a time). */
+inline Cell4 CellOf(const Float4& p, float inv_leaf) {
+  Cell4 c;
+#if defined(__SSE2__)
+  const __m128 v = _mm_mul_ps(_mm_load_ps(p.v), _mm_set1_ps(inv_leaf));
+  const __m128i t = _mm_cvttps_epi32(v);  // truncates towards zero; minus one where that rose
+  _mm_store_si128(reinterpret_cast<__m128i*>(c.v),
+                  _mm_add_epi32(t, _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), v))));
+#else
+  for (int a = 0; a < 4; ++a) c.v[a] = FloorToInt(p.v[a] * inv_leaf);
+#endif
+  return c;
+}
+
+/* The runs of indices (s.run_cell, s.run_start, s.run_sum: the sum of the run's points in
+   their order) and the bounding box of their cells. Without a branch per point (a run ends at
+   ~40 % of a scan's points, unpredictably): each point's cell and index are written to the
+   next run's slot, which only a new cell keeps, and its run's running sum to its run's. */
 void FindRuns(const PointView& cloud, const std::vector<int>& indices, float inv_leaf, VoxelScratch& s,
               Eigen::Vector3i& lo, Eigen::Vector3i& hi) {
   const std::size_t n = indices.size();
-  s.run_cell.resize(n), s.run_start.resize(n + 1);  // at most one run per point; trimmed below
-  lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max()), hi = -lo;
+  s.run_cell.resize(n + 1), s.run_start.resize(n + 1), s.run_sum.resize(n);  // at most a run per point; trimmed below
   std::size_t runs = 0;
-  Eigen::Vector3i last = lo;  // no cell: FloorToInt(v) < INT_MAX for |v| < 2^31
+#if defined(__SSE2__)
+  __m128i last = _mm_set1_epi32(std::numeric_limits<int>::max());  // no cell: FloorToInt(v) < INT_MAX for |v| < 2^31
+  __m128i vlo = last, vhi = _mm_set1_epi32(std::numeric_limits<int>::min());
+  __m128 sum = _mm_setzero_ps();
   for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(indices[k])];
-    const Eigen::Vector3i c(FloorToInt(p.x() * inv_leaf), FloorToInt(p.y() * inv_leaf), FloorToInt(p.z() * inv_leaf));
-    if (c != last) {
-      s.run_cell[runs] = c, s.run_start[runs] = static_cast<int>(k), ++runs;
-      lo = lo.cwiseMin(c), hi = hi.cwiseMax(c), last = c;
-    }
+    const Float4 p = LoadPoint(cloud, static_cast<std::size_t>(indices[k]));
+    const Cell4 cell = CellOf(p, inv_leaf);
+    const __m128i c = _mm_load_si128(reinterpret_cast<const __m128i*>(cell.v));
+    _mm_store_si128(reinterpret_cast<__m128i*>(s.run_cell[runs].v), c);
+    s.run_start[runs] = static_cast<int>(k);
+    const bool fresh = (_mm_movemask_epi8(_mm_cmpeq_epi32(c, last)) & 0xFFF) != 0xFFF;
+    runs += fresh;
+    sum = _mm_add_ps(_mm_andnot_ps(_mm_castsi128_ps(_mm_set1_epi32(-static_cast<int>(fresh))), sum), _mm_load_ps(p.v));
+    _mm_store_ps(s.run_sum[runs - 1].v, sum);
+    last = c;
+    const __m128i below = _mm_cmplt_epi32(c, vlo), above = _mm_cmpgt_epi32(c, vhi);
+    vlo = _mm_or_si128(_mm_and_si128(below, c), _mm_andnot_si128(below, vlo));
+    vhi = _mm_or_si128(_mm_and_si128(above, c), _mm_andnot_si128(above, vhi));
   }
-  s.run_cell.resize(runs), s.run_start.resize(runs + 1);
+  Cell4 l, h;
+  _mm_store_si128(reinterpret_cast<__m128i*>(l.v), vlo), _mm_store_si128(reinterpret_cast<__m128i*>(h.v), vhi);
+  lo = Eigen::Vector3i(l.v[0], l.v[1], l.v[2]), hi = Eigen::Vector3i(h.v[0], h.v[1], h.v[2]);
+#else
+  lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max()), hi = -lo;
+  Cell4 last{{std::numeric_limits<int>::max(), 0, 0, 0}};
+  for (std::size_t k = 0; k < n; ++k) {
+    const Float4 p = LoadPoint(cloud, static_cast<std::size_t>(indices[k]));
+    const Cell4 c = CellOf(p, inv_leaf);
+    s.run_cell[runs] = c, s.run_start[runs] = static_cast<int>(k);
+    if (c != last) s.run_sum[runs++] = Float4{{0.0f, 0.0f, 0.0f, 0.0f}};
+    for (int a = 0; a < 3; ++a) s.run_sum[runs - 1].v[a] += p.v[a];
+    last = c;
+    const Eigen::Map<const Eigen::Vector3i> v(c.v);
+    lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  }
+#endif
+  s.run_cell.resize(runs), s.run_start.resize(runs + 1), s.run_sum.resize(runs);
   s.run_start[runs] = static_cast<int>(n);
 }
 
-/* The runs in lexicographic order of their voxel's coarse cell (2 x 2 x 2 voxels), then of
-   the voxel's octant in it, then of the run (s.order's low bits): one stable radix sort of
-   packed keys (a hash table's random accesses were most of the clustering time of a
-   flattened VGA floor), or std::sort when the keys do not fit in 64 bits; returns the mask of
-   the run bits. */
-std::uint64_t SortRuns(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, VoxelScratch& s) {
+/* A run's coarse cell (2 x 2 x 2 voxels) and its voxel's octant in it. */
+Eigen::Vector3i CoarseOf(const Cell4& c) { return {FloorHalf(c.v[0]), FloorHalf(c.v[1]), FloorHalf(c.v[2])}; }
+int OctantOf(const Cell4& c) { return (c.v[0] & 1) << 2 | (c.v[1] & 1) << 1 | (c.v[2] & 1); }
+
+/* The runs in lexicographic order of their voxel's coarse cell, then of the voxel's octant in
+   it, then of the run, as s.order = (key << run bits) | run with keys equal exactly for the
+   runs of one voxel and key >> 3 for those of one coarse cell: one stable radix sort of packed
+   keys (a hash table's random accesses were most of the clustering time of a flattened VGA
+   floor), or std::sort and keys from ranks when packed keys do not fit in 64 bits (a band
+   kilometres wide); returns the number of run bits. */
+int SortRuns(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, VoxelScratch& s) {
   const std::size_t runs = s.run_cell.size();
   const Eigen::Vector3i base = lo.unaryExpr([](int v) { return FloorHalf(v); });
   int bits[3];
@@ -102,96 +191,148 @@ std::uint64_t SortRuns(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Vox
     bits[a] = BitsFor(static_cast<std::uint64_t>(static_cast<std::int64_t>(FloorHalf(hi[a])) - base[a]));
   const int run_bits = BitsFor(runs - 1), key_bits = bits[0] + bits[1] + bits[2] + 3;
   s.order.resize(runs);
-  if (run_bits + key_bits > 64) {
-    /* A band kilometres wide: the same order by comparisons. */
-    auto tuple = [&s](std::uint64_t r) {
-      const Eigen::Vector3i& c = s.run_cell[r];
-      return std::make_tuple(FloorHalf(c.x()), FloorHalf(c.y()), FloorHalf(c.z()), c.x() & 1, c.y() & 1, c.z() & 1, r);
-    };
-    for (std::size_t r = 0; r < runs; ++r) s.order[r] = r;
-    std::sort(s.order.begin(), s.order.end(), [&](std::uint64_t a, std::uint64_t b) { return tuple(a) < tuple(b); });
-    return ~std::uint64_t{0};
+  if (run_bits + key_bits <= 64) {
+    for (std::size_t r = 0; r < runs; ++r) {
+      const Eigen::Vector3i cc = CoarseOf(s.run_cell[r]) - base;
+      std::uint64_t key = 0;
+      for (int a = 0; a < 3; ++a) key = key << bits[a] | static_cast<std::uint64_t>(cc[a]);
+      s.order[r] = (key << 3 | static_cast<std::uint64_t>(OctantOf(s.run_cell[r]))) << run_bits | r;
+    }
+    RadixSortBits(s.order, s.spare, run_bits, run_bits + key_bits);
+    return run_bits;
   }
-  for (std::size_t r = 0; r < runs; ++r) {
-    const Eigen::Vector3i& c = s.run_cell[r];
-    std::uint64_t key = 0;
-    for (int a = 0; a < 3; ++a) key = key << bits[a] | static_cast<std::uint64_t>(FloorHalf(c[a]) - base[a]);
-    key = key << 3 | static_cast<std::uint64_t>((c.x() & 1) << 2 | (c.y() & 1) << 1 | (c.z() & 1));
-    s.order[r] = key << run_bits | r;
+  auto tuple = [&s](std::uint64_t r) {
+    const Eigen::Vector3i cc = CoarseOf(s.run_cell[r]);
+    return std::make_tuple(cc.x(), cc.y(), cc.z(), OctantOf(s.run_cell[r]), r);
+  };
+  for (std::size_t r = 0; r < runs; ++r) s.order[r] = r;
+  std::sort(s.order.begin(), s.order.end(), [&](std::uint64_t a, std::uint64_t b) { return tuple(a) < tuple(b); });
+  /* Keys from ranks: coarse cells and runs are fewer than 2^31, so 31 + 3 + 31 bits would not
+     fit either; the coarse rank < runs keeps it within 2 * run_bits + 3 <= 64 bits. */
+  std::uint64_t rank = 0;
+  for (std::size_t i = 0; i < runs; ++i) {
+    const auto r = static_cast<std::size_t>(s.order[i]);
+    if (i > 0 && CoarseOf(s.run_cell[r]) != CoarseOf(s.run_cell[static_cast<std::size_t>(s.order[i - 1] & ((std::uint64_t{1} << run_bits) - 1))])) ++rank;
+    s.order[i] = (rank << 3 | static_cast<std::uint64_t>(OctantOf(s.run_cell[r]))) << run_bits | r;
   }
-  RadixSortBits(s.order, s.spare, run_bits, run_bits + key_bits);
-  return (std::uint64_t{1} << run_bits) - 1;
+  return run_bits;
 }
 
 /* The voxels (cells tolerance / sqrt(3) wide) of the points of indices: s.voxel_of per run,
-   the voxels in SortRuns' order with their point sums (added in the order of indices) and
-   counts, and the coarse cells with the run of their voxels (s.coarse, s.start). */
+   the voxels in SortRuns' order with their point sums (the sums of their runs, in the order of
+   indices) and counts, and the coarse cells with the run of their voxels (s.coarse,
+   s.start). */
 void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv_leaf, VoxelScratch& s) {
   Eigen::Vector3i lo, hi;
   FindRuns(cloud, indices, inv_leaf, s, lo, hi);
-  const std::uint64_t run_mask = SortRuns(lo, hi, s);
+  const int run_bits = SortRuns(lo, hi, s);
+  const std::uint64_t run_mask = (std::uint64_t{1} << run_bits) - 1;
   const std::size_t runs = s.run_cell.size();
   /* At most one voxel and one coarse cell per run: sized once, trimmed below (indexed writes,
      no push_back per voxel). */
-  s.voxel_of.resize(runs), s.count.resize(runs), s.coarse.resize(runs), s.start.resize(runs + 1);
+  s.voxel_of.resize(runs), s.count.resize(runs), s.sum.resize(runs), s.coarse.resize(runs), s.start.resize(runs + 1);
   std::size_t voxels = 0, cells = 0;
-  const Eigen::Vector3i none = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
-  Eigen::Vector3i voxel = none;
+  std::uint64_t voxel_key = ~std::uint64_t{0};
   for (std::uint64_t entry : s.order) {
     const auto r = static_cast<std::size_t>(entry & run_mask);
-    const Eigen::Vector3i& c = s.run_cell[r];
-    if (c != voxel) {
-      const Eigen::Vector3i cc = c.unaryExpr([](int v) { return FloorHalf(v); });
-      if (cells == 0 || cc != s.coarse[cells - 1]) s.coarse[cells] = cc, s.start[cells] = static_cast<int>(voxels), ++cells;
-      s.count[voxels++] = 0;
-      voxel = c;
+    const std::uint64_t key = entry >> run_bits;
+    if (key != voxel_key) {
+      if (cells == 0 || key >> 3 != voxel_key >> 3)
+        s.coarse[cells] = CoarseOf(s.run_cell[r]), s.start[cells] = static_cast<int>(voxels), ++cells;
+      s.count[voxels] = 0, s.sum[voxels] = Float4{{0.0f, 0.0f, 0.0f, 0.0f}}, ++voxels;
+      voxel_key = key;
     }
     s.count[voxels - 1] += s.run_start[r + 1] - s.run_start[r];
+    Float4& sum = s.sum[voxels - 1];
+#if defined(__SSE2__)
+    _mm_store_ps(sum.v, _mm_add_ps(_mm_load_ps(sum.v), _mm_load_ps(s.run_sum[r].v)));
+#else
+    for (int a = 0; a < 3; ++a) sum.v[a] += s.run_sum[r].v[a];
+#endif
     s.voxel_of[r] = static_cast<int>(voxels) - 1;
   }
-  s.count.resize(voxels), s.coarse.resize(cells), s.start.resize(cells + 1);
+  s.count.resize(voxels), s.sum.resize(voxels), s.coarse.resize(cells), s.start.resize(cells + 1);
   s.start[cells] = static_cast<int>(voxels);
-  s.sum.assign(s.count.size(), Eigen::Vector3f::Zero());
-  for (std::size_t r = 0; r + 1 < s.run_start.size(); ++r) {
-    Eigen::Vector3f& sum = s.sum[static_cast<std::size_t>(s.voxel_of[r])];
-    for (int k = s.run_start[r]; k < s.run_start[r + 1]; ++k) sum += cloud[static_cast<std::size_t>(indices[static_cast<std::size_t>(k)])];
-  }
 }
 
-/* The voxels b in [b0, b1) whose centroid is within the tolerance of a's, as bits of a mask per
-   4 (the same float operations as Eigen's squaredNorm: x^2 + (y^2 + z^2)), passed to visit. */
-template <typename Visit>
-void ForNear(const VoxelScratch& s, int a, int b0, int b1, float tol2, Visit&& visit) {
+#if defined(__x86_64__) && defined(__GNUC__)
+#define SATI_HAVE_AVX2_NEAR 1
+/* The set lanes of each 8-bit mask, in order (padded with 0), for NearList8. */
+struct LaneTable {
+  alignas(8) unsigned char lanes[256][8];
+  int bits[256];
+  LaneTable() : lanes(), bits() {
+    for (int m = 0; m < 256; ++m)
+      for (int b = 0; b < 8; ++b)
+        if (m >> b & 1) lanes[m][bits[m]++] = static_cast<unsigned char>(b);
+  }
+};
+const LaneTable kLaneTable;
+
+/* NearList eight candidates at a time with AVX2 (no FMA: the same float operations). */
+__attribute__((target("avx2"))) int NearList8(const float* nx, const float* ny, const float* nz, float x, float y,
+                                              float z, int j0, int j1, float tol2, int* near) {
+  const __m256 ax = _mm256_set1_ps(x), ay = _mm256_set1_ps(y), az = _mm256_set1_ps(z), t = _mm256_set1_ps(tol2);
+  int count = 0;
+  for (int j = j0; j < j1; j += 8) {
+    const __m256 dx = _mm256_sub_ps(ax, _mm256_loadu_ps(nx + j));
+    const __m256 dy = _mm256_sub_ps(ay, _mm256_loadu_ps(ny + j));
+    const __m256 dz = _mm256_sub_ps(az, _mm256_loadu_ps(nz + j));
+    const __m256 d2 =
+        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_add_ps(_mm256_mul_ps(dy, dy), _mm256_mul_ps(dz, dz)));
+    const int mask = _mm256_movemask_ps(_mm256_cmp_ps(d2, t, _CMP_LE_OQ));
+    const __m256i lanes = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kLaneTable.lanes[mask])));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(near + count), _mm256_add_epi32(lanes, _mm256_set1_epi32(j)));
+    count += kLaneTable.bits[mask];
+  }
+  return count;
+}
+#endif
+
+/* The candidates j in [j0, j1) of s.nx, s.ny, s.nz within the tolerance of (x, y, z) (the same
+   float operations as Eigen's squaredNorm: x^2 + (y^2 + z^2)), in order into near; returns
+   their number. The candidates are padded by 7 far points; near has room for j1 - j0 + 8.
+   Without a branch per block of 4: each block's hits are written by a table of the mask's set
+   lanes (the masks are ~1 hit in 5 and unpredictable). */
+int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, float tol2, int* near) {
+#if defined(SATI_HAVE_AVX2_NEAR)
+  if (CpuHasAvx2()) return NearList8(s.nx.data(), s.ny.data(), s.nz.data(), x, y, z, j0, j1, tol2, near);
+#endif
+  int count = 0;
 #if defined(__SSE2__)
-  const __m128 ax = _mm_set1_ps(s.cx[static_cast<std::size_t>(a)]), ay = _mm_set1_ps(s.cy[static_cast<std::size_t>(a)]);
-  const __m128 az = _mm_set1_ps(s.cz[static_cast<std::size_t>(a)]), t = _mm_set1_ps(tol2);
-  for (int b = b0; b < b1; b += 4) {
-    const __m128 dx = _mm_sub_ps(ax, _mm_loadu_ps(s.cx.data() + b));
-    const __m128 dy = _mm_sub_ps(ay, _mm_loadu_ps(s.cy.data() + b));
-    const __m128 dz = _mm_sub_ps(az, _mm_loadu_ps(s.cz.data() + b));
+  alignas(16) static constexpr int kLanes[16][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0},
+                                                    {2, 0, 0, 0}, {0, 2, 0, 0}, {1, 2, 0, 0}, {0, 1, 2, 0},
+                                                    {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+                                                    {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+  static constexpr int kBits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+  const __m128 ax = _mm_set1_ps(x), ay = _mm_set1_ps(y), az = _mm_set1_ps(z), t = _mm_set1_ps(tol2);
+  for (int j = j0; j < j1; j += 4) {
+    const __m128 dx = _mm_sub_ps(ax, _mm_loadu_ps(s.nx.data() + j));
+    const __m128 dy = _mm_sub_ps(ay, _mm_loadu_ps(s.ny.data() + j));
+    const __m128 dz = _mm_sub_ps(az, _mm_loadu_ps(s.nz.data() + j));
     const __m128 d2 = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_add_ps(_mm_mul_ps(dy, dy), _mm_mul_ps(dz, dz)));
-    int mask = _mm_movemask_ps(_mm_cmple_ps(d2, t));
-    if (b1 - b < 4) mask &= (1 << (b1 - b)) - 1;
-    while (mask != 0) {
-      visit(b + __builtin_ctz(static_cast<unsigned>(mask)));
-      mask &= mask - 1;
-    }
+    const int mask = _mm_movemask_ps(_mm_cmple_ps(d2, t));
+    const __m128i lanes = _mm_load_si128(reinterpret_cast<const __m128i*>(kLanes[mask]));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(near + count), _mm_add_epi32(lanes, _mm_set1_epi32(j)));
+    count += kBits[mask];
   }
 #else
-  const auto i = static_cast<std::size_t>(a);
-  for (int b = b0; b < b1; ++b) {
-    const auto j = static_cast<std::size_t>(b);
-    const float dx = s.cx[i] - s.cx[j], dy = s.cy[i] - s.cy[j], dz = s.cz[i] - s.cz[j];
-    if (dx * dx + (dy * dy + dz * dz) <= tol2) visit(b);
+  for (int j = j0; j < j1; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    const float dx = x - s.nx[k], dy = y - s.ny[k], dz = z - s.nz[k];
+    if (dx * dx + (dy * dy + dz * dz) <= tol2) near[count++] = j;
   }
 #endif
+  return count;
 }
 
 /* Joins the voxels whose centroids are within the tolerance (union-find in s.parent, roots
-   the smallest voxel). Such centroids lie in the same or adjacent coarse cells (1.15
-   tolerances wide): each coarse cell is compared with itself and the 13 neighbours after it
-   in lexicographic order, which lie in 5 columns (x + dx, y + dy, z - 1 .. z + 1) whose cells
-   are consecutive in the sorted list; a cursor per column walks it once. */
+   the smallest voxel, so parent[i] <= i). Such centroids lie in the same or adjacent coarse
+   cells (1.15 tolerances wide): each coarse cell is compared with itself and the 13
+   neighbours after it in lexicographic order, which lie in 5 columns (x + dx, y + dy, z - 1
+   .. z + 1) whose cells are consecutive in the sorted list; a cursor per column walks it
+   once. The cell's own voxels and those neighbours' are copied into one candidate list, so
+   each voxel is compared with all of them in one 4-wide loop. */
 void JoinVoxels(float tol2, VoxelScratch& s) {
   const std::size_t voxels = s.count.size();
   s.parent.resize(voxels);
@@ -202,10 +343,17 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
   constexpr int kColumns[5][3] = {{0, 0, 1}, {0, 1, -1}, {1, -1, -1}, {1, 0, -1}, {1, 1, -1}};  // dx, dy, first dz
   std::size_t cursor[5] = {0, 0, 0, 0, 0};
   const std::size_t cells = s.coarse.size();
-  std::pair<int, int> ranges[6];  // the cell's own voxels after a, then each column's
+  int m = 0;  // candidates listed
+  auto append = [&s, &m](int b0, int b1) {
+    for (int b = b0; b < b1; ++b, ++m) {
+      const auto i = static_cast<std::size_t>(b), j = static_cast<std::size_t>(m);
+      s.nx[j] = s.cx[i], s.ny[j] = s.cy[i], s.nz[j] = s.cz[i], s.nid[j] = b;
+    }
+  };
   for (std::size_t c = 0; c < cells; ++c) {
     const Eigen::Vector3i& here = s.coarse[c];
-    int n_ranges = 1;
+    m = 0;
+    append(s.start[c], s.start[c + 1]);
     for (int j = 0; j < 5; ++j) {
       const Eigen::Vector3i first = here + Eigen::Vector3i(kColumns[j][0], kColumns[j][1], kColumns[j][2]);
       std::size_t& q = cursor[j];
@@ -213,20 +361,26 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
       std::size_t o = q;
       while (o < cells && s.coarse[o].x() == first.x() && s.coarse[o].y() == first.y() && s.coarse[o].z() <= here.z() + 1)
         ++o;
-      if (o > q) ranges[n_ranges++] = {s.start[q], s.start[o]};
+      append(s.start[q], s.start[o]);
     }
-    const int end = s.start[c + 1];
-    for (int a = s.start[c]; a < end; ++a) {
+    for (int pad = 0; pad < 7; ++pad) {
+      const auto j = static_cast<std::size_t>(m + pad);
+      s.nx[j] = s.ny[j] = s.nz[j] = std::numeric_limits<float>::infinity();  // never within the tolerance
+    }
+    const int own = s.start[c + 1] - s.start[c];
+    for (int i = 0; i < own; ++i) {
+      const int a = s.start[c] + i;
       /* a's root, kept current: a neighbour hanging off it directly is already joined. */
       int ra = Root(s.parent, a);
-      ranges[0] = {a + 1, end};
-      for (int i = 0; i < n_ranges; ++i)
-        ForNear(s, a, ranges[i].first, ranges[i].second, tol2, [&](int b) {
-          if (s.parent[static_cast<std::size_t>(b)] == ra) return;
-          const int rb = Root(s.parent, b);
-          if (rb < ra) s.parent[static_cast<std::size_t>(ra)] = rb, ra = rb;
-          else if (rb > ra) s.parent[static_cast<std::size_t>(rb)] = ra;
-        });
+      const auto k = static_cast<std::size_t>(a);
+      const int hits = NearList(s, s.cx[k], s.cy[k], s.cz[k], i + 1, m, tol2, s.near.data());
+      for (int h = 0; h < hits; ++h) {
+        const int b = s.nid[static_cast<std::size_t>(s.near[static_cast<std::size_t>(h)])];
+        if (s.parent[static_cast<std::size_t>(b)] == ra) continue;
+        const int rb = Root(s.parent, b);
+        if (rb < ra) s.parent[static_cast<std::size_t>(ra)] = rb, ra = rb;
+        else if (rb > ra) s.parent[static_cast<std::size_t>(rb)] = ra;
+      }
     }
   }
 }
@@ -238,41 +392,43 @@ std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
   thread_local VoxelScratch s;
   Voxelize(cloud, indices, static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance), s);
   const std::size_t voxels = s.count.size();
-  s.cx.resize(voxels + 3), s.cy.resize(voxels + 3), s.cz.resize(voxels + 3);
+  s.cx.resize(voxels), s.cy.resize(voxels), s.cz.resize(voxels);
   for (std::size_t i = 0; i < voxels; ++i) {
-    const Eigen::Vector3f centroid = s.sum[i] / static_cast<float>(s.count[i]);
-    s.cx[i] = centroid.x(), s.cy[i] = centroid.y(), s.cz[i] = centroid.z();
+    const auto n = static_cast<float>(s.count[i]);
+    s.cx[i] = s.sum[i].v[0] / n, s.cy[i] = s.sum[i].v[1] / n, s.cz[i] = s.sum[i].v[2] / n;
   }
+  /* One coarse cell and its 13 neighbours hold at most 14 coarse cells' voxels, 8 each. */
+  s.nx.resize(14 * 8 + 7), s.ny.resize(14 * 8 + 7), s.nz.resize(14 * 8 + 7), s.nid.resize(14 * 8 + 7);
+  s.near.resize(14 * 8 + 8);
   JoinVoxels(static_cast<float>(params.cluster_tolerance * params.cluster_tolerance), s);
-  /* Points per root voxel, then each cluster's points in the order of indices. */
+  /* Every parent is smaller than its child: one ascending pass points each voxel at its root. */
+  for (std::size_t i = 0; i < voxels; ++i) s.parent[i] = s.parent[static_cast<std::size_t>(s.parent[i])];
+  /* Points per root voxel, then each kept cluster's points in the order of indices. */
   std::vector<int> cluster_of(voxels, -1), sizes;
   std::vector<double> depth_sum;
   for (std::size_t i = 0; i < voxels; ++i) {
-    const auto root = static_cast<std::size_t>(Root(s.parent, static_cast<int>(i)));
+    const auto root = static_cast<std::size_t>(s.parent[i]);
     if (cluster_of[root] < 0)
       cluster_of[root] = static_cast<int>(sizes.size()), sizes.push_back(0), depth_sum.push_back(0.0);
     sizes[static_cast<std::size_t>(cluster_of[root])] += s.count[i];
-    depth_sum[static_cast<std::size_t>(cluster_of[root])] += s.sum[i].z();
-  }
-  std::vector<std::vector<int>> points_of(sizes.size());
-  for (std::size_t c = 0; c < sizes.size(); ++c)
-    if (WithinSizeLimits(sizes[c], depth_sum[c], params))
-      points_of[c].reserve(static_cast<std::size_t>(sizes[c]));
-  /* Each voxel's kept cluster (-1: dropped by size), then one look-up per run. */
-  std::vector<int> kept_of(voxels);
-  for (std::size_t i = 0; i < voxels; ++i) {
-    const int c = cluster_of[static_cast<std::size_t>(Root(s.parent, static_cast<int>(i)))];
-    kept_of[i] = points_of[static_cast<std::size_t>(c)].capacity() > 0 ? c : -1;
-  }
-  for (std::size_t r = 0; r + 1 < s.run_start.size(); ++r) {
-    const int c = kept_of[static_cast<std::size_t>(s.voxel_of[r])];
-    if (c >= 0)
-      points_of[static_cast<std::size_t>(c)].insert(points_of[static_cast<std::size_t>(c)].end(),
-                                                    indices.begin() + s.run_start[r], indices.begin() + s.run_start[r + 1]);
+    depth_sum[static_cast<std::size_t>(cluster_of[root])] += s.sum[i].v[2];
   }
   std::vector<std::vector<int>> clusters;
-  for (auto& m : points_of)
-    if (!m.empty()) clusters.push_back(std::move(m));
+  std::vector<int> kept(sizes.size(), -1), filled;
+  for (std::size_t c = 0; c < sizes.size(); ++c)
+    if (WithinSizeLimits(sizes[c], depth_sum[c], params))
+      kept[c] = static_cast<int>(clusters.size()), clusters.emplace_back(static_cast<std::size_t>(sizes[c])), filled.push_back(0);
+  /* Each voxel's kept cluster (-1: dropped by size), then one look-up per run. */
+  std::vector<int> kept_of(voxels);
+  for (std::size_t i = 0; i < voxels; ++i)
+    kept_of[i] = kept[static_cast<std::size_t>(cluster_of[static_cast<std::size_t>(s.parent[i])])];
+  for (std::size_t r = 0; r + 1 < s.run_start.size(); ++r) {
+    const int c = kept_of[static_cast<std::size_t>(s.voxel_of[r])];
+    if (c < 0) continue;
+    const auto k = static_cast<std::size_t>(c);
+    std::copy(indices.begin() + s.run_start[r], indices.begin() + s.run_start[r + 1], clusters[k].begin() + filled[k]);
+    filled[k] += s.run_start[r + 1] - s.run_start[r];
+  }
   return clusters;
 }
 
