@@ -8,6 +8,7 @@ add_library(sati_perception STATIC
   plane_choice.cc
   plane_regions.cc
   table_detection.cc
+  sac_plane_model.cc
   sac_table_detection.cc
   height_band.cc
   organized_clustering.cc

@@ -11,11 +11,10 @@
 #include <xmmintrin.h>
 #endif
 #include <pcl/common/point_tests.h>
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
-#include <pcl/segmentation/sac_segmentation.h>
+#include <pcl/sample_consensus/ransac.h>
 
 #include "height_scan.h"
+#include "sac_plane_model.h"
 #include "sati/perception/convex_outline.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
@@ -84,16 +83,24 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int cou
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
   out->reserve(drawn);
   std::vector<std::size_t> picked;  // the positions swapped, to put back
+  /* The draws do not depend on the indices: all of them first, then the swaps and the
+     points with their memory fetched some draws ahead (random reads of a multi-megabyte
+     frame: `sample` ~0.53 -> ~0.45 ms on a flattened floor frame). */
+  constexpr std::size_t kAhead = 16;
   if (finite > drawn) {
     std::mt19937 rng(12345u);
     picked.resize(drawn);  // before the first swap
     for (std::size_t i = 0; i < drawn; ++i) {
       std::uniform_int_distribution<std::size_t> pick(i, finite - 1);
       picked[i] = pick(rng);
+    }
+    for (std::size_t i = 0; i < drawn; ++i) {
+      if (i + kAhead < drawn) __builtin_prefetch(valid + picked[i + kAhead], 1);
       std::swap(valid[i], valid[picked[i]]);
     }
   }
   for (std::size_t i = 0; i < drawn; ++i) {
+    if (i + kAhead < drawn) __builtin_prefetch(cloud.bytes(static_cast<std::size_t>(valid[i + kAhead])));
     const Eigen::Vector3f p = cloud[static_cast<std::size_t>(valid[i])];
     out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   }
@@ -173,22 +180,23 @@ struct SampledPlanes {
 };
 
 /* One RANSAC plane of cloud within the cone around up, unit and on the sensor's side, and the
-   indices of its inliers; false when none is found. */
+   indices of its inliers; false when none is found. What pcl::SACSegmentation does for
+   SACMODEL_PERPENDICULAR_PLANE and SAC_RANSAC without coefficient optimisation (Refit fits
+   every inlier of the full cloud), on a model that counts inliers 8 at a time: the same
+   hypotheses, the same plane. */
 bool SacPlane(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const UpPrior& prior, const SegmentParams& params,
               Eigen::Vector4d& plane, pcl::PointIndices& inliers) {
-  pcl::SACSegmentation<pcl::PointXYZ> sac;
-  sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);  // normal along the axis, within eps
-  sac.setMethodType(pcl::SAC_RANSAC);
-  sac.setAxis(prior.up.cast<float>());
-  sac.setEpsAngle(prior.max_angle);
-  sac.setDistanceThreshold(params.sac_distance_threshold);
+  auto model = std::make_shared<internal::CountingPlaneModel>(cloud);
+  model->setAxis(prior.up.cast<float>());  // normal along the axis, within eps
+  model->setEpsAngle(prior.max_angle);
+  pcl::RandomSampleConsensus<pcl::PointXYZ> sac(model, params.sac_distance_threshold);
   sac.setMaxIterations(params.sac_max_iterations);
-  sac.setOptimizeCoefficients(false);  // Refit fits every inlier of the full cloud
-  sac.setInputCloud(cloud);
-  pcl::ModelCoefficients coefficients;
-  sac.segment(inliers, coefficients);
-  if (coefficients.values.size() != 4 || inliers.indices.size() < 3) return false;
-  plane = Eigen::Vector4d(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
+  Eigen::VectorXf coefficients;
+  if (!sac.computeModel()) return false;
+  sac.getInliers(inliers.indices);
+  sac.getModelCoefficients(coefficients);
+  if (coefficients.size() != 4 || inliers.indices.size() < 3) return false;
+  plane = Eigen::Vector4d(coefficients[0], coefficients[1], coefficients[2], coefficients[3]);
   plane /= plane.head<3>().norm();
   if (plane[3] < 0) plane = -plane;  // the sensor's side
   return true;

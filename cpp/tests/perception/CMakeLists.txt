@@ -12,5 +12,8 @@ sati_add_gtest(perception_test
           real_data_test.cc
           plane_regions_test.cc
           voxel_clustering_test.cc
+          sac_plane_model_test.cc
           convex_outline_test.cc
   LIBS sati_perception)
+# sac_plane_model_test.cc tests an internal class of src/perception.
+target_include_directories(perception_test PRIVATE ${PROJECT_SOURCE_DIR}/cpp/src/perception)

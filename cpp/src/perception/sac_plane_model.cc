@@ -1,0 +1,85 @@
+#include "sac_plane_model.h"
+
+#include <cmath>
+#include <numeric>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include "height_scan.h"  // CpuHasAvx2
+
+namespace sati::perception::internal {
+namespace {
+
+/* The largest float below threshold: |h| < threshold (in double, as PCL compares) exactly
+   when |h| <= it. */
+float FloatBelow(double threshold) {
+  float f = static_cast<float>(threshold);
+  if (static_cast<double>(f) >= threshold) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
+
+#if defined(SATI_HAVE_AVX2_SCAN)
+/* CountNearPlane's loop, 8 points at a time; returns the count of [0, done) in done's units. */
+__attribute__((target("avx2"))) std::size_t Count8(const float* x, const float* y, const float* z, std::size_t n,
+                                                  const float plane[4], float limit, std::size_t& done) {
+  const __m256 a = _mm256_set1_ps(plane[0]), b = _mm256_set1_ps(plane[1]), c = _mm256_set1_ps(plane[2]);
+  const __m256 d = _mm256_set1_ps(plane[3]), t = _mm256_set1_ps(limit);
+  const __m256 sign = _mm256_set1_ps(-0.0f);
+  __m256i count = _mm256_setzero_si256();
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m256 h = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a, _mm256_loadu_ps(x + i)), _mm256_mul_ps(c, _mm256_loadu_ps(z + i))),
+                                   _mm256_add_ps(_mm256_mul_ps(b, _mm256_loadu_ps(y + i)), d));
+    /* each lane's mask is -1 where it counts */
+    count = _mm256_sub_epi32(count, _mm256_castps_si256(_mm256_cmp_ps(_mm256_andnot_ps(sign, h), t, _CMP_LE_OQ)));
+  }
+  alignas(32) int lanes[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), count);
+  done = i;
+  return static_cast<std::size_t>(lanes[0]) + lanes[1] + lanes[2] + lanes[3] + lanes[4] + lanes[5] + lanes[6] + lanes[7];
+}
+#endif
+
+}  // namespace
+
+std::size_t CountNearPlane(const std::vector<float>& x, const std::vector<float>& y, const std::vector<float>& z,
+                           const float plane[4], double threshold) {
+  const float limit = FloatBelow(threshold);
+  const std::size_t n = x.size();
+  std::size_t i = 0, count = 0;
+#if defined(SATI_HAVE_AVX2_SCAN)
+  if (CpuHasAvx2()) count = Count8(x.data(), y.data(), z.data(), n, plane, limit, i);
+#endif
+#if defined(__SSE2__)
+  const __m128 a = _mm_set1_ps(plane[0]), b = _mm_set1_ps(plane[1]), c = _mm_set1_ps(plane[2]);
+  const __m128 d = _mm_set1_ps(plane[3]), t = _mm_set1_ps(limit), sign = _mm_set1_ps(-0.0f);
+  for (; i + 4 <= n; i += 4) {
+    const __m128 h = _mm_add_ps(_mm_add_ps(_mm_mul_ps(a, _mm_loadu_ps(&x[i])), _mm_mul_ps(c, _mm_loadu_ps(&z[i]))),
+                                _mm_add_ps(_mm_mul_ps(b, _mm_loadu_ps(&y[i])), d));
+    count += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(_mm_andnot_ps(sign, h), t)))));
+  }
+#endif
+  for (; i < n; ++i) count += std::abs((plane[0] * x[i] + plane[2] * z[i]) + (plane[1] * y[i] + plane[3])) <= limit;
+  return count;
+}
+
+CountingPlaneModel::CountingPlaneModel(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud)
+    : pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>(
+          cloud, [&cloud] {
+            pcl::Indices all(cloud->size());
+            std::iota(all.begin(), all.end(), 0);
+            return all;
+          }(), false) {
+  x_.reserve(cloud->size()), y_.reserve(cloud->size()), z_.reserve(cloud->size());
+  for (const auto& p : cloud->points) x_.push_back(p.x), y_.push_back(p.y), z_.push_back(p.z);
+}
+
+std::size_t CountingPlaneModel::countWithinDistance(const Eigen::VectorXf& model_coefficients, double threshold) const {
+  if (!isModelValid(model_coefficients)) return 0;
+  const float plane[4] = {model_coefficients[0], model_coefficients[1], model_coefficients[2], model_coefficients[3]};
+  return CountNearPlane(x_, y_, z_, plane, threshold);
+}
+
+}  // namespace sati::perception::internal
