@@ -63,6 +63,12 @@ void RadixSortBits(std::vector<std::uint64_t>& values, std::vector<std::uint64_t
   }
 }
 
+/* Makes v hold at least n elements (never shrinks it). */
+template <typename T>
+void Grow(std::vector<T>& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
+}
+
 /* A point or a point sum as 4 floats (the 4th 0), a voxel cell as 4 ints (the 4th 0): one
    16-byte register each. */
 struct alignas(16) Float4 {
@@ -75,8 +81,11 @@ struct alignas(16) Cell4 {
 
 /* Working storage of ClusterKdTree, kept between calls (the service segments one frame after
    another: no allocation and no page faults per frame). A run is a stretch of consecutive
-   points of indices in one voxel (a sensor's scan order makes them ~2 points long). */
+   points of indices in one voxel (a sensor's scan order makes them ~2 points long). The arrays
+   only grow: runs, voxels and cells say how much of them this call uses (shrinking a vector
+   and growing it again zero-fills the difference, megabytes per frame). */
 struct VoxelScratch {
+  std::size_t runs = 0, voxels = 0, cells = 0;
   std::vector<Cell4> run_cell;            // per run: its voxel's cell
   std::vector<Float4> run_sum;            // per run: the sum of its points
   std::vector<int> run_start;             // per run: its first entry (+ one past the last)
@@ -128,16 +137,19 @@ inline Cell4 CellOf(const Float4& p, float inv_leaf) {
    their order) and the bounding box of their cells. Without a branch per point (a run ends at
    ~40 % of a scan's points, unpredictably): each point's cell and index are written to the
    next run's slot, which only a new cell keeps, and its run's running sum to its run's. */
+constexpr std::size_t kPrefetchAhead = 64;  // points; the band's indices skip through the frame
+
 void FindRuns(const PointView& cloud, const std::vector<int>& indices, float inv_leaf, VoxelScratch& s,
               Eigen::Vector3i& lo, Eigen::Vector3i& hi) {
   const std::size_t n = indices.size();
-  s.run_cell.resize(n + 1), s.run_start.resize(n + 1), s.run_sum.resize(n);  // at most a run per point; trimmed below
+  Grow(s.run_cell, n + 1), Grow(s.run_start, n + 1), Grow(s.run_sum, n);  // at most a run per point
   std::size_t runs = 0;
 #if defined(__SSE2__)
   __m128i last = _mm_set1_epi32(std::numeric_limits<int>::max());  // no cell: FloorToInt(v) < INT_MAX for |v| < 2^31
   __m128i vlo = last, vhi = _mm_set1_epi32(std::numeric_limits<int>::min());
   __m128 sum = _mm_setzero_ps();
   for (std::size_t k = 0; k < n; ++k) {
+    if (k + kPrefetchAhead < n) __builtin_prefetch(cloud.bytes(static_cast<std::size_t>(indices[k + kPrefetchAhead])));
     const Float4 p = LoadPoint(cloud, static_cast<std::size_t>(indices[k]));
     const Cell4 cell = CellOf(p, inv_leaf);
     const __m128i c = _mm_load_si128(reinterpret_cast<const __m128i*>(cell.v));
@@ -169,7 +181,7 @@ void FindRuns(const PointView& cloud, const std::vector<int>& indices, float inv
     lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
   }
 #endif
-  s.run_cell.resize(runs), s.run_start.resize(runs + 1), s.run_sum.resize(runs);
+  s.runs = runs;
   s.run_start[runs] = static_cast<int>(n);
 }
 
@@ -184,7 +196,7 @@ int OctantOf(const Cell4& c) { return (c.v[0] & 1) << 2 | (c.v[1] & 1) << 1 | (c
    floor), or std::sort and keys from ranks when packed keys do not fit in 64 bits (a band
    kilometres wide); returns the number of run bits. */
 int SortRuns(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, VoxelScratch& s) {
-  const std::size_t runs = s.run_cell.size();
+  const std::size_t runs = s.runs;
   const Eigen::Vector3i base = lo.unaryExpr([](int v) { return FloorHalf(v); });
   int bits[3];
   for (int a = 0; a < 3; ++a)
@@ -227,10 +239,9 @@ void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv
   FindRuns(cloud, indices, inv_leaf, s, lo, hi);
   const int run_bits = SortRuns(lo, hi, s);
   const std::uint64_t run_mask = (std::uint64_t{1} << run_bits) - 1;
-  const std::size_t runs = s.run_cell.size();
-  /* At most one voxel and one coarse cell per run: sized once, trimmed below (indexed writes,
-     no push_back per voxel). */
-  s.voxel_of.resize(runs), s.count.resize(runs), s.sum.resize(runs), s.coarse.resize(runs), s.start.resize(runs + 1);
+  const std::size_t runs = s.runs;
+  /* At most one voxel and one coarse cell per run (indexed writes, no push_back per voxel). */
+  Grow(s.voxel_of, runs), Grow(s.count, runs), Grow(s.sum, runs), Grow(s.coarse, runs), Grow(s.start, runs + 1);
   std::size_t voxels = 0, cells = 0;
   std::uint64_t voxel_key = ~std::uint64_t{0};
   for (std::uint64_t entry : s.order) {
@@ -251,7 +262,7 @@ void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv
 #endif
     s.voxel_of[r] = static_cast<int>(voxels) - 1;
   }
-  s.count.resize(voxels), s.sum.resize(voxels), s.coarse.resize(cells), s.start.resize(cells + 1);
+  s.voxels = voxels, s.cells = cells;
   s.start[cells] = static_cast<int>(voxels);
 }
 
@@ -334,7 +345,7 @@ int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, f
    once. The cell's own voxels and those neighbours' are copied into one candidate list, so
    each voxel is compared with all of them in one 4-wide loop. */
 void JoinVoxels(float tol2, VoxelScratch& s) {
-  const std::size_t voxels = s.count.size();
+  const std::size_t voxels = s.voxels;
   s.parent.resize(voxels);
   for (std::size_t i = 0; i < voxels; ++i) s.parent[i] = static_cast<int>(i);
   auto before = [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {  // lexicographic a < b
@@ -342,7 +353,7 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
   };
   constexpr int kColumns[5][3] = {{0, 0, 1}, {0, 1, -1}, {1, -1, -1}, {1, 0, -1}, {1, 1, -1}};  // dx, dy, first dz
   std::size_t cursor[5] = {0, 0, 0, 0, 0};
-  const std::size_t cells = s.coarse.size();
+  const std::size_t cells = s.cells;
   int m = 0;  // candidates listed
   auto append = [&s, &m](int b0, int b1) {
     for (int b = b0; b < b1; ++b, ++m) {
@@ -391,7 +402,7 @@ std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
                                             const std::vector<int>& indices, const SegmentParams& params) {
   thread_local VoxelScratch s;
   Voxelize(cloud, indices, static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance), s);
-  const std::size_t voxels = s.count.size();
+  const std::size_t voxels = s.voxels;
   s.cx.resize(voxels), s.cy.resize(voxels), s.cz.resize(voxels);
   for (std::size_t i = 0; i < voxels; ++i) {
     const auto n = static_cast<float>(s.count[i]);
@@ -422,7 +433,7 @@ std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
   std::vector<int> kept_of(voxels);
   for (std::size_t i = 0; i < voxels; ++i)
     kept_of[i] = kept[static_cast<std::size_t>(cluster_of[static_cast<std::size_t>(s.parent[i])])];
-  for (std::size_t r = 0; r + 1 < s.run_start.size(); ++r) {
+  for (std::size_t r = 0; r < s.runs; ++r) {
     const int c = kept_of[static_cast<std::size_t>(s.voxel_of[r])];
     if (c < 0) continue;
     const auto k = static_cast<std::size_t>(c);
