@@ -186,8 +186,8 @@ void FindRuns(const PointView& cloud, const std::vector<int>& indices, float inv
 }
 
 /* A run's coarse cell (2 x 2 x 2 voxels) and its voxel's octant in it. */
-Eigen::Vector3i CoarseOf(const Cell4& c) { return {FloorHalf(c.v[0]), FloorHalf(c.v[1]), FloorHalf(c.v[2])}; }
-int OctantOf(const Cell4& c) { return (c.v[0] & 1) << 2 | (c.v[1] & 1) << 1 | (c.v[2] & 1); }
+inline Eigen::Vector3i CoarseOf(const Cell4& c) { return {FloorHalf(c.v[0]), FloorHalf(c.v[1]), FloorHalf(c.v[2])}; }
+inline int OctantOf(const Cell4& c) { return (c.v[0] & 1) << 2 | (c.v[1] & 1) << 1 | (c.v[2] & 1); }
 
 /* The runs in lexicographic order of their voxel's coarse cell, then of the voxel's octant in
    it, then of the run, as s.order = (key << run bits) | run with keys equal exactly for the
@@ -281,8 +281,8 @@ struct LaneTable {
 const LaneTable kLaneTable;
 
 /* NearList eight candidates at a time with AVX2 (no FMA: the same float operations). */
-__attribute__((target("avx2"))) int NearList8(const float* nx, const float* ny, const float* nz, float x, float y,
-                                              float z, int j0, int j1, float tol2, int* near) {
+__attribute__((target("avx2"))) int NearList8(const float* nx, const float* ny, const float* nz, const int* id,
+                                              float x, float y, float z, int j0, int j1, float tol2, int* near) {
   const __m256 ax = _mm256_set1_ps(x), ay = _mm256_set1_ps(y), az = _mm256_set1_ps(z), t = _mm256_set1_ps(tol2);
   int count = 0;
   for (int j = j0; j < j1; j += 8) {
@@ -293,21 +293,22 @@ __attribute__((target("avx2"))) int NearList8(const float* nx, const float* ny, 
         _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_add_ps(_mm256_mul_ps(dy, dy), _mm256_mul_ps(dz, dz)));
     const int mask = _mm256_movemask_ps(_mm256_cmp_ps(d2, t, _CMP_LE_OQ));
     const __m256i lanes = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kLaneTable.lanes[mask])));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(near + count), _mm256_add_epi32(lanes, _mm256_set1_epi32(j)));
+    const __m256i ids = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(id + j));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(near + count), _mm256_permutevar8x32_epi32(ids, lanes));
     count += kLaneTable.bits[mask];
   }
   return count;
 }
 #endif
 
-/* The candidates j in [j0, j1) of s.nx, s.ny, s.nz within the tolerance of (x, y, z) (the same
-   float operations as Eigen's squaredNorm: x^2 + (y^2 + z^2)), in order into near; returns
-   their number. The candidates are padded by 7 far points; near has room for j1 - j0 + 8.
+/* The voxels s.nid[j] of the candidates j in [j0, j1) of s.nx, s.ny, s.nz within the tolerance
+   of (x, y, z) (the same float operations as Eigen's squaredNorm: x^2 + (y^2 + z^2)), in order
+   into near; returns their number. The candidates are padded by 7 far points; near has room for j1 - j0 + 8.
    Without a branch per block of 4: each block's hits are written by a table of the mask's set
    lanes (the masks are ~1 hit in 5 and unpredictable). */
 int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, float tol2, int* near) {
 #if defined(SATI_HAVE_AVX2_NEAR)
-  if (CpuHasAvx2()) return NearList8(s.nx.data(), s.ny.data(), s.nz.data(), x, y, z, j0, j1, tol2, near);
+  if (CpuHasAvx2()) return NearList8(s.nx.data(), s.ny.data(), s.nz.data(), s.nid.data(), x, y, z, j0, j1, tol2, near);
 #endif
   int count = 0;
 #if defined(__SSE2__)
@@ -327,11 +328,12 @@ int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, f
     _mm_storeu_si128(reinterpret_cast<__m128i*>(near + count), _mm_add_epi32(lanes, _mm_set1_epi32(j)));
     count += kBits[mask];
   }
+  for (int h = 0; h < count; ++h) near[h] = s.nid[static_cast<std::size_t>(near[h])];
 #else
   for (int j = j0; j < j1; ++j) {
     const auto k = static_cast<std::size_t>(j);
     const float dx = x - s.nx[k], dy = y - s.ny[k], dz = z - s.nz[k];
-    if (dx * dx + (dy * dy + dz * dz) <= tol2) near[count++] = j;
+    if (dx * dx + (dy * dy + dz * dz) <= tol2) near[count++] = s.nid[k];
   }
 #endif
   return count;
@@ -386,7 +388,7 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
       const auto k = static_cast<std::size_t>(a);
       const int hits = NearList(s, s.cx[k], s.cy[k], s.cz[k], i + 1, m, tol2, s.near.data());
       for (int h = 0; h < hits; ++h) {
-        const int b = s.nid[static_cast<std::size_t>(s.near[static_cast<std::size_t>(h)])];
+        const int b = s.near[static_cast<std::size_t>(h)];
         if (s.parent[static_cast<std::size_t>(b)] == ra) continue;
         const int rb = Root(s.parent, b);
         if (rb < ra) s.parent[static_cast<std::size_t>(ra)] = rb, ra = rb;
