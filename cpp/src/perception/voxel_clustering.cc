@@ -428,20 +428,35 @@ std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
   }
   std::vector<std::vector<int>> clusters;
   std::vector<int> kept(sizes.size(), -1), filled;
+  /* 3 spare slots each while they are filled (a run's indices are copied 4 at a time). */
+  constexpr std::size_t kSpare = 3;
   for (std::size_t c = 0; c < sizes.size(); ++c)
     if (WithinSizeLimits(sizes[c], depth_sum[c], params))
-      kept[c] = static_cast<int>(clusters.size()), clusters.emplace_back(static_cast<std::size_t>(sizes[c])), filled.push_back(0);
+      kept[c] = static_cast<int>(clusters.size()), clusters.emplace_back(static_cast<std::size_t>(sizes[c]) + kSpare),
+      filled.push_back(0);
   /* Each voxel's kept cluster (-1: dropped by size), then one look-up per run. */
   std::vector<int> kept_of(voxels);
   for (std::size_t i = 0; i < voxels; ++i)
     kept_of[i] = kept[static_cast<std::size_t>(cluster_of[static_cast<std::size_t>(s.parent[i])])];
+  const std::size_t n = indices.size();
   for (std::size_t r = 0; r < s.runs; ++r) {
     const int c = kept_of[static_cast<std::size_t>(s.voxel_of[r])];
     if (c < 0) continue;
     const auto k = static_cast<std::size_t>(c);
-    std::copy(indices.begin() + s.run_start[r], indices.begin() + s.run_start[r + 1], clusters[k].begin() + filled[k]);
-    filled[k] += s.run_start[r + 1] - s.run_start[r];
+    const int first = s.run_start[r], length = s.run_start[r + 1] - first;
+    int* out = clusters[k].data() + filled[k];
+#if defined(__SSE2__)
+    /* Most runs hold 1-4 points: one 16-byte copy instead of a memmove call each. */
+    if (length <= 4 && static_cast<std::size_t>(first) + 4 <= n) {
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm_loadu_si128(reinterpret_cast<const __m128i*>(indices.data() + first)));
+      filled[k] += length;
+      continue;
+    }
+#endif
+    std::copy(indices.begin() + first, indices.begin() + first + length, out);
+    filled[k] += length;
   }
+  for (std::size_t k = 0; k < clusters.size(); ++k) clusters[k].resize(static_cast<std::size_t>(filled[k]));
   return clusters;
 }
 
