@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <functional>
 #include <limits>
 
 #include "cluster_rules.h"
@@ -23,6 +24,13 @@ struct DepthScaledNear {
   }
 };
 
+/* A stretch of one image row's candidates, joined left to right: first and last pixel index,
+   and the sum of their depths. */
+struct Run {
+  int first, last;
+  double depth_sum;
+};
+
 }  // namespace
 
 std::vector<int> ImageRows(const std::vector<int>& indices, int width) {
@@ -39,68 +47,77 @@ std::vector<int> ImageRows(const std::vector<int>& indices, int width) {
   return row;
 }
 
-std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
-                                               const std::vector<int>& indices,
+std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud, const std::vector<int>& indices,
                                                const SegmentParams& params) {
+  /* Pixels in image order, each once (the band comes so; other callers' lists are sorted). */
+  const bool ordered = std::adjacent_find(indices.begin(), indices.end(), std::greater_equal<int>()) == indices.end();
+  std::vector<int> sorted;
+  if (!ordered) {
+    sorted = indices;
+    std::sort(sorted.begin(), sorted.end());
+    sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  }
+  const std::vector<int>& pixels = ordered ? indices : sorted;
   const int width = static_cast<int>(cloud.width());
-  const std::vector<int> row = ImageRows(indices, width);
-  int c0 = std::numeric_limits<int>::max(), c1 = -1;
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    const int c = indices[k] - row[k] * width;
-    c0 = std::min(c0, c), c1 = std::max(c1, c);
-  }
-  const int r0 = *std::min_element(row.begin(), row.end()), r1 = *std::max_element(row.begin(), row.end());
-  const int cw = c1 - c0 + 1, ch = r1 - r0 + 1;
-  /* crop pixel -> k, with a border row above and column left of the crop that stay -1, so
-     that every candidate has a left and an upper slot. The slot image is kept between calls
-     (the service segments one frame after another: no page faults for a fresh image) and
-     all -1 outside a call: the guard clears the candidates' slots on every way out. */
-  const std::size_t stride = static_cast<std::size_t>(cw) + 1;
-  thread_local std::vector<int> slot;
-  const std::size_t slots = stride * (static_cast<std::size_t>(ch) + 1);
-  if (slot.size() < slots) slot.assign(slots, -1);
-  std::vector<std::size_t> at(indices.size());  // k -> slot
-  struct ClearSlots {
-    std::vector<int>& slot;
-    const std::vector<std::size_t>& at;
-    ~ClearSlots() {
-      for (std::size_t s : at) slot[s] = -1;
-    }
-  } clear{slot, at};
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    const int r = row[k];
-    at[k] = static_cast<std::size_t>(r - r0 + 1) * stride + static_cast<std::size_t>(indices[k] - r * width - c0 + 1);
-    slot[at[k]] = static_cast<int>(k);
-  }
   const DepthScaledNear near{static_cast<float>(params.cluster_tolerance), params.cluster_depth_scaled};
-  /* Union-find whose roots are each set's smallest k: a candidate takes its left neighbour's
-     root, then merges with the one above. */
-  std::vector<int> parent(indices.size());
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    int root = static_cast<int>(k);
-    parent[k] = root;
-    const std::size_t here = at[k];
-    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(indices[k])];
-    const int left = slot[here - 1], up = slot[here - stride];
-    if (left >= 0 && near(p, cloud[static_cast<std::size_t>(indices[k] - 1)])) parent[k] = root = Root(parent, left);
-    if (up >= 0 && near(p, cloud[static_cast<std::size_t>(indices[k] - width)])) {
-      const int other = Root(parent, up);
-      if (other < root) parent[static_cast<std::size_t>(root)] = other, parent[k] = other;
-      else if (other > root) parent[static_cast<std::size_t>(other)] = root;
+  auto at = [&cloud](int pixel) { return cloud[static_cast<std::size_t>(pixel)]; };
+  /* Runs: maximal stretches of a row in which each pixel's left neighbour is a candidate and
+     near it. A run is one union-find node (roots are each set's first run); it joins a run of
+     the row above when a pixel of their common columns is near the pixel above it (tried from
+     the left until one is). The components are those of the pixel graph whose edges join near
+     left and upper neighbours, with one near test per pixel and few per pair of runs. */
+  thread_local std::vector<Run> runs;  // kept between calls
+  runs.clear();
+  std::vector<int> parent;
+  std::size_t above = 0, above_end = 0, row_begin = 0;  // runs of the row above; first run of this row
+  int row = -2, row_end = 0;                            // this row, and its end's pixel index
+  const std::size_t n = pixels.size();
+  for (std::size_t k = 0; k < n;) {
+    const int first = pixels[k];
+    if (first >= row_end) {
+      const int r = first / width;
+      above = r == row + 1 ? row_begin : runs.size(), above_end = runs.size();
+      row_begin = runs.size(), row = r, row_end = (r + 1) * width;
     }
+    Eigen::Vector3f left = at(first);
+    double depth_sum = left.z();
+    std::size_t end = k + 1;
+    for (; end < n && pixels[end] == pixels[end - 1] + 1 && pixels[end] < row_end; ++end) {
+      const Eigen::Vector3f p = at(pixels[end]);
+      if (!near(p, left)) break;
+      depth_sum += p.z();
+      left = p;
+    }
+    const int last = pixels[end - 1];
+    const int node = static_cast<int>(runs.size());
+    runs.push_back(Run{first, last, depth_sum});
+    parent.push_back(node);
+    int root = node;
+    while (above < above_end && runs[above].last + width < first) ++above;
+    for (std::size_t a = above; a < above_end && runs[a].first + width <= last; ++a) {
+      const int hi = std::min(last, runs[a].last + width);
+      for (int pixel = std::max(first, runs[a].first + width); pixel <= hi; ++pixel) {
+        if (!near(at(pixel), at(pixel - width))) continue;
+        const int other = Root(parent, static_cast<int>(a));
+        if (other < root) parent[static_cast<std::size_t>(root)] = other, root = other;
+        else if (other > root) parent[static_cast<std::size_t>(other)] = root;
+        break;
+      }
+    }
+    k = end;
   }
-  /* Components in the order of their first candidate, each with its points in input order;
-     only those within the size limits get storage (a noisy band has thousands of specks). */
-  std::vector<int> component(indices.size());
+  /* Components in the order of their first run; only those within the size limits get
+     storage (a noisy band has thousands of specks), each with its pixels in image order. */
+  std::vector<int> component(runs.size());
   std::vector<int> sizes;
   std::vector<double> depth_sums;
-  for (std::size_t k = 0; k < indices.size(); ++k) {
+  for (std::size_t k = 0; k < runs.size(); ++k) {
     const auto root = static_cast<std::size_t>(Root(parent, static_cast<int>(k)));
     if (root == k) component[k] = static_cast<int>(sizes.size()), sizes.push_back(0), depth_sums.push_back(0.0);
     const auto c = static_cast<std::size_t>(component[root]);
     component[k] = static_cast<int>(c);
-    ++sizes[c];
-    depth_sums[c] += cloud.z(static_cast<std::size_t>(indices[k]));
+    sizes[c] += runs[k].last - runs[k].first + 1;
+    depth_sums[c] += runs[k].depth_sum;
   }
   std::vector<int> slot_of(sizes.size(), -1);
   std::vector<std::vector<int>> clusters;
@@ -109,9 +126,11 @@ std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud,
     slot_of[c] = static_cast<int>(clusters.size());
     clusters.emplace_back().reserve(static_cast<std::size_t>(sizes[c]));
   }
-  for (std::size_t k = 0; k < indices.size(); ++k) {
+  for (std::size_t k = 0; k < runs.size(); ++k) {
     const int s = slot_of[static_cast<std::size_t>(component[k])];
-    if (s >= 0) clusters[static_cast<std::size_t>(s)].push_back(indices[k]);
+    if (s < 0) continue;
+    auto& cluster = clusters[static_cast<std::size_t>(s)];
+    for (int pixel = runs[k].first; pixel <= runs[k].last; ++pixel) cluster.push_back(pixel);
   }
   return clusters;
 }

@@ -16,8 +16,8 @@ std::vector<int> ImageRows(const std::vector<int>& indices, int width);
 /* Organized connected components of the candidate pixels: two candidates that are image
    neighbours (left, above) and DepthScaledNear are one object (the graph
    pcl::OrganizedConnectedComponentSegmentation builds with that comparator on an image where
-   every other pixel is NaN). Union-find over the candidates, with a slot image over their
-   bounding box only: no copy of the cloud, no pass over the other pixels. */
+   every other pixel is NaN). Union-find over runs of each row's candidates: no copy of the
+   cloud, no image, no pass over the other pixels. */
 std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud, const std::vector<int>& indices,
                                                const SegmentParams& params);
 

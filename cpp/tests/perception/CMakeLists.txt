@@ -13,4 +13,5 @@ sati_add_gtest(perception_test
           plane_regions_test.cc
           voxel_clustering_test.cc
           convex_outline_test.cc
+          organized_clustering_test.cc
   LIBS sati_perception)

@@ -1,0 +1,106 @@
+/* ClusterObjects' organized method against the pixel graph it stands for: two candidates that
+   are image neighbours are one object when the later one is within the (depth-scaled)
+   tolerance of the other; the components of that graph, searched pixel by pixel here. */
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "sati/perception/object_extraction.h"
+
+namespace sati::perception {
+namespace {
+
+bool Near(const pcl::PointXYZ& later, const pcl::PointXYZ& other, const SegmentParams& params) {
+  float tol = static_cast<float>(params.cluster_tolerance);
+  if (params.cluster_depth_scaled && later.z > 1.0f) tol *= later.z * later.z;
+  const float dx = later.x - other.x, dy = later.y - other.y, dz = later.z - other.z;
+  return dx * dx + dy * dy + dz * dz < tol * tol;
+}
+
+/* The components of at least 3 candidates (min_cluster_size 3), each sorted, sorted by size
+   (descending) then first pixel: ClusterObjects' order. */
+std::vector<std::vector<int>> ReferenceComponents(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                                  const std::vector<bool>& candidate, const SegmentParams& params) {
+  const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
+  std::vector<int> label(cloud.size(), -1);
+  std::vector<std::vector<int>> out;
+  for (int start = 0; start < w * h; ++start) {
+    if (!candidate[start] || label[start] >= 0) continue;
+    std::vector<int> members{start}, stack{start};
+    label[start] = start;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      const int r = i / w, c = i % w;
+      const int next[4][2] = {{r, c - 1}, {r, c + 1}, {r - 1, c}, {r + 1, c}};
+      for (const auto& rc : next) {
+        if (rc[0] < 0 || rc[0] >= h || rc[1] < 0 || rc[1] >= w) continue;
+        const int j = rc[0] * w + rc[1];
+        if (!candidate[j] || label[j] >= 0) continue;
+        const bool near = j > i ? Near(cloud[j], cloud[i], params) : Near(cloud[i], cloud[j], params);
+        if (!near) continue;
+        label[j] = start;
+        members.push_back(j), stack.push_back(j);
+      }
+    }
+    if (members.size() < 3) continue;
+    std::sort(members.begin(), members.end());
+    out.push_back(members);
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    return a.size() != b.size() ? a.size() > b.size() : a.front() < b.front();
+  });
+  return out;
+}
+
+/* A depth image of smooth patches with steps between them and speckle, so that near and far
+   neighbours are both common, seen from depth 0.6 to 2.2 m (the tolerance scales beyond 1 m). */
+pcl::PointCloud<pcl::PointXYZ> PatchCloud(int w, int h, std::mt19937& rng) {
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  pcl::PointCloud<pcl::PointXYZ> cloud(w, h);
+  const float base = 0.6f + 1.6f * unit(rng);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const float step = ((c / 7 + r / 5) % 3) * 0.03f;
+      const float speckle = unit(rng) < 0.05f ? 0.05f * unit(rng) : 0.002f * unit(rng);
+      const float z = base + step + speckle + 0.002f * static_cast<float>(c);
+      cloud(c, r) = pcl::PointXYZ(0.004f * static_cast<float>(c) * z, 0.004f * static_cast<float>(r) * z, z);
+    }
+  return cloud;
+}
+
+TEST(OrganizedClusteringTest, ComponentsAreThoseOfTheNearNeighbourGraph) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  SegmentParams params;
+  params.min_cluster_size = 3;
+  int compared = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int w = 20 + trial % 37, h = 10 + trial % 23;
+    const auto cloud = PatchCloud(w, h, rng);
+    params.cluster_depth_scaled = trial % 2 == 0;
+    params.cluster_tolerance = trial % 3 == 0 ? 0.004 : 0.01;
+    const float density = 0.4f + 0.55f * unit(rng);
+    std::vector<bool> candidate(cloud.size());
+    std::vector<int> indices;
+    for (int i = 0; i < static_cast<int>(cloud.size()); ++i)
+      if ((candidate[i] = unit(rng) < density)) indices.push_back(i);
+    const auto expected = ReferenceComponents(cloud, candidate, params);
+    EXPECT_EQ(ClusterObjects(cloud, indices, params), expected) << "trial " << trial;
+    /* The same candidates shuffled, with repeats, give the same objects. */
+    std::vector<int> shuffled = indices;
+    shuffled.insert(shuffled.end(), indices.begin(), indices.begin() + static_cast<std::ptrdiff_t>(indices.size() / 3));
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    EXPECT_EQ(ClusterObjects(cloud, shuffled, params), expected) << "trial " << trial;
+    compared += static_cast<int>(expected.size());
+  }
+  EXPECT_GT(compared, 200);  // the scenes hold many components of many shapes
+}
+
+}  // namespace
+}  // namespace sati::perception
