@@ -4,6 +4,7 @@ add_library(sati_perception STATIC
   organized_cloud.cc
   up_prior.cc
   covariance_normals.cc
+  covariance_normals_avx2.cc
   convex_outline.cc
   plane_choice.cc
   plane_regions.cc

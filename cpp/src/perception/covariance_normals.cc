@@ -8,16 +8,16 @@
 
 #include <Eigen/Core>
 
+#include "covariance_windows.h"
+#include "cpu_features.h"
+
+
 namespace sati::perception {
 namespace {
 
-/* One cell of the integral image: sums over the finite points above and left of it of
-   x, y, z (double, as PCL's first order), of xx, xy, xz, yy, yz, zz (float products summed in
-   double, as PCL's second order) and their count. */
-struct Cell {
-  double s[9];
-  unsigned n;
-};
+using internal::Candidate;
+using internal::Integral;
+
 
 /* PCL's depth-change map (0 at a jump larger than factor (|z| + 1) 2 to the right or below,
    or next to a missing return) turned into its chamfer distance map, with PCL's exact passes
@@ -61,14 +61,17 @@ void DistanceMap(const pcl::PointCloud<pcl::PointXYZ>& cloud, float factor, std:
    float terms of 24 significant bits over a frame stay exact in double unless the terms span
    more than about 2^25 in magnitude; any other difference of the two orders is double
    rounding, far below the float covariance that is taken from the cells. */
-void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<Cell>& cells) {
-  const std::size_t w = cloud.width, h = cloud.height, stride = w + 1;
-  cells.resize(stride * (h + 1));
-  for (std::size_t c = 0; c < stride; ++c) cells[c] = Cell{};
+void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, Integral& out) {
+  const std::size_t w = cloud.width, h = cloud.height, stride = w + 1, cells = stride * (h + 1);
+  out.cells = cells;
+  out.s.resize(9 * cells);
+  out.n.resize(cells);
+  for (int k = 0; k < 9; ++k) std::fill_n(out.s.begin() + static_cast<std::ptrdiff_t>(k * cells), stride, 0.0);
+  std::fill_n(out.n.begin(), stride, 0u);
   for (std::size_t r = 0; r < h; ++r) {
-    const Cell* prev = &cells[r * stride];
-    Cell* cur = &cells[(r + 1) * stride];
-    cur[0] = Cell{};
+    const std::size_t prev = r * stride, cur = (r + 1) * stride;
+    for (int k = 0; k < 9; ++k) out.s[k * cells + cur] = 0.0;
+    out.n[cur] = 0;
     double run[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     unsigned run_n = 0;
     for (std::size_t c = 0; c < w; ++c) {
@@ -79,9 +82,8 @@ void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<Cell
         run[6] += p.y * p.y, run[7] += p.y * p.z, run[8] += p.z * p.z;
         ++run_n;
       }
-      Cell& out = cur[c + 1];
-      for (int k = 0; k < 9; ++k) out.s[k] = prev[c + 1].s[k] + run[k];
-      out.n = prev[c + 1].n + run_n;
+      for (int k = 0; k < 9; ++k) out.s[k * cells + cur + c + 1] = out.s[k * cells + prev + c + 1] + run[k];
+      out.n[cur + c + 1] = out.n[prev + c + 1] + run_n;
     }
   }
 }
@@ -156,17 +158,17 @@ void StoreNormal(const Window& w, const pcl::PointXYZ& p, pcl::Normal& out) {
   out.curvature = eigenvalue > 0.0f ? std::abs(eigenvalue / w.trace) : 0.0f;
 }
 
-/* The scaled covariance of the r x r window starting at (x0, y0), as PCL's computePointNormal;
-   false for a window without points. */
-bool WindowCovariance(const std::vector<Cell>& cells, std::size_t stride, int x0, int y0, int r, Window& out) {
-  const Cell& ul = cells[static_cast<std::size_t>(y0) * stride + x0];
-  const Cell& ur = cells[static_cast<std::size_t>(y0) * stride + x0 + r];
-  const Cell& ll = cells[static_cast<std::size_t>(y0 + r) * stride + x0];
-  const Cell& lr = cells[static_cast<std::size_t>(y0 + r) * stride + x0 + r];
-  const unsigned count = lr.n + ul.n - ur.n - ll.n;
+/* The scaled covariance of the r x r window whose upper left cell is ul, as PCL's
+   computePointNormal; false for a window without points. */
+bool WindowCovariance(const Integral& ii, std::size_t stride, std::size_t ul, int r, Window& out) {
+  const std::size_t ur = ul + r, ll = ul + r * stride, lr = ll + r;
+  const unsigned count = ii.n[lr] + ii.n[ul] - ii.n[ur] - ii.n[ll];
   if (count == 0) return false;
   float s[9];
-  for (int k = 0; k < 9; ++k) s[k] = static_cast<float>(lr.s[k] + ul.s[k] - ur.s[k] - ll.s[k]);
+  for (int k = 0; k < 9; ++k) {
+    const double* plane = ii.s.data() + k * ii.cells;
+    s[k] = static_cast<float>(plane[lr] + plane[ul] - plane[ur] - plane[ll]);
+  }
   const float n = static_cast<float>(count);
   const float cov[6] = {s[3] - s[0] * s[0] / n, s[4] - s[0] * s[1] / n, s[5] - s[0] * s[2] / n,
                         s[6] - s[1] * s[1] / n, s[7] - s[1] * s[2] / n, s[8] - s[2] * s[2] / n};
@@ -179,14 +181,19 @@ bool WindowCovariance(const std::vector<Cell>& cells, std::size_t stride, int x0
   return true;
 }
 
+
+
 }  // namespace
 
+namespace internal {
+
 void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, float smoothing_size,
-                               float max_depth_change_factor, pcl::PointCloud<pcl::Normal>& normals) {
+                               float max_depth_change_factor, pcl::PointCloud<pcl::Normal>& normals, bool vectorised) {
   /* Reused across calls (the service segments one frame after another): no allocation and
      no page faults per frame. */
   thread_local std::vector<float> dist;
-  thread_local std::vector<Cell> cells;
+  thread_local Integral integral;
+  thread_local std::vector<Candidate> candidates;
   const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   normals.resize(cloud.size());
@@ -195,11 +202,11 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
   const int border = static_cast<int>(smoothing_size);
   if (w <= 2 * border || h <= 2 * border) return;
   DistanceMap(cloud, max_depth_change_factor, dist);
-  IntegralImage(cloud, cells);
+  IntegralImage(cloud, integral);
   const std::size_t stride = static_cast<std::size_t>(w) + 1;
-  thread_local std::vector<Window> windows;
-  for (int ri = border; ri < h - border; ++ri) {
-    windows.clear();
+  /* The pixels with a window: finite, with a smoothing radius above 2 pixels. */
+  candidates.clear();
+  for (int ri = border; ri < h - border; ++ri)
     for (int ci = border; ci < w - border; ++ci) {
       const std::size_t index = static_cast<std::size_t>(ri) * w + ci;
       const float depth = cloud.points[index].z;
@@ -207,13 +214,36 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
       const float smoothing = std::min(dist[index], smoothing_size + depth / 10.0f);
       if (!(smoothing > 2.0f)) continue;
       const int r = static_cast<int>(smoothing);
+      const std::size_t ul = static_cast<std::size_t>(ri - r / 2) * stride + static_cast<std::size_t>(ci - r / 2);
+      candidates.push_back(Candidate{static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(ul), r});
+    }
+#if defined(SATI_HAVE_AVX2)
+  if (vectorised && CpuHasAvx2()) {
+    SolveWindowsAvx2(cloud, integral, stride, candidates, normals);
+    return;
+  }
+#endif
+  (void)vectorised;
+  /* Scalar: the windows' eigen solves batched by about an image row (SmallestEigenvalues). */
+  thread_local std::vector<Window> windows;
+  for (std::size_t first = 0; first < candidates.size(); first += 256) {
+    windows.clear();
+    const std::size_t last = std::min(candidates.size(), first + 256);
+    for (std::size_t k = first; k < last; ++k) {
       Window window;
-      window.index = index;
-      if (WindowCovariance(cells, stride, ci - r / 2, ri - r / 2, r, window)) windows.push_back(window);
+      window.index = candidates[k].index;
+      if (WindowCovariance(integral, stride, candidates[k].ul, candidates[k].r, window)) windows.push_back(window);
     }
     SmallestEigenvalues(windows);
     for (const Window& window : windows) StoreNormal(window, cloud.points[window.index], normals.points[window.index]);
   }
+}
+
+}  // namespace internal
+
+void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, float smoothing_size,
+                               float max_depth_change_factor, pcl::PointCloud<pcl::Normal>& normals) {
+  internal::EstimateCovarianceNormals(cloud, smoothing_size, max_depth_change_factor, normals, true);
 }
 
 }  // namespace sati::perception

@@ -12,19 +12,14 @@
 #if defined(__SSE2__)
 #include <xmmintrin.h>
 #endif
-#if defined(__x86_64__) && defined(__GNUC__)
+#include "cpu_features.h"
+#if defined(SATI_HAVE_AVX2)
 #include <immintrin.h>
-#define SATI_HAVE_AVX2_SCAN 1
 #endif
 
 namespace sati::perception::internal {
 
-#if defined(SATI_HAVE_AVX2_SCAN)
-inline bool CpuHasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
-
+#if defined(SATI_HAVE_AVX2)
 /* ScanHeightBand's loop for packed triples (the wire format's 12-byte stride) on a CPU with
    AVX2, eight points at a time: six 16-byte loads deinterleaved into x, y, z lanes by three
    shuffles each. Returns the number of points done (a multiple of 8). */
@@ -66,7 +61,7 @@ template <class Visit>
 void ScanHeightBand(const PointView& cloud, const Eigen::Vector3f& n, float d, float lo, float hi, Visit&& visit) {
   const std::size_t size = cloud.size();
   std::size_t i = 0;
-#if defined(SATI_HAVE_AVX2_SCAN)
+#if defined(SATI_HAVE_AVX2)
   if (cloud.stride_bytes() == 12 && CpuHasAvx2()) i = ScanPacked8(cloud.bytes(0), size, n, d, lo, hi, visit);
 #endif
 #if defined(__SSE2__)

@@ -1,13 +1,16 @@
 /* SATI's covariance normals against pcl::IntegralImageNormalEstimation, whose computation
    they repeat with another eigen solver. */
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/io/pcd_io.h>
 
 #include "sati/perception/covariance_normals.h"
+#include "../../src/perception/covariance_windows.h"
 #include "sati/perception/organized_cloud.h"
 #include "synthetic_scene.h"
 
@@ -92,6 +95,49 @@ TEST(CovarianceNormalsTest, BorderMissingReturnsAndTinyCloudsHaveNoNormal) {
   EstimateCovarianceNormals(tiny, 5.0f, 0.02f, dut);
   ASSERT_EQ(dut.size(), 9u);
   for (const auto& n : dut.points) EXPECT_FALSE(std::isfinite(n.normal_x));
+}
+
+/* The vectorised path (AVX2, when the CPU has it) gives the scalar path's normals to the bit:
+   on the synthetic tabletop and the real floor frame at decimations 2 and 4, with 0, 5 and 30 %
+   of the returns missing (windows of every size near the holes) and two smoothing sizes. */
+TEST(CovarianceNormalsTest, VectorisedAndScalarPathsAgreeToTheBit) {
+  std::vector<pcl::PointCloud<pcl::PointXYZ>::ConstPtr> clouds;
+  SceneParams scene;
+  scene.boxes = {SceneBox{0.1, 0.05, 0.4, 0.12, 0.08, 0.1}, SceneBox{-0.2, -0.1, -0.3, 0.06, 0.06, 0.15}};
+  const auto rendered = RenderScene(scene);
+  std::vector<pcl::PointCloud<pcl::PointXYZ>> full{*rendered.cloud.xyz};
+  pcl::PointCloud<pcl::PointXYZ> floor;
+  const char* path = SATI_SHARED_DATA_DIR "/frame_20121214T142256.068683.pcd";
+  if (std::filesystem::exists(path) && pcl::io::loadPCDFile(path, floor) == 0) full.push_back(floor);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (const auto& cloud : full)
+    for (int decimation : {2, 4})
+      for (float missing : {0.0f, 0.05f, 0.3f}) {
+        pcl::PointCloud<pcl::PointXYZ> holed = cloud;
+        for (auto& p : holed.points)
+          if (unit(rng) < missing) p.z = std::numeric_limits<float>::quiet_NaN();
+        clouds.push_back(DecimateOrganized(holed, decimation));
+      }
+  std::size_t compared = 0;
+  for (const auto& cloud : clouds)
+    for (float smoothing : {5.0f, 7.5f}) {
+      pcl::PointCloud<pcl::Normal> vectorised, scalar;
+      internal::EstimateCovarianceNormals(*cloud, smoothing, 0.02f, vectorised, true);
+      internal::EstimateCovarianceNormals(*cloud, smoothing, 0.02f, scalar, false);
+      ASSERT_EQ(vectorised.size(), scalar.size());
+      for (std::size_t i = 0; i < scalar.size(); ++i) {
+        const pcl::Normal &v = vectorised.points[i], &s = scalar.points[i];
+        const float got[4] = {v.normal_x, v.normal_y, v.normal_z, v.curvature};
+        const float want[4] = {s.normal_x, s.normal_y, s.normal_z, s.curvature};
+        ASSERT_EQ(std::memcmp(got, want, sizeof got), 0)
+            << "point " << i << " of a " << cloud->width << " x " << cloud->height << " cloud: " << got[0] << " "
+            << got[1] << " " << got[2] << " " << got[3] << " vs " << want[0] << " " << want[1] << " " << want[2]
+            << " " << want[3];
+        compared += std::isfinite(scalar.points[i].normal_x);
+      }
+    }
+  EXPECT_GT(compared, 100000u);
 }
 
 }  // namespace

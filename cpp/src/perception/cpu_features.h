@@ -1,0 +1,18 @@
+#pragma once
+/* internal: the run-time choice of vectorised paths (the build stays baseline x86-64). */
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define SATI_HAVE_AVX2 1
+#endif
+
+namespace sati::perception::internal {
+
+#if defined(SATI_HAVE_AVX2)
+/* Whether this CPU runs AVX2 code (functions compiled with target("avx2")). */
+inline bool CpuHasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
+
+}  // namespace sati::perception::internal
