@@ -1,5 +1,6 @@
 #include "sati/perception/table_detection.h"
 
+#include "sati/perception/convex_outline.h"
 #include "sati/perception/covariance_normals.h"
 #include "sati/perception/organized_cloud.h"
 #include "sati/perception/plane_choice.h"
@@ -59,9 +60,10 @@ pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::Poi
   return normals;
 }
 
-/* Convex hull of the region, projected onto the plane (qhull in 2D). Only the leftmost and
-   rightmost inlier of each image row can be a hull vertex (the image of a plane is a
-   projective map of it, which keeps convexity), so qhull sees two points per row. */
+/* Convex hull of the region, projected onto the plane (PlaneConvexHull: the polygon qhull
+   gives, without qhull's set-up). Only the leftmost and rightmost inlier of each image row can
+   be a hull vertex (the image of a plane is a projective map of it, which keeps convexity), so
+   the hull sees two points per row. */
 std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& inliers,
                                        const Eigen::Vector4d& plane) {
   const int width = static_cast<int>(cloud.width);
@@ -77,7 +79,7 @@ std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& clo
     extremes.push_back(cloud.points[left[r]]);
     if (right[r] != left[r]) extremes.push_back(cloud.points[right[r]]);
   }
-  return ProjectedHull(extremes, plane);
+  return PlaneConvexHull(extremes, plane);
 }
 
 /* Unit plane coefficients with the cloud's origin (the sensor) on the positive side. */
