@@ -103,6 +103,7 @@ __attribute__((target("avx2"))) void GroupEigenvalues(Group4* groups, std::size_
     any = false;
     for (std::size_t g = 0; g < n; ++g) {
       Group4& w = groups[g];
+      if (_mm256_movemask_pd(w.active) == 0) continue;  // every lane done: its steps would all be 0
       const __m256d lambda = w.lambda, c0 = w.c0, c1 = w.c1, c2 = w.c2;
       const __m256d p = _mm256_sub_pd(Mul(_mm256_add_pd(Mul(_mm256_sub_pd(lambda, c2), lambda), c1), lambda), c0);
       const __m256d dp = _mm256_add_pd(Mul(_mm256_sub_pd(Mul(three, lambda), Mul(two, c2)), lambda), c1);

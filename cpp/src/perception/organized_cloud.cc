@@ -92,7 +92,13 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr DecimateOrganized(const PointView& cloud, in
   const std::uint32_t width = cloud.width(), height = cloud.height();
   const std::uint32_t w = (width + k - 1) / k;
   const std::uint32_t h = (height + k - 1) / k;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>(w, h));
+  /* The last call's cloud is reused when nobody holds it any more (a sensor stream: no
+     allocation, no page faults, no initialisation pass per frame); every point is written. */
+  thread_local pcl::PointCloud<pcl::PointXYZ>::Ptr kept;
+  if (!kept || kept.use_count() > 1) kept.reset(new pcl::PointCloud<pcl::PointXYZ>);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr out = kept;
+  if (out->size() != static_cast<std::size_t>(w) * h) out->points.resize(static_cast<std::size_t>(w) * h);
+  out->width = w, out->height = h;
   out->is_dense = false;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   /* Each output pixel is the first finite point of its k x k block in row-major order, so
