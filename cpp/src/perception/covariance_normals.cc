@@ -198,9 +198,22 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
   const float nan = std::numeric_limits<float>::quiet_NaN();
   normals.resize(cloud.size());
   normals.width = cloud.width, normals.height = cloud.height, normals.is_dense = false;
-  for (auto& n : normals.points) n.normal_x = n.normal_y = n.normal_z = n.curvature = nan;
+  /* Every pixel without a normal is set NaN once: the border here, the others as they are
+     found to have no window (no separate pass over the normals). */
+  auto set_missing = [&normals, nan](std::size_t i) {
+    pcl::Normal& n = normals.points[i];
+    n.normal_x = n.normal_y = n.normal_z = n.curvature = nan;
+  };
   const int border = static_cast<int>(smoothing_size);
-  if (w <= 2 * border || h <= 2 * border) return;
+  if (w <= 2 * border || h <= 2 * border) {
+    for (std::size_t i = 0; i < normals.size(); ++i) set_missing(i);
+    return;
+  }
+  for (int ri = 0; ri < h; ++ri) {
+    const bool inside = ri >= border && ri < h - border;
+    for (int ci = 0; ci < w; ci = inside && ci == border - 1 ? w - border : ci + 1)
+      set_missing(static_cast<std::size_t>(ri) * w + ci);
+  }
   DistanceMap(cloud, max_depth_change_factor, dist);
   IntegralImage(cloud, integral);
   const std::size_t stride = static_cast<std::size_t>(w) + 1;
@@ -210,9 +223,11 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
     for (int ci = border; ci < w - border; ++ci) {
       const std::size_t index = static_cast<std::size_t>(ri) * w + ci;
       const float depth = cloud.points[index].z;
-      if (!std::isfinite(depth)) continue;
       const float smoothing = std::min(dist[index], smoothing_size + depth / 10.0f);
-      if (!(smoothing > 2.0f)) continue;
+      if (!std::isfinite(depth) || !(smoothing > 2.0f)) {
+        set_missing(index);
+        continue;
+      }
       const int r = static_cast<int>(smoothing);
       const std::size_t ul = static_cast<std::size_t>(ri - r / 2) * stride + static_cast<std::size_t>(ci - r / 2);
       candidates.push_back(Candidate{static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(ul), r});
@@ -233,6 +248,7 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
       Window window;
       window.index = candidates[k].index;
       if (WindowCovariance(integral, stride, candidates[k].ul, candidates[k].r, window)) windows.push_back(window);
+      else set_missing(window.index);
     }
     SmallestEigenvalues(windows);
     for (const Window& window : windows) StoreNormal(window, cloud.points[window.index], normals.points[window.index]);

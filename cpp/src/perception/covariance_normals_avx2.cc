@@ -167,8 +167,11 @@ __attribute__((target("avx2"))) void GroupNormals(const Group4& w, int lanes, co
   _mm_store_ps(nx, normal.x), _mm_store_ps(ny, normal.y), _mm_store_ps(nz, normal.z), _mm_store_ps(cv, curvature);
   _mm_store_si128(reinterpret_cast<__m128i*>(valid), w.points);
   for (int l = 0; l < 4 && l < lanes; ++l) {
-    if (valid[l] == 0) continue;  // a window without points
     pcl::Normal& out = normals.points[w.index[l]];
+    if (valid[l] == 0) {  // a window without points
+      out.normal_x = out.normal_y = out.normal_z = out.curvature = std::numeric_limits<float>::quiet_NaN();
+      continue;
+    }
     out.normal_x = nx[l], out.normal_y = ny[l], out.normal_z = nz[l], out.curvature = cv[l];
   }
 }
