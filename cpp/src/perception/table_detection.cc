@@ -1,5 +1,6 @@
 #include "sati/perception/table_detection.h"
 
+#include "sati/perception/convex_outline.h"
 #include "sati/perception/covariance_normals.h"
 #include "sati/perception/organized_cloud.h"
 #include "sati/perception/plane_choice.h"
@@ -44,7 +45,11 @@ PclNormalEstimation::NormalEstimationMethod ToPcl(NormalMethod m) {
 pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                                                   const SegmentParams& params) {
   const float smoothing = std::max(2.0f, static_cast<float>(params.normal_smoothing_size / params.plane_decimation));
-  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
+  /* The service segments one frame after another: the last frame's normals are reused when
+     nobody holds them any more (no allocation, no page faults per frame). */
+  thread_local pcl::PointCloud<pcl::Normal>::Ptr kept;
+  if (!kept || kept.use_count() > 1) kept.reset(new pcl::PointCloud<pcl::Normal>);
+  pcl::PointCloud<pcl::Normal>::Ptr normals = kept;
   if (params.normal_method == NormalMethod::kCovarianceMatrix) {
     EstimateCovarianceNormals(*cloud, smoothing, static_cast<float>(params.max_depth_change_factor), *normals);
     return normals;
@@ -59,9 +64,10 @@ pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::Poi
   return normals;
 }
 
-/* Convex hull of the region, projected onto the plane (qhull in 2D). Only the leftmost and
-   rightmost inlier of each image row can be a hull vertex (the image of a plane is a
-   projective map of it, which keeps convexity), so qhull sees two points per row. */
+/* Convex hull of the region, projected onto the plane (PlaneConvexHull: the polygon qhull
+   gives, without qhull's set-up). Only the leftmost and rightmost inlier of each image row can
+   be a hull vertex (the image of a plane is a projective map of it, which keeps convexity), so
+   the hull sees two points per row. */
 std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& inliers,
                                        const Eigen::Vector4d& plane) {
   const int width = static_cast<int>(cloud.width);
@@ -77,7 +83,7 @@ std::vector<Eigen::Vector3d> PlaneHull(const pcl::PointCloud<pcl::PointXYZ>& clo
     extremes.push_back(cloud.points[left[r]]);
     if (right[r] != left[r]) extremes.push_back(cloud.points[right[r]]);
   }
-  return ProjectedHull(extremes, plane);
+  return PlaneConvexHull(extremes, plane);
 }
 
 /* Unit plane coefficients with the cloud's origin (the sensor) on the positive side. */
