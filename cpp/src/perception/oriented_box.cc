@@ -4,40 +4,48 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <memory>
 #include <stdexcept>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
 
+#include "box_passes.h"
 #include "sati/perception/convex_outline.h"
+#include "tail_selection.h"
 
 namespace sati::perception {
 namespace {
 
-Eigen::Matrix2d PointCovariance(const std::vector<Eigen::Vector2d>& pts) {
+Eigen::Matrix2d PointCovariance(const Eigen::Vector2d* pts, std::size_t count) {
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const auto& q : pts) mean += q;
-  mean /= static_cast<double>(pts.size());
+  for (std::size_t k = 0; k < count; ++k) mean += pts[k];
+  mean /= static_cast<double>(count);
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (const auto& q : pts) cov += (q - mean) * (q - mean).transpose();
-  return cov / static_cast<double>(pts.size());
+  for (std::size_t k = 0; k < count; ++k) cov += (pts[k] - mean) * (pts[k] - mean).transpose();
+  return cov / static_cast<double>(count);
 }
 
-/* Covariance of the centres of the occupied cells. The sensor samples the faces it sees
-   unevenly (dense near, sparse far; side faces project onto thin lines along the footprint's
-   edges), which tilts a plain PCA by several degrees; occupancy weights the footprint evenly.
-   The cells are marked in a dense grid over the points' bounding rectangle (one pass, no sort)
-   unless that grid would be much larger than the points (a tiny cell: sorted cell keys). */
-Eigen::Matrix2d CellCovariance(const std::vector<Eigen::Vector2d>& pts, double cell) {
-  Eigen::Vector2d lo = pts.front(), hi = pts.front();
-  for (const auto& q : pts) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+/* Covariance of the centres of the occupied cells of the points of p at least min_height
+   high, whose bounding rectangle is [lo, hi] (pts: the same points, packed; called for only
+   when the cells are tiny). The sensor samples the faces it sees unevenly (dense near, sparse
+   far; side faces project onto thin lines along the footprint's edges), which tilts a plain PCA
+   by several degrees; occupancy weights the footprint evenly. The cells are marked in a dense
+   grid over the bounding rectangle (one pass, no sort) unless that grid would be much larger
+   than the points (a tiny cell: sorted cell keys). */
+template <class Packed>
+Eigen::Matrix2d CellCovariance(const internal::Projection& p, std::size_t count, double min_height, std::size_t pca_count,
+                               const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double cell, Packed&& pts) {
   const Eigen::Vector2d origin((std::floor(lo.x() / cell)) * cell, (std::floor(lo.y() / cell)) * cell);
   const auto nx = static_cast<std::size_t>((hi.x() - origin.x()) / cell) + 1;
   const auto ny = static_cast<std::size_t>((hi.y() - origin.y()) / cell) + 1;
-  std::vector<Eigen::Vector2d> centres;
-  if (nx > (std::size_t{1} << 20) || ny > (std::size_t{1} << 20) || nx * ny > 16 * pts.size() + 65536) {
+  thread_local std::vector<Eigen::Vector2d> centres;
+  centres.clear();
+  if (nx > (std::size_t{1} << 20) || ny > (std::size_t{1} << 20) || nx * ny > 16 * pca_count + 65536) {
     /* Cells much smaller than the points spacing: the distinct cells by sorting. */
-    centres = pts;
+    const std::vector<Eigen::Vector2d>& packed = pts();
+    centres.assign(packed.begin(), packed.end());
     std::sort(centres.begin(), centres.end(), [cell](const auto& a, const auto& b) {
       const double ax = std::floor(a.x() / cell), bx = std::floor(b.x() / cell);
       return ax < bx || (ax == bx && std::floor(a.y() / cell) < std::floor(b.y() / cell));
@@ -47,39 +55,62 @@ Eigen::Matrix2d CellCovariance(const std::vector<Eigen::Vector2d>& pts, double c
     };
     centres.erase(std::unique(centres.begin(), centres.end(), same), centres.end());
     for (auto& c : centres) c = Eigen::Vector2d((std::floor(c.x() / cell) + 0.5) * cell, (std::floor(c.y() / cell) + 0.5) * cell);
-    return PointCovariance(centres);
+    return PointCovariance(centres.data(), centres.size());
   }
   thread_local std::vector<std::uint8_t> occupied;  // kept between calls
-  occupied.assign(nx * ny, 0);
-  for (const auto& q : pts) {
-    const auto i = std::min(nx - 1, static_cast<std::size_t>((q.x() - origin.x()) / cell));
-    const auto j = std::min(ny - 1, static_cast<std::size_t>((q.y() - origin.y()) / cell));
-    occupied[i * ny + j] = 1;
-  }
+  occupied.assign(nx * ny + 1, 0);                  // + the grid's spare byte
+  const internal::CellGrid grid{origin, cell, nx, ny, occupied.data()};
+  internal::MarkCells(p, count, min_height, grid);
   for (std::size_t i = 0; i < nx; ++i)
     for (std::size_t j = 0; j < ny; ++j)
-      if (occupied[i * ny + j]) centres.emplace_back(origin.x() + (i + 0.5) * cell, origin.y() + (j + 0.5) * cell);
-  return PointCovariance(centres);
+      if (grid.occupied[i * ny + j]) centres.emplace_back(origin.x() + (i + 0.5) * cell, origin.y() + (j + 0.5) * cell);
+  return PointCovariance(centres.data(), centres.size());
 }
 
-/* The q- and (1 - q)-quantiles (0 = minimum, 1 = maximum), q <= 0.5, by selection: the second
-   one runs only over the values the first left above its pick. Reorders values. */
-std::pair<double, double> QuantilePair(std::vector<double>& values, double q) {
-  const auto lo = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
-  const auto hi = static_cast<std::size_t>(std::lround((1.0 - q) * static_cast<double>(values.size() - 1)));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo), values.end());
-  const double low = values[lo];
-  if (hi > lo)
-    std::nth_element(values.begin() + static_cast<std::ptrdiff_t>(lo) + 1, values.begin() + static_cast<std::ptrdiff_t>(hi),
-                     values.end());
-  return {low, values[hi]};
+/* Values sampled for the quantiles' cuts from n: about 0.34 n^(2/3), which balances the
+   selections over the sample against those over the tails its cuts keep (4 standard
+   deviations wide: 1.3 n / sqrt(m) values); none below 64 (the plain selection). */
+std::size_t SampleSize(std::size_t n) {
+  if (n < 64) return 0;
+  return std::min(n, std::max<std::size_t>(16, static_cast<std::size_t>(0.34 * std::cbrt(static_cast<double>(n) * n))));
 }
 
-/* The q-quantile (0 = minimum, 1 = maximum) by selection; reorders values. */
-double Quantile(std::vector<double>& values, double q) {
-  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
-  return values[k];
+/* The rank of the q-quantile (0 = minimum, 1 = maximum) of n values. */
+std::size_t QuantileRank(std::size_t n, double q) {
+  return static_cast<std::size_t>(std::lround(q * static_cast<double>(n - 1)));
+}
+
+/* The extents of the points along the box's axes and up: the q- and (1 - q)-quantiles of the
+   coordinates along major and minor, the (1 - q)-quantile of the heights. The cuts come from a
+   sample of one point per block of count / m, at an offset within the block that follows the
+   golden-ratio sequence (spread evenly, no stride for the image's rows to beat with). */
+void SelectExtents(const internal::Projection& p, std::size_t count, const Eigen::Vector2d& major,
+                   const Eigen::Vector2d& minor, double q, Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
+  const std::size_t lo_rank = QuantileRank(count, q), hi_rank = QuantileRank(count, 1.0 - q);
+  thread_local internal::ExtentSelections s;
+  thread_local std::vector<double> sample_a, sample_b, sample_h;
+  const std::size_t m = SampleSize(count);
+  sample_a.resize(m), sample_b.resize(m), sample_h.resize(m);
+  const double block = static_cast<double>(count) / static_cast<double>(m);
+  double offset = 0.5;
+  for (std::size_t i = 0; i < m; ++i, offset += 0.6180339887498949) {
+    offset -= std::floor(offset);
+    const auto k = std::min(count - 1, static_cast<std::size_t>((static_cast<double>(i) + offset) * block));
+    const Eigen::Vector2d uv(p.u[k], p.v[k]);
+    sample_a[i] = uv.dot(major), sample_b[i] = uv.dot(minor), sample_h[i] = p.h[k];
+  }
+  s.along_major.Plan(count, lo_rank, hi_rank, sample_a);
+  s.along_minor.Plan(count, lo_rank, hi_rank, sample_b);
+  s.up.Plan(count, internal::TailSelection::kNone, hi_rank, sample_h);
+  internal::FeedExtents(p, count, major, minor, s);
+  double unused;
+  if (!s.along_major.Finish(&lo->x(), &hi->x()) || !s.along_minor.Finish(&lo->y(), &hi->y()) ||
+      !s.up.Finish(&unused, &hi->z())) {
+    s.along_major.Open(), s.along_minor.Open(), s.up.Open();
+    internal::FeedExtents(p, count, major, minor, s);
+    s.along_major.Finish(&lo->x(), &hi->x()), s.along_minor.Finish(&lo->y(), &hi->y()), s.up.Finish(&unused, &hi->z());
+  }
+  lo->z() = 0.0;
 }
 
 /* The convex hull's vertices of pts, counter-clockwise. */
@@ -136,42 +167,50 @@ OrientedBox FitPseudo2dBox(const PointView& cloud, const std::vector<int>& indic
   u.normalize();
   const Eigen::Vector3d v = n.cross(u);
 
-  /* 2D PCA of the projected points, each occupied grid cell counted once (cell_size > 0). */
-  /* Kept between calls (a floor's big clusters are tens of thousands of points: no allocation
-     and no page faults per object and frame). */
-  thread_local std::vector<Eigen::Vector2d> uv, raised;
-  thread_local std::vector<double> h;  // height above the plane
-  uv.clear(), raised.clear(), h.clear();
-  uv.reserve(indices.size()), raised.reserve(indices.size()), h.reserve(indices.size());
-  for (int idx : indices) {
-    const Eigen::Vector3d p = cloud[static_cast<std::size_t>(idx)].cast<double>();
-    uv.emplace_back(p.dot(u), p.dot(v));
-    h.push_back(n.dot(p) + d);
-    if (h.back() >= pca_min_height) raised.push_back(uv.back());
+  /* One pass over the points: their plane coordinates (u, v) and heights above the plane. */
+  const std::size_t count = indices.size();
+  thread_local internal::Scratch<double> u_scratch, v_scratch, h_scratch;
+  internal::Projection p{u_scratch.Get(count), v_scratch.Get(count), h_scratch.Get(count)};
+  internal::Project(cloud, indices, internal::PlaneFrame{u, v, n, d}, pca_min_height, p);
+  /* 2D PCA of the projected points, each occupied grid cell counted once (cell_size > 0):
+     those at least pca_min_height high, or all when fewer than 3 are. */
+  const bool all = p.raised_count < 3;
+  const double pca_floor = all ? -std::numeric_limits<double>::infinity() : pca_min_height;
+  const std::size_t pca_count = all ? count : p.raised_count;
+  /* The PCA's points packed (u, v), in order, made only when a step needs them. */
+  thread_local std::vector<Eigen::Vector2d> packed;
+  bool have_packed = false;
+  const auto pca_points = [&]() -> const std::vector<Eigen::Vector2d>& {
+    if (!have_packed) {
+      packed.clear();
+      for (std::size_t k = 0; k < count; ++k)
+        if (p.h[k] >= pca_floor) packed.emplace_back(p.u[k], p.v[k]);
+      have_packed = true;
+    }
+    return packed;
+  };
+  Eigen::Vector2d pca_lo = p.raised_lo, pca_hi = p.raised_hi;
+  if (all) {
+    pca_lo = pca_hi = pca_points().front();
+    for (const auto& q : pca_points()) pca_lo = pca_lo.cwiseMin(q), pca_hi = pca_hi.cwiseMax(q);
   }
-  const auto& pca_points = raised.size() >= 3 ? raised : uv;
-  const Eigen::Matrix2d cov = cell_size > 0 ? CellCovariance(pca_points, cell_size) : PointCovariance(pca_points);
+  const Eigen::Matrix2d cov =
+      cell_size > 0 ? CellCovariance(p, count, pca_floor, pca_count, pca_lo, pca_hi, cell_size, pca_points)
+                    : PointCovariance(pca_points().data(), pca_count);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
   Eigen::Vector2d major = eig.eigenvectors().col(1);  // eigenvalues ascend
   /* A near-square footprint has two nearly equal eigenvalues and PCA's axes are then set by
      noise; its sides are found as the minimum-area rectangle instead. */
-  if (eig.eigenvalues()(0) > kNearIsotropic * eig.eigenvalues()(1)) major = MinAreaDirection(HullPoints(pca_points));
+  if (eig.eigenvalues()(0) > kNearIsotropic * eig.eigenvalues()(1)) major = MinAreaDirection(HullPoints(pca_points()));
   /* The sign convention: x . u > 0, or x . v > 0 when x is perpendicular to u. */
   if (major.x() < 0 || (major.x() == 0 && major.y() < 0)) major = -major;
   const Eigen::Vector2d minor(-major.y(), major.x());  // z x x in the (u, v) plane
 
-  /* M and N along the box axes (trimmed by extent_quantile); the bottom is the plane. */
-  thread_local std::vector<double> a, b;
-  a.clear(), b.clear();
-  a.reserve(uv.size()), b.reserve(uv.size());
-  for (const auto& q : uv) {
-    a.push_back(q.dot(major));
-    b.push_back(q.dot(minor));
-  }
-  const auto [a_lo, a_hi] = QuantilePair(a, extent_quantile);
-  const auto [b_lo, b_hi] = QuantilePair(b, extent_quantile);
-  const Eigen::Vector3d lo(a_lo, b_lo, 0.0);
-  const Eigen::Vector3d hi(a_hi, b_hi, std::max(0.0, Quantile(h, 1.0 - extent_quantile)));
+  /* M and N along the box axes and the top (trimmed by extent_quantile); the bottom is the
+     plane. */
+  Eigen::Vector3d lo, hi;
+  SelectExtents(p, count, major, minor, extent_quantile, &lo, &hi);
+  hi.z() = std::max(0.0, hi.z());
   OrientedBox box;
   box.axes.col(0) = major.x() * u + major.y() * v;
   box.axes.col(1) = minor.x() * u + minor.y() * v;

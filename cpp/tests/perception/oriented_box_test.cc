@@ -1,9 +1,17 @@
 #include "sati/perception/oriented_box.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numeric>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
+
+/* The box fit's internal passes, checked against their scalar definitions to the bit. */
+#include "../../src/perception/box_passes.h"
+#include "../../src/perception/tail_selection.h"
 
 namespace sati::perception {
 namespace {
@@ -101,6 +109,165 @@ TEST(OrientedBoxTest, RefusesDegenerateInput) {
   cloud.push_back(pcl::PointXYZ(0, 1, 0));
   EXPECT_THROW(FitPseudo2dBox(cloud, {0, 1, 2}, Eigen::Vector4d(0, 0, 1, 0), Eigen::Vector3d::UnitZ()),
                std::invalid_argument);
+}
+
+/* The q-quantile (0 = minimum) of values as the box defines it: the order statistic of rank
+   round(q (n - 1)). */
+double ExactQuantile(std::vector<double> values, double q) {
+  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+TEST(OrientedBoxTest, TrimmedExtentsAreTheExactQuantilesOfTheCoordinates) {
+  /* M and N are the q- and (1 - q)-quantiles of the points' coordinates along the box's own
+     axes (the top: of the heights), whatever the order of the points: sorted along x, reversed,
+     shuffled, or with the extremes first. Neighbouring order statistics are ~1e-5 m apart, so a
+     wrong rank shows. */
+  const auto cloud = BoxSurface(0.1, 0.2, 0.4, 0.3, 0.12, 0.2);
+  std::vector<int> sorted = All(cloud);
+  std::sort(sorted.begin(), sorted.end(), [&](int a, int b) { return cloud[a].x < cloud[b].x; });
+  std::vector<int> reversed(sorted.rbegin(), sorted.rend()), shuffled = sorted, extremes_first;
+  std::shuffle(shuffled.begin(), shuffled.end(), std::mt19937(5));
+  for (std::size_t i = 0; i < sorted.size() / 2; ++i) extremes_first.push_back(sorted[i]), extremes_first.push_back(sorted[sorted.size() - 1 - i]);
+  for (const double q : {0.0, 0.01, 0.05, 0.3}) {
+    for (const auto& order : {sorted, reversed, shuffled, extremes_first}) {
+      const OrientedBox dut = FitPseudo2dBox(cloud, order, Eigen::Vector4d(0, 0, 1, 0), Eigen::Vector3d::UnitX(), 0.005, q, 0.01);
+      for (int axis = 0; axis < 3; ++axis) {
+        std::vector<double> coords;
+        for (const auto& p : cloud.points) coords.push_back(p.getVector3fMap().cast<double>().dot(dut.axes.col(axis)));
+        const double centre = dut.center.dot(dut.axes.col(axis)), half = dut.size[axis] / 2;
+        if (axis < 2) EXPECT_NEAR(centre - half, ExactQuantile(coords, q), 1e-9) << "q " << q << " axis " << axis;
+        EXPECT_NEAR(centre + half, ExactQuantile(coords, 1.0 - q), 1e-9) << "q " << q << " axis " << axis;
+      }
+    }
+  }
+}
+
+TEST(OrientedBoxTest, TailSelectionGivesTheOrderStatisticsOfEveryValue) {
+  /* Against nth_element over all values, to the bit: good samples, a sample of the smallest
+     values only (its cuts keep too little: Finish refuses and the open pass selects over all),
+     ties, and the upper rank alone. */
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (const std::size_t n : {std::size_t{70}, std::size_t{1000}, std::size_t{40000}}) {
+    std::vector<double> values(n);
+    for (double& x : values) x = normal(rng);
+    for (int kind = 0; kind < 3; ++kind) {
+      if (kind == 2)
+        for (double& x : values) x = std::round(x * 2) / 2;  // heavy ties
+      std::vector<double> sample;
+      for (std::size_t i = 0; i < n; i += 37) sample.push_back(values[i]);
+      if (kind == 1) {  // misleading: the smallest and largest values only
+        std::vector<double> sorted = values;
+        std::sort(sorted.begin(), sorted.end());
+        sample.assign(sorted.begin(), sorted.begin() + 30);
+        sample.insert(sample.end(), sorted.end() - 30, sorted.end());
+      }
+      for (const double q : {0.0, 0.01, 0.2}) {
+        const auto lo = static_cast<std::size_t>(std::lround(q * (n - 1))), hi = static_cast<std::size_t>(std::lround((1 - q) * (n - 1)));
+        internal::TailSelection dut;
+        std::vector<double> plan_sample = sample;
+        dut.Plan(n, lo, hi, plan_sample);
+        for (double x : values) dut.Add(x);
+        double low = std::numeric_limits<double>::quiet_NaN(), high = low;
+        const bool short_tail = !dut.Finish(&low, &high);
+        if (kind == 1 && q > 0 && n == 40000) EXPECT_TRUE(short_tail) << "the misleading sample's cut keeps too few";
+        if (short_tail) {
+          EXPECT_EQ(kind, 1) << "only the misleading sample may fall short (n " << n << ", q " << q << ")";
+          dut.Open();
+          for (double x : values) dut.Add(x);
+          ASSERT_TRUE(dut.Finish(&low, &high));
+        }
+        EXPECT_EQ(low, ExactQuantile(values, q)) << "n " << n << " kind " << kind << " q " << q;
+        EXPECT_EQ(high, ExactQuantile(values, 1 - q)) << "n " << n << " kind " << kind << " q " << q;
+        internal::TailSelection upper;
+        plan_sample = sample;
+        upper.Plan(n, internal::TailSelection::kNone, hi, plan_sample);
+        for (double x : values) upper.Add(x);
+        double unused = 0.0, top = 0.0;
+        if (!upper.Finish(&unused, &top)) {
+          upper.Open();
+          for (double x : values) upper.Add(x);
+          ASSERT_TRUE(upper.Finish(&unused, &top));
+        }
+        EXPECT_EQ(top, ExactQuantile(values, 1 - q));
+      }
+    }
+  }
+}
+
+TEST(OrientedBoxTest, VectorPassesGiveTheScalarDefinitionsBits) {
+  /* Project, MarkCells and FeedExtents (four points at a time where the CPU has AVX2) against
+     their scalar definitions, to the bit: Eigen's dot products, the cell by division (points
+     exactly on and within 1e-12 of cell borders included), and every value beyond the cuts. */
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  const double cell = 0.005;
+  for (int i = 0; i < 4003; ++i) {
+    double x = -0.2 + 0.4 * u01(rng), y = -0.1 + 0.3 * u01(rng);
+    if (i % 3 == 0) x = std::round(x / cell) * cell;             // on a border
+    if (i % 5 == 0) y = std::round(y / cell) * cell + 1e-12;      // just past one
+    cloud.push_back(pcl::PointXYZ(float(x), float(y), float(0.3 * u01(rng) - 0.05)));
+  }
+  std::vector<int> indices(cloud.size());
+  std::iota(indices.begin(), indices.end(), 0);
+  std::shuffle(indices.begin(), indices.end(), rng);
+  const Eigen::Vector3d n = Eigen::Vector3d(0.1, -0.2, 1.0).normalized();
+  const Eigen::Vector3d u = (Eigen::Vector3d::UnitX() - n.x() * n).normalized(), v = n.cross(u);
+  const internal::PlaneFrame frame{u, v, n, 0.013};
+  const std::size_t count = indices.size();
+  std::vector<double> pu(count), pv(count), ph(count);
+  internal::Projection dut{pu.data(), pv.data(), ph.data()};
+  internal::Project(cloud, indices, frame, 0.01, dut);
+  std::size_t raised = 0;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+  for (std::size_t k = 0; k < count; ++k) {
+    const Eigen::Vector3d p = cloud[indices[k]].getVector3fMap().cast<double>();
+    ASSERT_EQ(pu[k], p.dot(u)) << k;
+    ASSERT_EQ(pv[k], p.dot(v)) << k;
+    ASSERT_EQ(ph[k], n.dot(p) + 0.013) << k;
+    if (ph[k] >= 0.01) ++raised, lo = lo.cwiseMin(Eigen::Vector2d(pu[k], pv[k])), hi = hi.cwiseMax(Eigen::Vector2d(pu[k], pv[k]));
+  }
+  EXPECT_EQ(dut.raised_count, raised);
+  EXPECT_EQ(dut.raised_lo, lo);
+  EXPECT_EQ(dut.raised_hi, hi);
+
+  const Eigen::Vector2d origin(std::floor(lo.x() / cell) * cell, std::floor(lo.y() / cell) * cell);
+  const auto nx = static_cast<std::size_t>((hi.x() - origin.x()) / cell) + 1;
+  const auto ny = static_cast<std::size_t>((hi.y() - origin.y()) / cell) + 1;
+  std::vector<std::uint8_t> grid(nx * ny + 1, 0), expected(nx * ny + 1, 0);
+  internal::MarkCells(dut, count, 0.01, internal::CellGrid{origin, cell, nx, ny, grid.data()});
+  for (std::size_t k = 0; k < count; ++k)
+    if (ph[k] >= 0.01)
+      expected[std::min(nx - 1, static_cast<std::size_t>((pu[k] - origin.x()) / cell)) * ny +
+               std::min(ny - 1, static_cast<std::size_t>((pv[k] - origin.y()) / cell))] = 1;
+  grid.back() = expected.back() = 0;  // the spare byte
+  EXPECT_EQ(grid, expected);
+
+  const Eigen::Vector2d major = Eigen::Vector2d(0.8, 0.6), minor(-major.y(), major.x());
+  internal::ExtentSelections s;
+  std::vector<double> empty;
+  const std::size_t lo_rank = 40, hi_rank = count - 41;
+  s.along_major.Plan(count, lo_rank, hi_rank, empty), s.along_minor.Plan(count, lo_rank, hi_rank, empty);
+  s.up.Plan(count, internal::TailSelection::kNone, hi_rank, empty);
+  internal::FeedExtents(dut, count, major, minor, s);  // open cuts: every value kept
+  std::vector<double> a, b;
+  for (std::size_t k = 0; k < count; ++k) {
+    a.push_back(Eigen::Vector2d(pu[k], pv[k]).dot(major)), b.push_back(Eigen::Vector2d(pu[k], pv[k]).dot(minor));
+  }
+  double a_lo, a_hi, b_lo, b_hi, unused, h_hi;
+  ASSERT_TRUE(s.along_major.Finish(&a_lo, &a_hi) && s.along_minor.Finish(&b_lo, &b_hi) && s.up.Finish(&unused, &h_hi));
+  const auto rank = [](std::vector<double> x, std::size_t k) {
+    std::nth_element(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(k), x.end());
+    return x[k];
+  };
+  EXPECT_EQ(a_lo, rank(a, lo_rank));
+  EXPECT_EQ(a_hi, rank(a, hi_rank));
+  EXPECT_EQ(b_lo, rank(b, lo_rank));
+  EXPECT_EQ(b_hi, rank(b, hi_rank));
+  EXPECT_EQ(h_hi, rank(ph, hi_rank));
 }
 
 }  // namespace

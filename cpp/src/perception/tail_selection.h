@@ -1,0 +1,129 @@
+#pragma once
+/* internal: exact order statistics of a stream of values, selected among its tails only
+   (the boxes' extent quantiles, oriented_box.cc). */
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <vector>
+
+namespace sati::perception::internal {
+
+/* Scratch memory kept between calls: a floor's big clusters are tens of thousands of points,
+   so no allocation, no zero-filling and no page faults per object and frame; only the part a
+   call writes is touched. */
+template <typename T>
+class Scratch {
+ public:
+  T* Get(std::size_t n) {
+    if (n > capacity_) data_.reset(new T[n]), capacity_ = n;
+    return data_.get();
+  }
+
+ private:
+  std::unique_ptr<T[]> data_;
+  std::size_t capacity_ = 0;
+};
+
+/* The values of one tail kept so far: those at or beyond cut, in buf[0, kept); buf has room
+   for 3 values more than the selection's count (a vector store of four may run past). */
+struct Tail {
+  double cut;
+  double* buf;
+  std::size_t kept;
+};
+
+/* The k-th first (0-based) of values in the order before; reorders them. A bounded heap of the
+   k + 1 first, for k much smaller than the count (one comparison for most values). */
+template <class Before>
+double KthFirst(std::vector<double>& values, std::size_t k, Before before) {
+  if (4 * (k + 1) > values.size()) {
+    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end(), before);
+    return values[k];
+  }
+  const auto heap_end = values.begin() + static_cast<std::ptrdiff_t>(k + 1);
+  std::make_heap(values.begin(), heap_end, before);
+  for (auto it = heap_end; it != values.end(); ++it)
+    if (before(*it, values.front())) {
+      std::pop_heap(values.begin(), heap_end, before);
+      *(heap_end - 1) = *it;
+      std::push_heap(values.begin(), heap_end, before);
+    }
+  return values.front();
+}
+
+/* The order statistics of rank lo and hi (0-based, lo <= hi < n) of n values fed one at a time
+   (Add, or straight into the tails for a caller that tests the cuts itself), exactly the
+   values nth_element over all of them gives, but selected among the tails only. Cuts taken
+   from a sample of the values, a little beyond the ranks, keep the values at or below the lower
+   cut and at or above the upper one. When a tail kept holds at least as many values as its
+   rank needs, the rank's order statistic is the tail's own (every value not kept lies beyond
+   the cut); when not (a misleading sample), Finish says so and the caller feeds every value
+   again after Open, which keeps them all: the plain selection. The cuts only set how much is
+   kept, never the result. */
+class TailSelection {
+ public:
+  /* As lo: only the upper rank is wanted. */
+  static constexpr std::size_t kNone = ~std::size_t{0};
+
+  /* Starts a selection of n values; sample (reordered): some of them, spread over the stream. */
+  void Plan(std::size_t n, std::size_t lo, std::size_t hi, std::vector<double>& sample) {
+    n_ = n, lo_ = lo, hi_ = hi;
+    low_.buf = lo_scratch_.Get(n + 3), high_.buf = hi_scratch_.Get(n + 3);  // 3 spare: see Tail
+    Open();
+    const std::size_t m = sample.size();
+    /* Sample values to take so that the cut keeps `needed` values or more, with a margin of 4
+       standard deviations of the sample's count below the needed quantile, plus 4. */
+    const auto sample_rank = [&](std::size_t needed) {
+      const double expected = static_cast<double>(needed) * static_cast<double>(m) / static_cast<double>(n);
+      return static_cast<std::size_t>(std::ceil(expected + 4.0 * std::sqrt(expected) + 4.0));
+    };
+    if (lo_ != kNone) {
+      const std::size_t r = sample_rank(lo_ + 1);
+      if (r < m) low_.cut = KthFirst(sample, r - 1, std::less<double>());
+    }
+    const std::size_t r = sample_rank(n - hi_);
+    if (r < m) high_.cut = KthFirst(sample, r - 1, std::greater<double>());
+  }
+
+  /* Opens the cuts and forgets the values kept: every value fed from now on is kept. */
+  void Open() {
+    low_.kept = high_.kept = 0;
+    low_.cut = lo_ == kNone ? -kInf : kInf, high_.cut = -kInf;
+  }
+
+  /* The tails (a caller feeding them itself keeps x in low when x <= low.cut, in high when
+     x >= high.cut); low keeps nothing when lo = kNone. */
+  Tail& low() { return low_; }
+  Tail& high() { return high_; }
+
+  void Add(double x) {
+    if (x <= low_.cut) low_.buf[low_.kept++] = x;
+    if (x >= high_.cut) high_.buf[high_.kept++] = x;
+  }
+
+  /* The order statistics of rank lo (left unset when lo = kNone) and hi; false (both unset)
+     when a tail kept too few values. */
+  bool Finish(double* low, double* high) {
+    if ((lo_ != kNone && low_.kept < lo_ + 1) || high_.kept < n_ - hi_) return false;
+    if (lo_ != kNone) {
+      std::nth_element(low_.buf, low_.buf + lo_, low_.buf + low_.kept);
+      *low = low_.buf[lo_];
+    }
+    const std::size_t k = hi_ - (n_ - high_.kept);  // hi's rank among the kept upper tail
+    std::nth_element(high_.buf, high_.buf + k, high_.buf + high_.kept);
+    *high = high_.buf[k];
+    return true;
+  }
+
+ private:
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  Scratch<double> lo_scratch_, hi_scratch_;
+  Tail low_{kInf, nullptr, 0}, high_{-kInf, nullptr, 0};
+  std::size_t n_ = 0, lo_ = 0, hi_ = 0;
+};
+
+}  // namespace sati::perception::internal
