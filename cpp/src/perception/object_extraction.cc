@@ -1,9 +1,14 @@
 #include "sati/perception/object_extraction.h"
 
 #include <algorithm>
+#include <cstddef>
+#include <limits>
 #include <stdexcept>
 
 #include "organized_clustering.h"
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 #include "sati/perception/convex_outline.h"
 #include "voxel_clustering.h"
 
@@ -19,65 +24,195 @@ void SortClusters(std::vector<std::vector<int>>& clusters) {
   });
 }
 
+/* The first point with finite x, y and z among points [begin, end) of cloud (end if none), and
+   the last (begin - 1 if none). Packed triples are read four points (three 16-byte loads) at a
+   time with SSE2: a value v is finite when v - v == 0 (inf - inf and NaN - NaN are NaN). */
+std::ptrdiff_t FirstFinite(const PointView& cloud, std::ptrdiff_t begin, std::ptrdiff_t end) {
+  std::ptrdiff_t i = begin;
+#if defined(__SSE2__)
+  if (cloud.stride_bytes() == 12) {
+    const __m128 zero = _mm_setzero_ps();
+    for (; i + 4 <= end; i += 4) {
+      const float* p = reinterpret_cast<const float*>(cloud.bytes(static_cast<std::size_t>(i)));
+      unsigned bits = 0;
+      for (int k = 0; k < 3; ++k) {
+        const __m128 v = _mm_loadu_ps(p + 4 * k);
+        bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(v, v), zero))) << (4 * k);
+      }
+      const unsigned whole = bits & (bits >> 1) & (bits >> 2) & 0x249u;  // x, y, z of point j at bits 3j..3j+2
+      if (whole != 0) return i + __builtin_ctz(whole) / 3;
+    }
+  }
+#endif
+  for (; i < end; ++i)
+    if (cloud.Finite(static_cast<std::size_t>(i))) return i;
+  return end;
+}
+
+std::ptrdiff_t LastFinite(const PointView& cloud, std::ptrdiff_t begin, std::ptrdiff_t end) {
+  std::ptrdiff_t i = end;
+#if defined(__SSE2__)
+  if (cloud.stride_bytes() == 12) {
+    const __m128 zero = _mm_setzero_ps();
+    for (; i - 4 >= begin; i -= 4) {
+      const float* p = reinterpret_cast<const float*>(cloud.bytes(static_cast<std::size_t>(i - 4)));
+      unsigned bits = 0;
+      for (int k = 0; k < 3; ++k) {
+        const __m128 v = _mm_loadu_ps(p + 4 * k);
+        bits |= static_cast<unsigned>(_mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(v, v), zero))) << (4 * k);
+      }
+      const unsigned whole = bits & (bits >> 1) & (bits >> 2) & 0x249u;
+      if (whole != 0) return i - 4 + (31 - __builtin_clz(whole)) / 3;
+    }
+  }
+#endif
+  for (; i > begin; --i)
+    if (cloud.Finite(static_cast<std::size_t>(i - 1))) return i - 1;
+  return begin - 1;
+}
+
+/* The bounding rows and columns of some pixels of an image. */
+struct PixelBounds {
+  int rmin, rmax, cmin, cmax;
+};
+
+/* Whether pixels[0, n) ascend (four comparisons at a time with SSE2). */
+bool Ascending(const int* pixels, std::size_t n) {
+  std::size_t k = 0;
+#if defined(__SSE2__)
+  __m128i descents = _mm_setzero_si128();
+  for (; k + 5 <= n; k += 4)
+    descents = _mm_or_si128(descents, _mm_cmpgt_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(pixels + k)),
+                                                      _mm_loadu_si128(reinterpret_cast<const __m128i*>(pixels + k + 1))));
+  if (_mm_movemask_epi8(descents) != 0) return false;
+#endif
+  for (; k + 1 < n; ++k)
+    if (pixels[k] > pixels[k + 1]) return false;
+  return true;
+}
+
+/* The bounding rows and columns of pixels (row-major indices into an image width wide; not
+   empty). Ascending pixels (as ClusterObjects gives them): the rows are the first's and the
+   last's, and each row's extreme columns those at the ends of its run, found by galloping (a
+   few reads per row instead of one per pixel). Otherwise every pixel is read. */
+PixelBounds ImageBounds(const std::vector<int>& pixels, int width) {
+  const std::size_t n = pixels.size();
+  PixelBounds b{pixels.front() / width, pixels.back() / width, width, -1};
+  if (!Ascending(pixels.data(), n)) {
+    b.rmin = std::numeric_limits<int>::max(), b.rmax = -1;
+    for (int i : pixels) {
+      const int r = i / width, c = i - r * width;
+      b.rmin = std::min(b.rmin, r), b.rmax = std::max(b.rmax, r), b.cmin = std::min(b.cmin, c), b.cmax = std::max(b.cmax, c);
+    }
+    return b;
+  }
+  for (std::size_t pos = 0; pos < n;) {
+    const int r = pixels[pos] / width, row_end = (r + 1) * width;
+    /* The run of row r is [pos, end): pixels[lo] is in it, pixels[hi] (hi < n) is not. */
+    std::size_t lo = pos, hi = pos + 1;
+    for (std::size_t step = 2; hi < n && pixels[hi] < row_end; step *= 2) lo = hi, hi = pos + step;
+    const auto first = pixels.begin() + static_cast<std::ptrdiff_t>(lo + 1);
+    const auto last = pixels.begin() + static_cast<std::ptrdiff_t>(std::min(hi, n));
+    const std::size_t end = static_cast<std::size_t>(std::lower_bound(first, last, row_end) - pixels.begin());
+    b.cmin = std::min(b.cmin, pixels[pos] - r * width), b.cmax = std::max(b.cmax, pixels[end - 1] - r * width);
+    pos = end;
+  }
+  return b;
+}
+
+/* The valid region of an organized cloud (the bounding rows and columns of its finite points)
+   and which of its sides are the field of view's edge, each found when first asked for. */
+class ValidRegion {
+ public:
+  enum Side { kTop, kBottom, kLeft, kRight };
+
+  /* Finds the bounding rows, scanned inwards from each side (a full image stops at once). */
+  ValidRegion(const PointView& cloud, int margin)
+      : cloud_(cloud), width_(static_cast<int>(cloud.width())), margin_(margin) {
+    r0_ = 0, r1_ = static_cast<int>(cloud.height()) - 1;
+    while (r0_ < r1_ && !RowHas(r0_)) ++r0_;
+    while (r1_ > r0_ && !RowHas(r1_)) --r1_;
+    /* Bounds on the columns from the first, middle and last rows: c0 <= c0_hi_, c1 >= c1_lo_. */
+    for (int r : {r0_, (r0_ + r1_) / 2, r1_}) {
+      c0_hi_ = std::min(c0_hi_, static_cast<int>(FirstFinite(cloud_, At(r, 0), At(r, width_)) - At(r, 0)));
+      c1_lo_ = std::max(c1_lo_, static_cast<int>(LastFinite(cloud_, At(r, 0), At(r, width_)) - At(r, 0)));
+    }
+  }
+
+  /* Whether pixels with these bounds come within margin of a side that is the view's edge. */
+  bool Cut(const PixelBounds& b) {
+    return (b.rmin - r0_ < margin_ && Edge(kTop)) || (r1_ - b.rmax < margin_ && Edge(kBottom)) ||
+           (b.cmin - c0_hi_ < margin_ && b.cmin - C0() < margin_ && Edge(kLeft)) ||
+           (c1_lo_ - b.cmax < margin_ && C1() - b.cmax < margin_ && Edge(kRight));
+  }
+
+  /* A side is the field of view's edge when its outermost margin lines are finite along at
+     least a third of it (a sensor's border cuts through the scene; a ragged border leaves
+     holes in its very last line); lines holding only an object's outline, with nothing behind
+     it within range, are the object's own edge. */
+  bool Edge(Side side) {
+    if (edge_[side] < 0) {
+      const bool rows = side == kTop || side == kBottom;
+      const int first = side == kTop ? r0_ : side == kBottom ? r1_ : side == kLeft ? C0() : C1();
+      const int step = side == kTop || side == kLeft ? 1 : -1;
+      const int lo = rows ? C0() : r0_, hi = rows ? C1() : r1_;
+      int hits = 0;
+      for (int k = lo; k <= hi; ++k) {
+        bool any = false;
+        for (int m = 0; m < margin_ && !any; ++m) {
+          const int line = first + step * m;
+          if (line < (rows ? r0_ : C0()) || line > (rows ? r1_ : C1())) break;
+          any = cloud_.Finite(static_cast<std::size_t>(rows ? At(line, k) : At(k, line)));
+        }
+        hits += any;
+      }
+      edge_[side] = 3 * hits >= hi - lo + 1 ? 1 : 0;
+    }
+    return edge_[side] == 1;
+  }
+
+ private:
+  std::ptrdiff_t At(int r, int c) const { return static_cast<std::ptrdiff_t>(r) * width_ + c; }
+  bool RowHas(int r) const { return FirstFinite(cloud_, At(r, 0), At(r, width_)) < At(r, width_); }
+
+  /* The bounding columns: the least and greatest column with a finite point in rows r0..r1,
+     each row read from its ends inwards only as far as the best found so far (rows are
+     contiguous in memory, columns are not); the last column when there is none. */
+  void FindColumns() {
+    if (c0_ >= 0) return;
+    int c0 = width_, c1 = -1;
+    for (int r = r0_; r <= r1_; ++r) {
+      const std::ptrdiff_t first = FirstFinite(cloud_, At(r, 0), At(r, c0));
+      if (first < At(r, c0)) c0 = static_cast<int>(first - At(r, 0));
+      const std::ptrdiff_t last = LastFinite(cloud_, At(r, c1 + 1), At(r, width_));
+      if (last >= At(r, c1 + 1)) c1 = static_cast<int>(last - At(r, 0));
+    }
+    if (c1 < 0) c0 = c1 = width_ - 1;
+    c0_ = c0, c1_ = c1;
+  }
+  int C0() { return FindColumns(), c0_; }
+  int C1() { return FindColumns(), c1_; }
+
+  const PointView& cloud_;
+  const int width_, margin_;
+  int r0_ = 0, r1_ = 0, c0_ = -1, c1_ = -1;
+  int c0_hi_ = std::numeric_limits<int>::max(), c1_lo_ = -1;
+  int edge_[4] = {-1, -1, -1, -1};  // unknown, no, yes
+};
+
 }  // namespace
 
 std::vector<std::vector<int>> DropCutByImageEdge(const PointView& cloud, std::vector<std::vector<int>> clusters,
                                                  int margin) {
   if (margin <= 0 || clusters.empty() || !cloud.isOrganized()) return clusters;
-  const int width = static_cast<int>(cloud.width()), height = static_cast<int>(cloud.height());
-  auto finite = [&](int r, int c) { return cloud.Finite(static_cast<std::size_t>(r) * width + c); };
-  /* The valid region's bounding rows and columns, scanned inwards from each side (a full
-     image stops at once). */
-  auto row_has = [&](int r) {
-    for (int c = 0; c < width; ++c)
-      if (finite(r, c)) return true;
-    return false;
-  };
-  auto col_has = [&](int c, int lo, int hi) {
-    for (int r = lo; r <= hi; ++r)
-      if (finite(r, c)) return true;
-    return false;
-  };
-  int r0 = 0, r1 = height - 1, c0 = 0, c1 = width - 1;
-  while (r0 < r1 && !row_has(r0)) ++r0;
-  while (r1 > r0 && !row_has(r1)) --r1;
-  while (c0 < c1 && !col_has(c0, r0, r1)) ++c0;
-  while (c1 > c0 && !col_has(c1, r0, r1)) --c1;
-  /* A side of the valid region is the field of view's edge when its outermost margin lines
-     are finite along at least a third of it (a sensor's border cuts through the scene; a
-     ragged border leaves holes in its very last line); lines holding only an object's
-     outline, with nothing behind it within range, are the object's own edge. */
-  auto covered = [&](bool rows, int first, int step) {
-    const int lo = rows ? c0 : r0, hi = rows ? c1 : r1;
-    int hits = 0;
-    for (int k = lo; k <= hi; ++k) {
-      bool any = false;
-      for (int m = 0; m < margin && !any; ++m) {
-        const int line = first + step * m;
-        if (line < (rows ? r0 : c0) || line > (rows ? r1 : c1)) break;
-        any = rows ? finite(line, k) : finite(k, line);
-      }
-      hits += any;
-    }
-    return 3 * hits >= hi - lo + 1;
-  };
-  const bool top = covered(true, r0, 1), bottom = covered(true, r1, -1);
-  const bool left = covered(false, c0, 1), right = covered(false, c1, -1);
-  std::vector<std::vector<int>> out;
-  auto near_edge = [&](int r, int c) {
-    return (top && r - r0 < margin) || (bottom && r1 - r < margin) || (left && c - c0 < margin) ||
-           (right && c1 - c < margin);
-  };
+  ValidRegion region(cloud, margin);
   /* Each side's test is monotone in the row or the column, so a cluster has a pixel near an
-     edge exactly when its bounding rows and columns do. */
+     edge exactly when its bounding rows and columns do (an empty cluster: any edge). */
+  std::vector<std::vector<int>> out;
   for (auto& cluster : clusters) {
-    const std::vector<int> rows = internal::ImageRows(cluster, width);
-    int rmin = height, rmax = -1, cmin = width, cmax = -1;
-    for (std::size_t k = 0; k < cluster.size(); ++k) {
-      const int r = rows[k], c = cluster[k] - rows[k] * width;
-      rmin = std::min(rmin, r), rmax = std::max(rmax, r), cmin = std::min(cmin, c), cmax = std::max(cmax, c);
-    }
-    const bool cut = near_edge(rmin, cmin) || near_edge(rmax, cmax);
+    const bool cut = cluster.empty() ? region.Edge(ValidRegion::kTop) || region.Edge(ValidRegion::kBottom) ||
+                                           region.Edge(ValidRegion::kLeft) || region.Edge(ValidRegion::kRight)
+                                     : region.Cut(ImageBounds(cluster, static_cast<int>(cloud.width())));
     if (!cut) out.push_back(std::move(cluster));
   }
   return out;

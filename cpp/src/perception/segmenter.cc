@@ -18,12 +18,15 @@ bool IsFinite(const Eigen::Isometry3d& pose) { return pose.matrix().allFinite();
 
 std::optional<Eigen::Vector3d> MeanColor(const std::uint8_t* rgb, const std::vector<int>& indices) {
   if (rgb == nullptr) return std::nullopt;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  /* Integer sums (exact, as the doubles' were below 2^53, and three independent additions per
+     point instead of a chain of double ones). */
+  std::uint64_t r = 0, g = 0, b = 0;
   for (int i : indices) {
     const std::uint8_t* c = rgb + 3 * static_cast<std::size_t>(i);
-    sum += Eigen::Vector3d(c[0], c[1], c[2]);
+    r += c[0], g += c[1], b += c[2];
   }
-  return sum / static_cast<double>(indices.size());
+  return Eigen::Vector3d(static_cast<double>(r), static_cast<double>(g), static_cast<double>(b)) /
+         static_cast<double>(indices.size());
 }
 
 /* Re-expresses the table in the frame of pose (p_out = pose * p_in). */
