@@ -67,12 +67,13 @@ Eigen::Matrix2d CellCovariance(const internal::Projection& p, std::size_t count,
   return PointCovariance(centres.data(), centres.size());
 }
 
-/* Values sampled for the quantiles' cuts from n: about 0.34 n^(2/3), which balances the
-   selections over the sample against those over the tails its cuts keep (4 standard
-   deviations wide: 1.3 n / sqrt(m) values); none below 64 (the plain selection). */
+/* Values sampled for the quantiles' cuts from n: about 0.7 n^(2/3), at least 256 (all of them
+   below that), which balanced the work on the sample against that on the tails its cuts keep
+   (4 standard deviations of the sample's count wide: about 4 n sqrt(q / m)) on the bench's
+   objects; none below 64 (the plain selection). */
 std::size_t SampleSize(std::size_t n) {
   if (n < 64) return 0;
-  return std::min(n, std::max<std::size_t>(16, static_cast<std::size_t>(0.34 * std::cbrt(static_cast<double>(n) * n))));
+  return std::min(n, std::max<std::size_t>(256, static_cast<std::size_t>(0.7 * std::cbrt(static_cast<double>(n) * n))));
 }
 
 /* The rank of the q-quantile (0 = minimum, 1 = maximum) of n values. */
@@ -82,8 +83,9 @@ std::size_t QuantileRank(std::size_t n, double q) {
 
 /* The extents of the points along the box's axes and up: the q- and (1 - q)-quantiles of the
    coordinates along major and minor, the (1 - q)-quantile of the heights. The cuts come from a
-   sample of one point per block of count / m, at an offset within the block that follows the
-   golden-ratio sequence (spread evenly, no stride for the image's rows to beat with). */
+   sample of points at fractions 0.5 + i phi (mod 1) of the list (the golden-ratio sequence:
+   spread evenly, no stride for the image's rows to beat with, and in no spatial order, which
+   keeps the cuts' bounded heaps from filling on every value). */
 void SelectExtents(const internal::Projection& p, std::size_t count, const Eigen::Vector2d& major,
                    const Eigen::Vector2d& minor, double q, Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
   const std::size_t lo_rank = QuantileRank(count, q), hi_rank = QuantileRank(count, 1.0 - q);
@@ -91,13 +93,13 @@ void SelectExtents(const internal::Projection& p, std::size_t count, const Eigen
   thread_local std::vector<double> sample_a, sample_b, sample_h;
   const std::size_t m = SampleSize(count);
   sample_a.resize(m), sample_b.resize(m), sample_h.resize(m);
-  const double block = static_cast<double>(count) / static_cast<double>(m);
-  double offset = 0.5;
-  for (std::size_t i = 0; i < m; ++i, offset += 0.6180339887498949) {
-    offset -= std::floor(offset);
-    const auto k = std::min(count - 1, static_cast<std::size_t>((static_cast<double>(i) + offset) * block));
+  double t = 0.5;
+  for (std::size_t i = 0; i < m; ++i) {
+    const auto k = std::min(count - 1, static_cast<std::size_t>(t * static_cast<double>(count)));
     const Eigen::Vector2d uv(p.u[k], p.v[k]);
     sample_a[i] = uv.dot(major), sample_b[i] = uv.dot(minor), sample_h[i] = p.h[k];
+    t += 0.6180339887498949;
+    if (t >= 1.0) t -= 1.0;
   }
   s.along_major.Plan(count, lo_rank, hi_rank, sample_a);
   s.along_minor.Plan(count, lo_rank, hi_rank, sample_b);

@@ -36,23 +36,22 @@ struct Tail {
   std::size_t kept;
 };
 
-/* The k-th first (0-based) of values in the order before; reorders them. A bounded heap of the
-   k + 1 first, for k much smaller than the count (one comparison for most values). */
+/* The k-th first (0-based) of values in the order before, k < values' count: the k + 1 first
+   kept sorted in a small buffer (one comparison for most values when they come in no
+   particular order, as a sample's do). */
 template <class Before>
-double KthFirst(std::vector<double>& values, std::size_t k, Before before) {
-  if (4 * (k + 1) > values.size()) {
-    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end(), before);
-    return values[k];
+double KthFirst(const std::vector<double>& values, std::size_t k, Before before) {
+  thread_local std::vector<double> first;
+  first.assign(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k + 1));
+  std::sort(first.begin(), first.end(), before);
+  for (std::size_t i = k + 1; i < values.size(); ++i) {
+    const double x = values[i];
+    if (!before(x, first.back())) continue;
+    std::size_t j = k;  // shift the later ones up over the last, then place x
+    for (; j > 0 && before(x, first[j - 1]); --j) first[j] = first[j - 1];
+    first[j] = x;
   }
-  const auto heap_end = values.begin() + static_cast<std::ptrdiff_t>(k + 1);
-  std::make_heap(values.begin(), heap_end, before);
-  for (auto it = heap_end; it != values.end(); ++it)
-    if (before(*it, values.front())) {
-      std::pop_heap(values.begin(), heap_end, before);
-      *(heap_end - 1) = *it;
-      std::push_heap(values.begin(), heap_end, before);
-    }
-  return values.front();
+  return first.back();
 }
 
 /* The order statistics of rank lo and hi (0-based, lo <= hi < n) of n values fed one at a time
@@ -69,8 +68,8 @@ class TailSelection {
   /* As lo: only the upper rank is wanted. */
   static constexpr std::size_t kNone = ~std::size_t{0};
 
-  /* Starts a selection of n values; sample (reordered): some of them, spread over the stream. */
-  void Plan(std::size_t n, std::size_t lo, std::size_t hi, std::vector<double>& sample) {
+  /* Starts a selection of n values; sample: some of them, spread over the stream. */
+  void Plan(std::size_t n, std::size_t lo, std::size_t hi, const std::vector<double>& sample) {
     n_ = n, lo_ = lo, hi_ = hi;
     low_.buf = lo_scratch_.Get(n + 3), high_.buf = hi_scratch_.Get(n + 3);  // 3 spare: see Tail
     Open();
