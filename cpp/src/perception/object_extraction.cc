@@ -120,28 +120,24 @@ PixelBounds ImageBounds(const std::vector<int>& pixels, int width) {
   return b;
 }
 
-/* The valid region of an organized cloud (the bounding rows and columns of its finite points)
-   and which of its sides are the field of view's edge, each found when first asked for. */
+/* The valid region of an organized cloud (the bounding rows and columns of its finite points:
+   the first and last rows with one, the least and greatest column with one in those rows) and
+   which of its sides are the field of view's edge, each read from the image only when first
+   needed. Whether a cluster is near a side is first decided from the rows and columns between
+   it and that side (a row with a finite point there rules it out: the sky above a table, or a
+   stereo camera's blind columns, are then never read). */
 class ValidRegion {
  public:
   enum Side { kTop, kBottom, kLeft, kRight };
 
-  /* Finds the bounding rows, scanned inwards from each side (a full image stops at once). */
   ValidRegion(const PointView& cloud, int margin)
-      : cloud_(cloud), width_(static_cast<int>(cloud.width())), margin_(margin) {
-    r0_ = 0, r1_ = static_cast<int>(cloud.height()) - 1;
-    while (r0_ < r1_ && !RowHas(r0_)) ++r0_;
-    while (r1_ > r0_ && !RowHas(r1_)) --r1_;
-    /* Bounds on the columns from the first, middle and last rows: c0 <= c0_hi_, c1 >= c1_lo_. */
-    for (int r : {r0_, (r0_ + r1_) / 2, r1_}) {
-      c0_hi_ = std::min(c0_hi_, static_cast<int>(FirstFinite(cloud_, At(r, 0), At(r, width_)) - At(r, 0)));
-      c1_lo_ = std::max(c1_lo_, static_cast<int>(LastFinite(cloud_, At(r, 0), At(r, width_)) - At(r, 0)));
-    }
-  }
+      : cloud_(cloud), width_(static_cast<int>(cloud.width())), height_(static_cast<int>(cloud.height())),
+        margin_(margin), bottom_empty_(height_) {}
 
   /* Whether pixels with these bounds come within margin of a side that is the view's edge. */
   bool Cut(const PixelBounds& b) {
-    return (b.rmin - r0_ < margin_ && Edge(kTop)) || (r1_ - b.rmax < margin_ && Edge(kBottom)) ||
+    BoundColumns((b.rmin + b.rmax) / 2);
+    return (NearTop(b.rmin) && Edge(kTop)) || (NearBottom(b.rmax) && Edge(kBottom)) ||
            (b.cmin - c0_hi_ < margin_ && b.cmin - C0() < margin_ && Edge(kLeft)) ||
            (c1_lo_ - b.cmax < margin_ && C1() - b.cmax < margin_ && Edge(kRight));
   }
@@ -153,15 +149,16 @@ class ValidRegion {
   bool Edge(Side side) {
     if (edge_[side] < 0) {
       const bool rows = side == kTop || side == kBottom;
-      const int first = side == kTop ? r0_ : side == kBottom ? r1_ : side == kLeft ? C0() : C1();
+      const int r0 = R0(), r1 = R1(), c0 = C0(), c1 = C1();
+      const int first = side == kTop ? r0 : side == kBottom ? r1 : side == kLeft ? c0 : c1;
       const int step = side == kTop || side == kLeft ? 1 : -1;
-      const int lo = rows ? C0() : r0_, hi = rows ? C1() : r1_;
+      const int lo = rows ? c0 : r0, hi = rows ? c1 : r1;
       int hits = 0;
       for (int k = lo; k <= hi; ++k) {
         bool any = false;
         for (int m = 0; m < margin_ && !any; ++m) {
           const int line = first + step * m;
-          if (line < (rows ? r0_ : C0()) || line > (rows ? r1_ : C1())) break;
+          if (line < (rows ? r0 : c0) || line > (rows ? r1 : c1)) break;
           any = cloud_.Finite(static_cast<std::size_t>(rows ? At(line, k) : At(k, line)));
         }
         hits += any;
@@ -175,13 +172,70 @@ class ValidRegion {
   std::ptrdiff_t At(int r, int c) const { return static_cast<std::ptrdiff_t>(r) * width_ + c; }
   bool RowHas(int r) const { return FirstFinite(cloud_, At(r, 0), At(r, width_)) < At(r, width_); }
 
+  /* A row r with a finite point, seen by a scan. */
+  void SawRow(int r) { top_hit_ = std::min(top_hit_, r), bottom_hit_ = std::max(bottom_hit_, r); }
+
+  /* rmin - r0 < margin, i.e. no row up to rmin - margin has a finite point (scanned from there
+     upwards: the first such row settles it). With no finite point at all no side is an edge,
+     so the answer then does not matter. */
+  bool NearTop(int rmin) {
+    if (r0_ >= 0) return rmin - r0_ < margin_;
+    const int t = std::min(rmin - margin_, height_ - 1);
+    if (top_hit_ <= t) return false;
+    for (int r = t; r >= top_empty_; --r)
+      if (RowHas(r)) return SawRow(r), false;
+    top_empty_ = std::max(top_empty_, t + 1);
+    return true;
+  }
+  /* r1 - rmax < margin, likewise from rmax + margin downwards. */
+  bool NearBottom(int rmax) {
+    if (r1_ >= 0) return r1_ - rmax < margin_;
+    const int t = std::max(rmax + margin_, 0);
+    if (bottom_hit_ >= t) return false;
+    for (int r = t; r < bottom_empty_; ++r)
+      if (RowHas(r)) return SawRow(r), false;
+    bottom_empty_ = std::min(bottom_empty_, t);
+    return true;
+  }
+
+  /* The bounding rows: the first row with a finite point (at most the last row), the last one
+     (at least the first); rows known to be empty are not read again. */
+  int R0() {
+    if (r0_ < 0) {
+      int r = std::min(top_empty_, height_ - 1);
+      while (r < height_ - 1 && r != top_hit_ && !RowHas(r)) ++r;
+      r0_ = r;
+    }
+    return r0_;
+  }
+  int R1() {
+    if (r1_ < 0) {
+      const int r0 = R0();
+      int r = std::max(bottom_empty_ - 1, r0);
+      while (r > r0 && r != bottom_hit_ && !RowHas(r)) --r;
+      r1_ = r;
+    }
+    return r1_;
+  }
+
+  /* Bounds on the columns from row r, when it has a finite point (it then lies in r0..r1):
+     c0 <= c0_hi_, c1 >= c1_lo_. */
+  void BoundColumns(int r) {
+    if (r < 0 || r >= height_) return;
+    const std::ptrdiff_t first = FirstFinite(cloud_, At(r, 0), At(r, width_));
+    if (first == At(r, width_)) return;
+    SawRow(r);
+    c0_hi_ = std::min(c0_hi_, static_cast<int>(first - At(r, 0)));
+    c1_lo_ = std::max(c1_lo_, static_cast<int>(LastFinite(cloud_, At(r, 0), At(r, width_)) - At(r, 0)));
+  }
+
   /* The bounding columns: the least and greatest column with a finite point in rows r0..r1,
      each row read from its ends inwards only as far as the best found so far (rows are
      contiguous in memory, columns are not); the last column when there is none. */
   void FindColumns() {
     if (c0_ >= 0) return;
     int c0 = width_, c1 = -1;
-    for (int r = r0_; r <= r1_; ++r) {
+    for (int r = R0(), r1 = R1(); r <= r1; ++r) {
       const std::ptrdiff_t first = FirstFinite(cloud_, At(r, 0), At(r, c0));
       if (first < At(r, c0)) c0 = static_cast<int>(first - At(r, 0));
       const std::ptrdiff_t last = LastFinite(cloud_, At(r, c1 + 1), At(r, width_));
@@ -194,8 +248,10 @@ class ValidRegion {
   int C1() { return FindColumns(), c1_; }
 
   const PointView& cloud_;
-  const int width_, margin_;
-  int r0_ = 0, r1_ = 0, c0_ = -1, c1_ = -1;
+  const int width_, height_, margin_;
+  int r0_ = -1, r1_ = -1, c0_ = -1, c1_ = -1;  // -1: not found yet
+  int top_empty_ = 0, bottom_empty_;            // rows [0, top_empty_) and [bottom_empty_, height) have no finite point
+  int top_hit_ = std::numeric_limits<int>::max(), bottom_hit_ = -1;  // rows known to have one
   int c0_hi_ = std::numeric_limits<int>::max(), c1_lo_ = -1;
   int edge_[4] = {-1, -1, -1, -1};  // unknown, no, yes
 };
