@@ -42,7 +42,8 @@ Eigen::Matrix2d CellCovariance(const internal::Projection& p, std::size_t count,
   const auto ny = static_cast<std::size_t>((hi.y() - origin.y()) / cell) + 1;
   thread_local std::vector<Eigen::Vector2d> centres;
   centres.clear();
-  if (nx > (std::size_t{1} << 20) || ny > (std::size_t{1} << 20) || nx * ny > 16 * pca_count + 65536) {
+  if (nx > (std::size_t{1} << 20) || ny > (std::size_t{1} << 20) || nx * ny > 16 * pca_count + 65536 ||
+      nx * ny >= (std::size_t{1} << 31) - 1) {  // MarkCells' 32-bit cell indices
     /* Cells much smaller than the points spacing: the distinct cells by sorting. */
     const std::vector<Eigen::Vector2d>& packed = pts();
     centres.assign(packed.begin(), packed.end());
@@ -210,7 +211,9 @@ OrientedBox FitPseudo2dBox(const PointView& cloud, const std::vector<int>& indic
 
   /* M and N along the box axes and the top (trimmed by extent_quantile); the bottom is the
      plane. */
-  Eigen::Vector3d lo, hi;
+  /* NaN unless selected (only points that break the precondition, non-finite ones, leave a
+     selection short even over all values). */
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()), hi = lo;
   SelectExtents(p, count, major, minor, extent_quantile, &lo, &hi);
   hi.z() = std::max(0.0, hi.z());
   OrientedBox box;
