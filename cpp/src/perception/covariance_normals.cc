@@ -68,22 +68,30 @@ void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, Integral& out) {
   out.n.resize(cells);
   for (int k = 0; k < 9; ++k) std::fill_n(out.s.begin() + static_cast<std::ptrdiff_t>(k * cells), stride, 0.0);
   std::fill_n(out.n.begin(), stride, 0u);
+  /* The nine sums written out (a loop over them kept the running sums in memory). */
+  double* const s0 = out.s.data();
+  double *const s1 = s0 + cells, *const s2 = s1 + cells, *const s3 = s2 + cells, *const s4 = s3 + cells;
+  double *const s5 = s4 + cells, *const s6 = s5 + cells, *const s7 = s6 + cells, *const s8 = s7 + cells;
+  unsigned* const n = out.n.data();
   for (std::size_t r = 0; r < h; ++r) {
-    const std::size_t prev = r * stride, cur = (r + 1) * stride;
-    for (int k = 0; k < 9; ++k) out.s[k * cells + cur] = 0.0;
-    out.n[cur] = 0;
-    double run[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    const std::size_t row = (r + 1) * stride;
+    s0[row] = s1[row] = s2[row] = s3[row] = s4[row] = s5[row] = s6[row] = s7[row] = s8[row] = 0.0;
+    n[row] = 0;
+    double r0 = 0, r1 = 0, r2 = 0, r3 = 0, r4 = 0, r5 = 0, r6 = 0, r7 = 0, r8 = 0;
     unsigned run_n = 0;
     for (std::size_t c = 0; c < w; ++c) {
       const pcl::PointXYZ& p = cloud.points[r * w + c];
       if (std::isfinite(p.x + p.y + p.z)) {
-        run[0] += p.x, run[1] += p.y, run[2] += p.z;
-        run[3] += p.x * p.x, run[4] += p.x * p.y, run[5] += p.x * p.z;
-        run[6] += p.y * p.y, run[7] += p.y * p.z, run[8] += p.z * p.z;
+        r0 += p.x, r1 += p.y, r2 += p.z;
+        r3 += p.x * p.x, r4 += p.x * p.y, r5 += p.x * p.z;
+        r6 += p.y * p.y, r7 += p.y * p.z, r8 += p.z * p.z;
         ++run_n;
       }
-      for (int k = 0; k < 9; ++k) out.s[k * cells + cur + c + 1] = out.s[k * cells + prev + c + 1] + run[k];
-      out.n[cur + c + 1] = out.n[prev + c + 1] + run_n;
+      const std::size_t at = row + c + 1, up = at - stride;
+      s0[at] = s0[up] + r0, s1[at] = s1[up] + r1, s2[at] = s2[up] + r2;
+      s3[at] = s3[up] + r3, s4[at] = s4[up] + r4, s5[at] = s5[up] + r5;
+      s6[at] = s6[up] + r6, s7[at] = s7[up] + r7, s8[at] = s8[up] + r8;
+      n[at] = n[up] + run_n;
     }
   }
 }
