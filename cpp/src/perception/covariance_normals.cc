@@ -225,21 +225,27 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
   DistanceMap(cloud, max_depth_change_factor, dist);
   IntegralImage(cloud, integral);
   const std::size_t stride = static_cast<std::size_t>(w) + 1;
-  /* The pixels with a window: finite, with a smoothing radius above 2 pixels. */
-  candidates.clear();
-  for (int ri = border; ri < h - border; ++ri)
+  /* The pixels with a window: finite, with a smoothing radius above 2 pixels. Written by
+     index into storage that only grows (no push_back per pixel). */
+  candidates.resize(static_cast<std::size_t>(w - 2 * border) * static_cast<std::size_t>(h - 2 * border));
+  std::size_t found = 0;
+  for (int ri = border; ri < h - border; ++ri) {
+    const pcl::PointXYZ* points = cloud.points.data() + static_cast<std::size_t>(ri) * w;
+    const float* row_dist = dist.data() + static_cast<std::size_t>(ri) * w;
     for (int ci = border; ci < w - border; ++ci) {
+      const float depth = points[ci].z;
+      const float smoothing = std::min(row_dist[ci], smoothing_size + depth / 10.0f);
       const std::size_t index = static_cast<std::size_t>(ri) * w + ci;
-      const float depth = cloud.points[index].z;
-      const float smoothing = std::min(dist[index], smoothing_size + depth / 10.0f);
       if (!std::isfinite(depth) || !(smoothing > 2.0f)) {
         set_missing(index);
         continue;
       }
       const int r = static_cast<int>(smoothing);
       const std::size_t ul = static_cast<std::size_t>(ri - r / 2) * stride + static_cast<std::size_t>(ci - r / 2);
-      candidates.push_back(Candidate{static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(ul), r});
+      candidates[found++] = Candidate{static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(ul), r};
     }
+  }
+  candidates.resize(found);
 #if defined(SATI_HAVE_AVX2)
   if (vectorised && CpuHasAvx2()) {
     SolveWindowsAvx2(cloud, integral, stride, candidates, normals);
