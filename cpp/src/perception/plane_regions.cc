@@ -146,8 +146,15 @@ std::vector<PlaneRegion> SegmentPlaneRegions(const pcl::PointCloud<pcl::PointXYZ
 
   /* Each label's pixels, ascending, for the labels large enough to be a region. */
   std::vector<unsigned> sizes(count, 0);
-  for (unsigned l : labels)
-    if (l != kInvalid) ++sizes[l];
+  /* Counted by runs of one label (a region's pixels come in long runs): one memory update per
+     run instead of a chain of increments of the same counter. */
+  for (std::size_t i = 0, n = labels.size(); i < n;) {
+    const unsigned l = labels[i];
+    std::size_t j = i + 1;
+    while (j < n && labels[j] == l) ++j;
+    if (l != kInvalid) sizes[l] += static_cast<unsigned>(j - i);
+    i = j;
+  }
   std::vector<int> label_to_region(count, -1);
   std::vector<std::vector<int>> members(count);
   for (unsigned l = 0; l < count; ++l)
