@@ -7,7 +7,10 @@
 #include <emmintrin.h>
 #endif
 
-#include "height_scan.h"  // CpuHasAvx2
+#include "cpu_features.h"
+#if defined(SATI_HAVE_AVX2)
+#include <immintrin.h>
+#endif
 
 namespace sati::perception::internal {
 namespace {
@@ -20,7 +23,7 @@ float FloatBelow(double threshold) {
   return f;
 }
 
-#if defined(SATI_HAVE_AVX2_SCAN)
+#if defined(SATI_HAVE_AVX2)
 /* CountNearPlane's loop, 8 points at a time; returns the count of [0, done) in done's units. */
 __attribute__((target("avx2"))) std::size_t Count8(const float* x, const float* y, const float* z, std::size_t n,
                                                   const float plane[4], float limit, std::size_t& done) {
@@ -49,7 +52,7 @@ std::size_t CountNearPlane(const std::vector<float>& x, const std::vector<float>
   const float limit = FloatBelow(threshold);
   const std::size_t n = x.size();
   std::size_t i = 0, count = 0;
-#if defined(SATI_HAVE_AVX2_SCAN)
+#if defined(SATI_HAVE_AVX2)
   if (CpuHasAvx2()) count = Count8(x.data(), y.data(), z.data(), n, plane, limit, i);
 #endif
 #if defined(__SSE2__)

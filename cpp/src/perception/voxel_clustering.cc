@@ -13,7 +13,10 @@
 #endif
 
 #include "cluster_rules.h"
-#include "height_scan.h"  // CpuHasAvx2
+#include "cpu_features.h"
+#if defined(SATI_HAVE_AVX2)
+#include <immintrin.h>
+#endif
 
 namespace sati::perception::internal {
 namespace {
@@ -266,8 +269,7 @@ void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv
   s.start[cells] = static_cast<int>(voxels);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#define SATI_HAVE_AVX2_NEAR 1
+#if defined(SATI_HAVE_AVX2)
 /* The set lanes of each 8-bit mask, in order (padded with 0), for NearList8. */
 struct LaneTable {
   alignas(8) unsigned char lanes[256][8];
@@ -307,7 +309,7 @@ __attribute__((target("avx2"))) int NearList8(const float* nx, const float* ny, 
    Without a branch per block of 4: each block's hits are written by a table of the mask's set
    lanes (the masks are ~1 hit in 5 and unpredictable). */
 int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, float tol2, int* near) {
-#if defined(SATI_HAVE_AVX2_NEAR)
+#if defined(SATI_HAVE_AVX2)
   if (CpuHasAvx2()) return NearList8(s.nx.data(), s.ny.data(), s.nz.data(), s.nid.data(), x, y, z, j0, j1, tol2, near);
 #endif
   int count = 0;
