@@ -22,8 +22,20 @@ bool Near(const pcl::PointXYZ& later, const pcl::PointXYZ& other, const SegmentP
   return dx * dx + dy * dy + dz * dz < tol * tol;
 }
 
-/* The components of at least 3 candidates (min_cluster_size 3), each sorted, sorted by size
-   (descending) then first pixel: ClusterObjects' order. */
+/* Whether a component of these depths is kept: at least 3 and at most max_cluster_size
+   pixels, and at least min_cluster_size, or with cluster_depth_scaled min_cluster_size / z^2 at
+   its mean depth z > 1 m. */
+bool Kept(const std::vector<float>& depths, const SegmentParams& params) {
+  const double n = static_cast<double>(depths.size());
+  if (n < 3 || n > params.max_cluster_size) return false;
+  double sum = 0.0;
+  for (float z : depths) sum += z;
+  const double z = sum / n;
+  return n >= params.min_cluster_size / (params.cluster_depth_scaled && z > 1.0 ? z * z : 1.0);
+}
+
+/* The components kept (Kept), each sorted, sorted by size (descending) then first pixel:
+   ClusterObjects' order. */
 std::vector<std::vector<int>> ReferenceComponents(const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                                   const std::vector<bool>& candidate, const SegmentParams& params) {
   const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
@@ -48,7 +60,9 @@ std::vector<std::vector<int>> ReferenceComponents(const pcl::PointCloud<pcl::Poi
         members.push_back(j), stack.push_back(j);
       }
     }
-    if (members.size() < 3) continue;
+    std::vector<float> depths;
+    for (int i : members) depths.push_back(cloud[i].z);
+    if (!Kept(depths, params)) continue;
     std::sort(members.begin(), members.end());
     out.push_back(members);
   }
@@ -100,6 +114,30 @@ TEST(OrganizedClusteringTest, ComponentsAreThoseOfTheNearNeighbourGraph) {
     compared += static_cast<int>(expected.size());
   }
   EXPECT_GT(compared, 200);  // the scenes hold many components of many shapes
+}
+
+TEST(OrganizedClusteringTest, SmallComponentsAreKeptByTheirMeanDepth) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  SegmentParams params;
+  params.cluster_depth_scaled = true;
+  params.cluster_tolerance = 0.004;
+  int compared = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int w = 30 + trial % 29, h = 12 + trial % 17;
+    const auto cloud = PatchCloud(w, h, rng);
+    params.min_cluster_size = 6 + trial % 15;
+    params.max_cluster_size = trial % 4 == 0 ? 40 : 1000000;
+    const float density = 0.3f + 0.6f * unit(rng);
+    std::vector<bool> candidate(cloud.size());
+    std::vector<int> indices;
+    for (int i = 0; i < static_cast<int>(cloud.size()); ++i)
+      if ((candidate[i] = unit(rng) < density)) indices.push_back(i);
+    const auto expected = ReferenceComponents(cloud, candidate, params);
+    EXPECT_EQ(ClusterObjects(cloud, indices, params), expected) << "trial " << trial;
+    compared += static_cast<int>(expected.size());
+  }
+  EXPECT_GT(compared, 100);
 }
 
 }  // namespace
