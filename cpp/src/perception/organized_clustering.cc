@@ -70,6 +70,8 @@ __attribute__((target("avx2"))) std::size_t Avx2Joins(const PointView& cloud, co
     const __m256i left = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(pixels + k - 1));
     descents = _mm256_or_si256(descents, _mm256_cmpgt_epi32(_mm256_add_epi32(left, one_i), here));
     const __m256i adjacent = _mm256_cmpeq_epi32(_mm256_add_epi32(left, one_i), here);
+    /* The point 64 on (768 bytes when packed), asked for ahead of the hardware's prefetch. */
+    if (k + 64 < n) _mm_prefetch(reinterpret_cast<const char*>(cloud.bytes(static_cast<std::size_t>(pixels[k + 64]))), _MM_HINT_T0);
     if (_mm256_movemask_epi8(adjacent) == 0) continue;
     const __m256i at_p = _mm256_mullo_epi32(here, stride), at_q = _mm256_mullo_epi32(left, stride);
     const __m256 px = _mm256_i32gather_ps(base, at_p, 1), py = _mm256_i32gather_ps(base + 1, at_p, 1);
