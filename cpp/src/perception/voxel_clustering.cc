@@ -100,10 +100,9 @@ struct VoxelScratch {
   std::vector<float> cx, cy, cz;          // per voxel: centroid
   std::vector<int> parent;                // union-find over the voxels
   std::vector<Eigen::Vector3i> coarse;    // per coarse cell, in lexicographic order
+  std::vector<std::uint64_t> coarse_key;  // JoinVoxels: per coarse cell, packed (+ a sentinel)
   std::vector<int> start;                 // per coarse cell: its first voxel (+ one past the end)
-  std::vector<float> nx, ny, nz;          // JoinVoxels: one coarse cell's candidates, padded by 7
-  std::vector<int> nid;                   // ... and their voxels
-  std::vector<int> near;                  // ... those near one voxel
+  std::vector<int> near;                  // JoinVoxels: the voxels near one voxel
 };
 
 /* Point i of cloud as 4 floats, the 4th 0. A 16-byte load is in bounds for every point but the
@@ -270,7 +269,7 @@ void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv
 }
 
 #if defined(SATI_HAVE_AVX2)
-/* The set lanes of each 8-bit mask, in order (padded with 0), for NearList8. */
+/* The set lanes of each 8-bit mask, in order (padded with 0), for NearRange8. */
 struct LaneTable {
   alignas(8) unsigned char lanes[256][8];
   int bits[256];
@@ -282,35 +281,35 @@ struct LaneTable {
 };
 const LaneTable kLaneTable;
 
-/* NearList eight candidates at a time with AVX2 (no FMA: the same float operations). */
-__attribute__((target("avx2"))) int NearList8(const float* nx, const float* ny, const float* nz, const int* id,
-                                              float x, float y, float z, int j0, int j1, float tol2, int* near) {
+/* NearRange eight voxels at a time with AVX2 (no FMA: the same float operations). */
+__attribute__((target("avx2"))) int NearRange8(const float* cx, const float* cy, const float* cz, float x, float y,
+                                               float z, int j0, int j1, float tol2, int* near) {
   const __m256 ax = _mm256_set1_ps(x), ay = _mm256_set1_ps(y), az = _mm256_set1_ps(z), t = _mm256_set1_ps(tol2);
   int count = 0;
   for (int j = j0; j < j1; j += 8) {
-    const __m256 dx = _mm256_sub_ps(ax, _mm256_loadu_ps(nx + j));
-    const __m256 dy = _mm256_sub_ps(ay, _mm256_loadu_ps(ny + j));
-    const __m256 dz = _mm256_sub_ps(az, _mm256_loadu_ps(nz + j));
+    const __m256 dx = _mm256_sub_ps(ax, _mm256_loadu_ps(cx + j));
+    const __m256 dy = _mm256_sub_ps(ay, _mm256_loadu_ps(cy + j));
+    const __m256 dz = _mm256_sub_ps(az, _mm256_loadu_ps(cz + j));
     const __m256 d2 =
         _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_add_ps(_mm256_mul_ps(dy, dy), _mm256_mul_ps(dz, dz)));
-    const int mask = _mm256_movemask_ps(_mm256_cmp_ps(d2, t, _CMP_LE_OQ));
+    /* The lanes from j1 on are other voxels (or the padding): masked off. */
+    const int mask = _mm256_movemask_ps(_mm256_cmp_ps(d2, t, _CMP_LE_OQ)) & (0xFF >> (8 - std::min(8, j1 - j)));
     const __m256i lanes = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(kLaneTable.lanes[mask])));
-    const __m256i ids = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(id + j));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(near + count), _mm256_permutevar8x32_epi32(ids, lanes));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(near + count), _mm256_add_epi32(lanes, _mm256_set1_epi32(j)));
     count += kLaneTable.bits[mask];
   }
   return count;
 }
 #endif
 
-/* The voxels s.nid[j] of the candidates j in [j0, j1) of s.nx, s.ny, s.nz within the tolerance
-   of (x, y, z) (the same float operations as Eigen's squaredNorm: x^2 + (y^2 + z^2)), in order
-   into near; returns their number. The candidates are padded by 7 far points; near has room for j1 - j0 + 8.
-   Without a branch per block of 4: each block's hits are written by a table of the mask's set
+/* The voxels j in [j0, j1) whose centroids (s.cx, s.cy, s.cz, padded by 7) are within the
+   tolerance of (x, y, z) (the same float operations as Eigen's squaredNorm: x^2 + (y^2 +
+   z^2)), in order into near; returns their number. near has room for their number + 8.
+   Without a branch per block: each block's hits are written by a table of the mask's set
    lanes (the masks are ~1 hit in 5 and unpredictable). */
-int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, float tol2, int* near) {
+int NearRange(const VoxelScratch& s, float x, float y, float z, int j0, int j1, float tol2, int* near) {
 #if defined(SATI_HAVE_AVX2)
-  if (CpuHasAvx2()) return NearList8(s.nx.data(), s.ny.data(), s.nz.data(), s.nid.data(), x, y, z, j0, j1, tol2, near);
+  if (CpuHasAvx2()) return NearRange8(s.cx.data(), s.cy.data(), s.cz.data(), x, y, z, j0, j1, tol2, near);
 #endif
   int count = 0;
 #if defined(__SSE2__)
@@ -321,21 +320,20 @@ int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, f
   static constexpr int kBits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
   const __m128 ax = _mm_set1_ps(x), ay = _mm_set1_ps(y), az = _mm_set1_ps(z), t = _mm_set1_ps(tol2);
   for (int j = j0; j < j1; j += 4) {
-    const __m128 dx = _mm_sub_ps(ax, _mm_loadu_ps(s.nx.data() + j));
-    const __m128 dy = _mm_sub_ps(ay, _mm_loadu_ps(s.ny.data() + j));
-    const __m128 dz = _mm_sub_ps(az, _mm_loadu_ps(s.nz.data() + j));
+    const __m128 dx = _mm_sub_ps(ax, _mm_loadu_ps(s.cx.data() + j));
+    const __m128 dy = _mm_sub_ps(ay, _mm_loadu_ps(s.cy.data() + j));
+    const __m128 dz = _mm_sub_ps(az, _mm_loadu_ps(s.cz.data() + j));
     const __m128 d2 = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_add_ps(_mm_mul_ps(dy, dy), _mm_mul_ps(dz, dz)));
-    const int mask = _mm_movemask_ps(_mm_cmple_ps(d2, t));
+    const int mask = _mm_movemask_ps(_mm_cmple_ps(d2, t)) & (0xF >> (4 - std::min(4, j1 - j)));
     const __m128i lanes = _mm_load_si128(reinterpret_cast<const __m128i*>(kLanes[mask]));
     _mm_storeu_si128(reinterpret_cast<__m128i*>(near + count), _mm_add_epi32(lanes, _mm_set1_epi32(j)));
     count += kBits[mask];
   }
-  for (int h = 0; h < count; ++h) near[h] = s.nid[static_cast<std::size_t>(near[h])];
 #else
   for (int j = j0; j < j1; ++j) {
     const auto k = static_cast<std::size_t>(j);
-    const float dx = x - s.nx[k], dy = y - s.ny[k], dz = z - s.nz[k];
-    if (dx * dx + (dy * dy + dz * dz) <= tol2) near[count++] = s.nid[k];
+    const float dx = x - s.cx[k], dy = y - s.cy[k], dz = z - s.cz[k];
+    if (dx * dx + (dy * dy + dz * dz) <= tol2) near[count++] = j;
   }
 #endif
   return count;
@@ -345,9 +343,9 @@ int NearList(const VoxelScratch& s, float x, float y, float z, int j0, int j1, f
    the smallest voxel, so parent[i] <= i). Such centroids lie in the same or adjacent coarse
    cells (1.15 tolerances wide): each coarse cell is compared with itself and the 13
    neighbours after it in lexicographic order, which lie in 5 columns (x + dx, y + dy, z - 1
-   .. z + 1) whose cells are consecutive in the sorted list; a cursor per column walks it
-   once. The cell's own voxels and those neighbours' are copied into one candidate list, so
-   each voxel is compared with all of them in one 4-wide loop. */
+   .. z + 1) whose cells, and so whose voxels, are consecutive in the sorted list; a cursor
+   per column walks it once. Each voxel is compared with the voxels after it in its cell and
+   with those 5 ranges of voxels where they lie (no copy of them per cell). */
 void JoinVoxels(float tol2, VoxelScratch& s) {
   const std::size_t voxels = s.voxels;
   s.parent.resize(voxels);
@@ -358,39 +356,63 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
   constexpr int kColumns[5][3] = {{0, 0, 1}, {0, 1, -1}, {1, -1, -1}, {1, 0, -1}, {1, 1, -1}};  // dx, dy, first dz
   std::size_t cursor[5] = {0, 0, 0, 0, 0};
   const std::size_t cells = s.cells;
-  int m = 0;  // candidates listed
-  auto append = [&s, &m](int b0, int b1) {
-    for (int b = b0; b < b1; ++b, ++m) {
-      const auto i = static_cast<std::size_t>(b), j = static_cast<std::size_t>(m);
-      s.nx[j] = s.cx[i], s.ny[j] = s.cy[i], s.nz[j] = s.cz[i], s.nid[j] = b;
-    }
+  /* The coarse cells as 21-bit fields of one key (x, y, z from one below their least), when
+     they fit with a neighbour's: lexicographic order is the keys' order, and a column's cells
+     are those with keys in [its first, x y (z + 2)), one compare per step of a cursor (a
+     sentinel ends the list). Else the cells are compared coordinate by coordinate. */
+  constexpr int kField = 21;
+  Eigen::Vector3i least = Eigen::Vector3i::Constant(std::numeric_limits<int>::max()), most = -least;
+  for (std::size_t c = 0; c < cells; ++c) least = least.cwiseMin(s.coarse[c]), most = most.cwiseMax(s.coarse[c]);
+  bool packed = cells > 0;
+  for (int a = 0; a < 3 && packed; ++a)
+    packed = static_cast<std::int64_t>(most[a]) - least[a] + 3 < (std::int64_t{1} << kField);
+  auto key_of = [&least](const Eigen::Vector3i& v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(v.x()) - least.x() + 1) << (2 * kField) |
+           static_cast<std::uint64_t>(static_cast<std::int64_t>(v.y()) - least.y() + 1) << kField |
+           static_cast<std::uint64_t>(static_cast<std::int64_t>(v.z()) - least.z() + 1);
   };
+  if (packed) {
+    Grow(s.coarse_key, cells + 1);
+    for (std::size_t c = 0; c < cells; ++c) s.coarse_key[c] = key_of(s.coarse[c]);
+    s.coarse_key[cells] = ~std::uint64_t{0};
+  }
+  constexpr std::uint64_t kX = std::uint64_t{1} << (2 * kField), kY = std::uint64_t{1} << kField;
+  const std::uint64_t* keys = s.coarse_key.data();
   for (std::size_t c = 0; c < cells; ++c) {
     const Eigen::Vector3i& here = s.coarse[c];
-    m = 0;
-    append(s.start[c], s.start[c + 1]);
+    int from[5], to[5];  // the columns' voxels
     for (int j = 0; j < 5; ++j) {
-      const Eigen::Vector3i first = here + Eigen::Vector3i(kColumns[j][0], kColumns[j][1], kColumns[j][2]);
       std::size_t& q = cursor[j];
-      while (q < cells && before(s.coarse[q], first)) ++q;
-      std::size_t o = q;
-      while (o < cells && s.coarse[o].x() == first.x() && s.coarse[o].y() == first.y() && s.coarse[o].z() <= here.z() + 1)
-        ++o;
-      append(s.start[q], s.start[o]);
+      std::size_t o;
+      if (packed) {
+        /* here's key plus the column's offset, then its z + 2 (every field stays in range) */
+        const std::uint64_t column = keys[c] + kColumns[j][0] * kX + kColumns[j][1] * kY;
+        const std::uint64_t first = column + kColumns[j][2], end = column + 2;
+        while (keys[q] < first) ++q;
+        o = q;
+        while (keys[o] < end) ++o;
+      } else {
+        const Eigen::Vector3i first = here + Eigen::Vector3i(kColumns[j][0], kColumns[j][1], kColumns[j][2]);
+        while (q < cells && before(s.coarse[q], first)) ++q;
+        o = q;
+        while (o < cells && s.coarse[o].x() == first.x() && s.coarse[o].y() == first.y() && s.coarse[o].z() <= here.z() + 1)
+          ++o;
+      }
+      from[j] = s.start[q], to[j] = s.start[o];
     }
-    for (int pad = 0; pad < 7; ++pad) {
-      const auto j = static_cast<std::size_t>(m + pad);
-      s.nx[j] = s.ny[j] = s.nz[j] = std::numeric_limits<float>::infinity();  // never within the tolerance
-    }
-    const int own = s.start[c + 1] - s.start[c];
-    for (int i = 0; i < own; ++i) {
-      const int a = s.start[c] + i;
+    /* The cell above in its column, when there is one, follows it: one range with it. */
+    int own_end = s.start[c + 1], column = 0;
+    if (from[0] == own_end) own_end = to[0], column = 1;
+    for (int a = s.start[c]; a < s.start[c + 1]; ++a) {
       /* a's root, kept current: a neighbour hanging off it directly is already joined. */
       int ra = Root(s.parent, a);
       const auto k = static_cast<std::size_t>(a);
-      const int hits = NearList(s, s.cx[k], s.cy[k], s.cz[k], i + 1, m, tol2, s.near.data());
+      const float x = s.cx[k], y = s.cy[k], z = s.cz[k];
+      int* near = s.near.data();
+      int hits = NearRange(s, x, y, z, a + 1, own_end, tol2, near);
+      for (int j = column; j < 5; ++j) hits += NearRange(s, x, y, z, from[j], to[j], tol2, near + hits);
       for (int h = 0; h < hits; ++h) {
-        const int b = s.near[static_cast<std::size_t>(h)];
+        const int b = near[h];
         if (s.parent[static_cast<std::size_t>(b)] == ra) continue;
         const int rb = Root(s.parent, b);
         if (rb < ra) s.parent[static_cast<std::size_t>(ra)] = rb, ra = rb;
@@ -407,13 +429,15 @@ std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
   thread_local VoxelScratch s;
   Voxelize(cloud, indices, static_cast<float>(std::sqrt(3.0) / params.cluster_tolerance), s);
   const std::size_t voxels = s.voxels;
-  s.cx.resize(voxels), s.cy.resize(voxels), s.cz.resize(voxels);
+  /* Padded by 7 for NearRange's last block (masked off; infinitely far all the same). */
+  s.cx.resize(voxels + 7), s.cy.resize(voxels + 7), s.cz.resize(voxels + 7);
   for (std::size_t i = 0; i < voxels; ++i) {
     const auto n = static_cast<float>(s.count[i]);
     s.cx[i] = s.sum[i].v[0] / n, s.cy[i] = s.sum[i].v[1] / n, s.cz[i] = s.sum[i].v[2] / n;
   }
-  /* One coarse cell and its 13 neighbours hold at most 14 coarse cells' voxels, 8 each. */
-  s.nx.resize(14 * 8 + 7), s.ny.resize(14 * 8 + 7), s.nz.resize(14 * 8 + 7), s.nid.resize(14 * 8 + 7);
+  for (std::size_t i = voxels; i < voxels + 7; ++i) s.cx[i] = s.cy[i] = s.cz[i] = std::numeric_limits<float>::infinity();
+  /* One coarse cell and its 13 neighbours hold at most 14 coarse cells' voxels, 8 each; the
+     last range's block writes up to 7 past its hits. */
   s.near.resize(14 * 8 + 8);
   JoinVoxels(static_cast<float>(params.cluster_tolerance * params.cluster_tolerance), s);
   /* Every parent is smaller than its child: one ascending pass points each voxel at its root. */

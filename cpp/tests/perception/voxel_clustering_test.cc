@@ -144,13 +144,17 @@ TEST(VoxelClusteringTest, DegenerateSetsMatchTheRule) {
 }
 
 TEST(VoxelClusteringTest, FarApartPointsMatchTheRule) {
-  /* Kilometres apart at a centimetre tolerance: the packed keys do not fit in 64 bits. */
+  /* Kilometres apart at a centimetre tolerance: the packed keys do not fit in 64 bits; at 40
+     km the coarse cells do not fit in 21-bit fields either, at 20 km they just do. */
   std::mt19937 rng(3);
   SegmentParams params;
   params.min_cluster_size = 3;
-  auto pts = Blobs(rng, 3, 60, 0.01f, 0.0f);
-  for (int i = 0; i < 60; ++i) pts.push_back(pts[static_cast<std::size_t>(i)] + Eigen::Vector3f(40000.0f, -30000.0f, 20000.0f));
-  ExpectMatchesReference(pts, All(pts.size()), params, rng);
+  for (const Eigen::Vector3f offset : {Eigen::Vector3f(40000.0f, -30000.0f, 20000.0f),
+                                       Eigen::Vector3f(20000.0f, -20000.0f, -20000.0f)}) {
+    auto pts = Blobs(rng, 3, 60, 0.01f, 0.0f);
+    for (int i = 0; i < 60; ++i) pts.push_back(pts[static_cast<std::size_t>(i)] + offset);
+    ExpectMatchesReference(pts, All(pts.size()), params, rng);
+  }
 }
 
 TEST(VoxelClusteringTest, SizeLimitsCountPoints) {
