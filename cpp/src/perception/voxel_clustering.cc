@@ -28,8 +28,9 @@ inline int FloorToInt(float v) {
   return i - (static_cast<float>(i) > v);
 }
 
-/* floor(v / 2) for any int (a coarse cell is 2 x 2 x 2 voxels). */
-inline int FloorHalf(int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); }
+/* floor(v / 2) for any int (a coarse cell is 2 x 2 x 2 voxels): an arithmetic shift (C++20's
+   rule for a negative int, and GCC's and Clang's before it), no branch. */
+inline int FloorHalf(int v) { return v >> 1; }
 
 /* Number of bits to hold every value in [0, v]. */
 int BitsFor(std::uint64_t v) {
