@@ -88,6 +88,19 @@ pcl::PointCloud<pcl::PointXYZ> PatchCloud(int w, int h, std::mt19937& rng) {
   return cloud;
 }
 
+/* Each pixel a candidate with probability density: the mask and the candidates' indices. */
+struct Candidates {
+  std::vector<bool> mask;
+  std::vector<int> indices;
+};
+Candidates RandomCandidates(const pcl::PointCloud<pcl::PointXYZ>& cloud, float density, std::mt19937& rng) {
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  Candidates out{std::vector<bool>(cloud.size()), {}};
+  for (int i = 0; i < static_cast<int>(cloud.size()); ++i)
+    if ((out.mask[i] = unit(rng) < density)) out.indices.push_back(i);
+  return out;
+}
+
 TEST(OrganizedClusteringTest, ComponentsAreThoseOfTheNearNeighbourGraph) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
@@ -99,12 +112,9 @@ TEST(OrganizedClusteringTest, ComponentsAreThoseOfTheNearNeighbourGraph) {
     const auto cloud = PatchCloud(w, h, rng);
     params.cluster_depth_scaled = trial % 2 == 0;
     params.cluster_tolerance = trial % 3 == 0 ? 0.004 : 0.01;
-    const float density = 0.4f + 0.55f * unit(rng);
-    std::vector<bool> candidate(cloud.size());
-    std::vector<int> indices;
-    for (int i = 0; i < static_cast<int>(cloud.size()); ++i)
-      if ((candidate[i] = unit(rng) < density)) indices.push_back(i);
-    const auto expected = ReferenceComponents(cloud, candidate, params);
+    const Candidates c = RandomCandidates(cloud, 0.4f + 0.55f * unit(rng), rng);
+    const std::vector<int>& indices = c.indices;
+    const auto expected = ReferenceComponents(cloud, c.mask, params);
     EXPECT_EQ(ClusterObjects(cloud, indices, params), expected) << "trial " << trial;
     /* The same candidates shuffled, with repeats, give the same objects. */
     std::vector<int> shuffled = indices;
@@ -128,12 +138,9 @@ TEST(OrganizedClusteringTest, SmallComponentsAreKeptByTheirMeanDepth) {
     const auto cloud = PatchCloud(w, h, rng);
     params.min_cluster_size = 6 + trial % 15;
     params.max_cluster_size = trial % 4 == 0 ? 40 : 1000000;
-    const float density = 0.3f + 0.6f * unit(rng);
-    std::vector<bool> candidate(cloud.size());
-    std::vector<int> indices;
-    for (int i = 0; i < static_cast<int>(cloud.size()); ++i)
-      if ((candidate[i] = unit(rng) < density)) indices.push_back(i);
-    const auto expected = ReferenceComponents(cloud, candidate, params);
+    const Candidates c = RandomCandidates(cloud, 0.3f + 0.6f * unit(rng), rng);
+    const std::vector<int>& indices = c.indices;
+    const auto expected = ReferenceComponents(cloud, c.mask, params);
     EXPECT_EQ(ClusterObjects(cloud, indices, params), expected) << "trial " << trial;
     compared += static_cast<int>(expected.size());
   }
