@@ -131,20 +131,6 @@ double RunDepthSum(const PointView& cloud, const int* pixels, std::size_t count)
 
 }  // namespace
 
-std::vector<int> ImageRows(const std::vector<int>& indices, int width) {
-  std::vector<int> row(indices.size());
-  if (std::is_sorted(indices.begin(), indices.end())) {
-    int r = indices.empty() ? 0 : indices.front() / width, row_end = (r + 1) * width;
-    for (std::size_t k = 0; k < indices.size(); ++k) {
-      while (indices[k] >= row_end) ++r, row_end += width;
-      row[k] = r;
-    }
-  } else {
-    for (std::size_t k = 0; k < indices.size(); ++k) row[k] = indices[k] / width;
-  }
-  return row;
-}
-
 std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud, const std::vector<int>& indices,
                                                const SegmentParams& params) {
   const int width = static_cast<int>(cloud.width());

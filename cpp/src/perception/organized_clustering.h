@@ -1,6 +1,6 @@
 #pragma once
 /* internal: the objects of an organized cloud's band by image connectivity (ClusterObjects'
-   kOrganized method), and the image rows of pixel indices. */
+   kOrganized method). */
 
 #include <vector>
 
@@ -8,10 +8,6 @@
 #include "sati/perception/segment_params.h"
 
 namespace sati::perception::internal {
-
-/* Each pixel index's image row (width pixels a row): walked along for sorted indices (the
-   band's, and ClusterObjects' clusters), which saves a division per index; divided otherwise. */
-std::vector<int> ImageRows(const std::vector<int>& indices, int width);
 
 /* Organized connected components of the candidate pixels: two candidates that are image
    neighbours (left, above) and DepthScaledNear are one object (the graph

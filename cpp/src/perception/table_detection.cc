@@ -12,7 +12,6 @@
 #include <stdexcept>
 
 #include <pcl/features/integral_image_normal.h>
-#include <pcl/surface/convex_hull.h>
 
 namespace sati::perception {
 namespace {
@@ -129,31 +128,6 @@ std::vector<int> GroupInliers(const std::vector<int>& group, const std::vector<P
 }
 
 }  // namespace
-
-std::vector<Eigen::Vector3d> ProjectedHull(const pcl::PointCloud<pcl::PointXYZ>& points, const Eigen::Vector4d& plane) {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr projected(new pcl::PointCloud<pcl::PointXYZ>);
-  const Eigen::Vector3d n = plane.head<3>();
-  for (const auto& pt : points.points) {
-    const Eigen::Vector3d p = pt.getVector3fMap().cast<double>();
-    const Eigen::Vector3d q = p - (n.dot(p) + plane[3]) * n;
-    projected->push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
-  }
-  std::vector<Eigen::Vector3d> hull;
-  if (projected->size() < 3) return hull;
-  pcl::ConvexHull<pcl::PointXYZ> chull;
-  chull.setDimension(2);
-  chull.setInputCloud(projected);
-  pcl::PointCloud<pcl::PointXYZ> vertices;
-  chull.reconstruct(vertices);
-  for (const auto& v : vertices.points) hull.emplace_back(v.x, v.y, v.z);
-  if (hull.size() >= 3) {
-    /* Counter-clockwise about the normal: positive signed area (shoelace formula in 3D). */
-    double area = 0.0;
-    for (std::size_t i = 0; i < hull.size(); ++i) area += hull[i].cross(hull[(i + 1) % hull.size()]).dot(n);
-    if (area < 0) std::reverse(hull.begin(), hull.end());
-  }
-  return hull;
-}
 
 TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                            const std::optional<Eigen::Vector3d>& up, const SegmentParams& params) {

@@ -3,13 +3,13 @@
    counter-clockwise about the normal), every projected point inside it. */
 #include "sati/perception/convex_outline.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
-
-#include "sati/perception/table_detection.h"
+#include <pcl/surface/convex_hull.h>
 
 namespace sati::perception {
 namespace {
@@ -18,6 +18,29 @@ double SignedArea(const std::vector<Eigen::Vector3d>& hull, const Eigen::Vector3
   double area = 0.0;
   for (std::size_t i = 0; i < hull.size(); ++i) area += hull[i].cross(hull[(i + 1) % hull.size()]).dot(n);
   return 0.5 * area;
+}
+
+/* The reference: qhull (pcl::ConvexHull in 2D) of the points projected onto plane,
+   counter-clockwise about its normal, as the organized table's hull was taken before
+   PlaneConvexHull; fewer than 3 vertices when the points are degenerate. */
+std::vector<Eigen::Vector3d> ProjectedHull(const pcl::PointCloud<pcl::PointXYZ>& points, const Eigen::Vector4d& plane) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr projected(new pcl::PointCloud<pcl::PointXYZ>);
+  const Eigen::Vector3d n = plane.head<3>();
+  for (const auto& pt : points.points) {
+    const Eigen::Vector3d p = pt.getVector3fMap().cast<double>();
+    const Eigen::Vector3d q = p - (n.dot(p) + plane[3]) * n;
+    projected->push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
+  }
+  std::vector<Eigen::Vector3d> hull;
+  if (projected->size() < 3) return hull;
+  pcl::ConvexHull<pcl::PointXYZ> chull;
+  chull.setDimension(2);
+  chull.setInputCloud(projected);
+  pcl::PointCloud<pcl::PointXYZ> vertices;
+  chull.reconstruct(vertices);
+  for (const auto& v : vertices.points) hull.emplace_back(v.x, v.y, v.z);
+  if (hull.size() >= 3 && SignedArea(hull, n) < 0) std::reverse(hull.begin(), hull.end());
+  return hull;
 }
 
 double DistanceToBorder(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& hull) {

@@ -66,10 +66,6 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
 /// \throws std::invalid_argument if the cloud has fewer than 3 points.
 TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& prior, const SegmentParams& params);
 
-/// Convex hull of points projected onto plane, counter-clockwise about its normal (qhull).
-/// \returns the vertices, or fewer than 3 when the points are degenerate.
-std::vector<Eigen::Vector3d> ProjectedHull(const pcl::PointCloud<pcl::PointXYZ>& points, const Eigen::Vector4d& plane);
-
 /// Signed height of p above the table plane (positive on the normal's side), metres.
 inline double HeightAbove(const Table& table, const Eigen::Vector3d& p) {
   return table.coefficients.head<3>().dot(p) + table.coefficients[3];
