@@ -11,13 +11,11 @@
 #include "covariance_windows.h"
 #include "cpu_features.h"
 
-
 namespace sati::perception {
 namespace {
 
 using internal::Candidate;
 using internal::Integral;
-
 
 /* PCL's depth-change map (0 at a jump larger than factor (|z| + 1) 2 to the right or below,
    or next to a missing return) turned into its chamfer distance map, with PCL's exact passes
@@ -63,7 +61,7 @@ void DistanceMap(const pcl::PointCloud<pcl::PointXYZ>& cloud, float factor, std:
    rounding, far below the float covariance that is taken from the cells. */
 void IntegralImage(const pcl::PointCloud<pcl::PointXYZ>& cloud, Integral& out) {
   const std::size_t w = cloud.width, h = cloud.height, stride = w + 1, cells = stride * (h + 1);
-  out.cells = cells;
+  out.cells = cells, out.stride = stride;
   out.s.resize(9 * cells);
   out.n.resize(cells);
   for (int k = 0; k < 9; ++k) std::fill_n(out.s.begin() + static_cast<std::ptrdiff_t>(k * cells), stride, 0.0);
@@ -168,8 +166,8 @@ void StoreNormal(const Window& w, const pcl::PointXYZ& p, pcl::Normal& out) {
 
 /* The scaled covariance of the r x r window whose upper left cell is ul, as PCL's
    computePointNormal; false for a window without points. */
-bool WindowCovariance(const Integral& ii, std::size_t stride, std::size_t ul, int r, Window& out) {
-  const std::size_t ur = ul + r, ll = ul + r * stride, lr = ll + r;
+bool WindowCovariance(const Integral& ii, std::size_t ul, int r, Window& out) {
+  const std::size_t ur = ul + r, ll = ul + r * ii.stride, lr = ll + r;
   const unsigned count = ii.n[lr] + ii.n[ul] - ii.n[ur] - ii.n[ll];
   if (count == 0) return false;
   float s[9];
@@ -188,8 +186,6 @@ bool WindowCovariance(const Integral& ii, std::size_t stride, std::size_t ul, in
   out.trace = cov[0] + cov[3] + cov[5];
   return true;
 }
-
-
 
 }  // namespace
 
@@ -224,7 +220,6 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
   }
   DistanceMap(cloud, max_depth_change_factor, dist);
   IntegralImage(cloud, integral);
-  const std::size_t stride = static_cast<std::size_t>(w) + 1;
   /* The pixels with a window: finite, with a smoothing radius above 2 pixels. Written by
      index into storage that only grows (no push_back per pixel). */
   candidates.resize(static_cast<std::size_t>(w - 2 * border) * static_cast<std::size_t>(h - 2 * border));
@@ -241,14 +236,15 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
         continue;
       }
       const int r = static_cast<int>(smoothing);
-      const std::size_t ul = static_cast<std::size_t>(ri - r / 2) * stride + static_cast<std::size_t>(ci - r / 2);
+      const std::size_t ul =
+          static_cast<std::size_t>(ri - r / 2) * integral.stride + static_cast<std::size_t>(ci - r / 2);
       candidates[found++] = Candidate{static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(ul), r};
     }
   }
   candidates.resize(found);
 #if defined(SATI_HAVE_AVX2)
   if (vectorised && CpuHasAvx2()) {
-    SolveWindowsAvx2(cloud, integral, stride, candidates, normals);
+    SolveWindowsAvx2(cloud, integral, candidates, normals);
     return;
   }
 #endif
@@ -261,7 +257,7 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
     for (std::size_t k = first; k < last; ++k) {
       Window window;
       window.index = candidates[k].index;
-      if (WindowCovariance(integral, stride, candidates[k].ul, candidates[k].r, window)) windows.push_back(window);
+      if (WindowCovariance(integral, candidates[k].ul, candidates[k].r, window)) windows.push_back(window);
       else set_missing(window.index);
     }
     SmallestEigenvalues(windows);

@@ -12,7 +12,8 @@ namespace {
 
 /* plane[at[0..3]], one load when the four are adjacent. */
 __attribute__((target("avx2"))) inline __m256d LoadCorners(const double* plane, const int* at, bool adjacent) {
-  return adjacent ? _mm256_loadu_pd(plane + at[0]) : _mm256_setr_pd(plane[at[0]], plane[at[1]], plane[at[2]], plane[at[3]]);
+  return adjacent ? _mm256_loadu_pd(plane + at[0])
+                  : _mm256_setr_pd(plane[at[0]], plane[at[1]], plane[at[2]], plane[at[3]]);
 }
 
 __attribute__((target("avx2"))) inline __m256d Mul(__m256d x, __m256d y) { return _mm256_mul_pd(x, y); }
@@ -28,21 +29,22 @@ struct Group4 {
 
 /* Phase 1 of SolveWindowsAvx2 (WindowCovariance and the characteristic polynomial) for the four
    candidates from first on. */
-__attribute__((target("avx2"))) void GroupCovariance(const Integral& ii, std::size_t stride,
-                                                     const std::vector<Candidate>& candidates, std::size_t first,
-                                                     Group4& out) {
+__attribute__((target("avx2"))) void GroupCovariance(const Integral& ii, const std::vector<Candidate>& candidates,
+                                                     std::size_t first, Group4& out) {
   const std::size_t count = candidates.size();
-  alignas(16) int ul[4], ur[4], ll[4], lr[4];
+  const int stride = static_cast<int>(ii.stride);
+  alignas(16) int ul[4], ur[4], ll[4], lr[4], side[4];
   for (int l = 0; l < 4; ++l) {
     const Candidate& c = candidates[std::min(first + l, count - 1)];  // the last group repeats its last window
+    side[l] = c.r;
     ul[l] = static_cast<int>(c.ul), ur[l] = ul[l] + c.r;
-    ll[l] = ul[l] + c.r * static_cast<int>(stride), lr[l] = ll[l] + c.r;
+    ll[l] = ul[l] + c.r * stride, lr[l] = ll[l] + c.r;
     out.index[l] = c.index;
   }
   /* Four neighbours of a row with one window size read each sum's corners as one load
      (gathers are slow on many CPUs); other groups load lane by lane. */
-  const bool adjacent = ul[1] == ul[0] + 1 && ul[2] == ul[0] + 2 && ul[3] == ul[0] + 3 && ur[0] - ul[0] == ur[3] - ul[3] &&
-                        ur[1] - ul[1] == ur[0] - ul[0] && ur[2] - ul[2] == ur[0] - ul[0];
+  const bool adjacent = ul[1] == ul[0] + 1 && ul[2] == ul[0] + 2 && ul[3] == ul[0] + 3 && side[1] == side[0] &&
+                        side[2] == side[0] && side[3] == side[0];
   const int* counts = reinterpret_cast<const int*>(ii.n.data());
   auto load_i = [&](const int* at) {
     return adjacent ? _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + at[0]))
@@ -88,7 +90,7 @@ __attribute__((target("avx2"))) void GroupCovariance(const Integral& ii, std::si
       Mul(e, e));
   out.c2 = _mm256_add_pd(_mm256_add_pd(a, d), f);
   out.active = _mm256_cmp_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), out.c0),
-                                 _mm256_set1_pd(std::numeric_limits<float>::epsilon()), _CMP_GE_OQ);
+                             _mm256_set1_pd(std::numeric_limits<float>::epsilon()), _CMP_GE_OQ);
   out.lambda = _mm256_setzero_pd();
 }
 
@@ -118,8 +120,9 @@ __attribute__((target("avx2"))) void GroupEigenvalues(Group4* groups, std::size_
     groups[g].lambda = _mm256_and_pd(groups[g].lambda, _mm256_cmp_pd(groups[g].lambda, zero_d, _CMP_GT_OQ));
 }
 
-/* Phase 3 of SolveWindowsAvx2 (StoreNormal) for the group's first `lanes` windows. */
-__attribute__((target("avx2"))) void GroupNormals(const Group4& w, int lanes, const pcl::PointCloud<pcl::PointXYZ>& cloud,
+/* Phase 3 of SolveWindowsAvx2 (StoreNormal) for the group's first `lanes` (<= 4) windows. */
+__attribute__((target("avx2"))) void GroupNormals(const Group4& w, int lanes,
+                                                  const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                                   pcl::PointCloud<pcl::Normal>& normals) {
   const __m128 sign = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
   const __m128 lf = _mm256_cvtpd_ps(w.lambda);
@@ -166,7 +169,7 @@ __attribute__((target("avx2"))) void GroupNormals(const Group4& w, int lanes, co
   alignas(16) int valid[4];
   _mm_store_ps(nx, normal.x), _mm_store_ps(ny, normal.y), _mm_store_ps(nz, normal.z), _mm_store_ps(cv, curvature);
   _mm_store_si128(reinterpret_cast<__m128i*>(valid), w.points);
-  for (int l = 0; l < 4 && l < lanes; ++l) {
+  for (int l = 0; l < lanes; ++l) {
     pcl::Normal& out = normals.points[w.index[l]];
     if (valid[l] == 0) {  // a window without points
       out.normal_x = out.normal_y = out.normal_z = out.curvature = std::numeric_limits<float>::quiet_NaN();
@@ -179,14 +182,14 @@ __attribute__((target("avx2"))) void GroupNormals(const Group4& w, int lanes, co
 }  // namespace
 
 __attribute__((target("avx2"))) void SolveWindowsAvx2(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Integral& ii,
-                                               std::size_t stride, const std::vector<Candidate>& candidates,
-                                               pcl::PointCloud<pcl::Normal>& normals) {
+                                                      const std::vector<Candidate>& candidates,
+                                                      pcl::PointCloud<pcl::Normal>& normals) {
   constexpr std::size_t kBatch = 32;
   Group4 groups[kBatch];
   const std::size_t count = candidates.size();
   for (std::size_t first = 0; first < count; first += 4 * kBatch) {
     const std::size_t n = std::min(kBatch, (count - first + 3) / 4);
-    for (std::size_t g = 0; g < n; ++g) GroupCovariance(ii, stride, candidates, first + 4 * g, groups[g]);
+    for (std::size_t g = 0; g < n; ++g) GroupCovariance(ii, candidates, first + 4 * g, groups[g]);
     GroupEigenvalues(groups, n);
     for (std::size_t g = 0; g < n; ++g)
       GroupNormals(groups[g], static_cast<int>(std::min<std::size_t>(4, count - first - 4 * g)), cloud, normals);

@@ -23,6 +23,7 @@ struct Integral {
   std::vector<double> s;
   std::vector<unsigned> n;
   std::size_t cells = 0;
+  std::size_t stride = 0;  ///< cells per row: the image's width + 1
 };
 
 /* A pixel with a window: its index, the window's upper left integral cell and side. */
@@ -39,7 +40,7 @@ void EstimateCovarianceNormals(const pcl::PointCloud<pcl::PointXYZ>& cloud, floa
    as WindowCovariance, SmallestEigenvalues and StoreNormal take it): the same float and double
    operations in the same order in every lane (no FMA: the target adds AVX2 only), so the
    normals are the scalar path's to the bit. Needs CpuHasAvx2(). */
-void SolveWindowsAvx2(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Integral& integral, std::size_t stride,
+void SolveWindowsAvx2(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Integral& integral,
                       const std::vector<Candidate>& candidates, pcl::PointCloud<pcl::Normal>& normals);
 #endif
 
