@@ -30,4 +30,10 @@ inline bool WithinSizeLimits(int n, double depth_sum, const SegmentParams& param
   return n >= params.min_cluster_size / scale;
 }
 
+/* Whether WithinSizeLimits decides on n alone, without the depth sum (below 3, above
+   max_cluster_size, or at least min_cluster_size): a caller may skip summing the depths. */
+inline bool SizeDecidesLimits(int n, const SegmentParams& params) {
+  return n < 3 || n > params.max_cluster_size || n >= params.min_cluster_size;
+}
+
 }  // namespace sati::perception::internal

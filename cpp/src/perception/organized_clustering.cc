@@ -198,11 +198,10 @@ std::vector<std::vector<int>> ClusterOrganized(const PointView& cloud, const std
     component[k] = static_cast<int>(c);
     sizes[c] += runs[k].last - runs[k].first + 1;
   }
-  const auto size_settles = [&params](int size) { return size < 3 || size > params.max_cluster_size || size >= params.min_cluster_size; };
   std::vector<double> depth_sums(sizes.size(), 0.0);
   for (std::size_t k = 0; k < runs.size(); ++k) {
     const auto c = static_cast<std::size_t>(component[k]);
-    if (!size_settles(sizes[c]))
+    if (!SizeDecidesLimits(sizes[c], params))
       depth_sums[c] += RunDepthSum(cloud, pixels.data() + runs[k].begin, static_cast<std::size_t>(runs[k].last - runs[k].first + 1));
   }
   std::vector<int> slot_of(sizes.size(), -1);
