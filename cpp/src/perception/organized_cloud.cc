@@ -1,5 +1,7 @@
 #include "sati/perception/organized_cloud.h"
 
+#include "reused_cloud.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -92,11 +94,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr DecimateOrganized(const PointView& cloud, in
   const std::uint32_t width = cloud.width(), height = cloud.height();
   const std::uint32_t w = (width + k - 1) / k;
   const std::uint32_t h = (height + k - 1) / k;
-  /* The last call's cloud is reused when nobody holds it any more (a sensor stream: no
-     allocation, no page faults, no initialisation pass per frame); every point is written. */
+  /* The last call's cloud when nobody holds it any more; every point is written. */
   thread_local pcl::PointCloud<pcl::PointXYZ>::Ptr kept;
-  if (!kept || kept.use_count() > 1) kept.reset(new pcl::PointCloud<pcl::PointXYZ>);
-  pcl::PointCloud<pcl::PointXYZ>::Ptr out = kept;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr out = internal::ReusedCloud<pcl::PointXYZ>(kept);
   if (out->size() != static_cast<std::size_t>(w) * h) out->points.resize(static_cast<std::size_t>(w) * h);
   out->width = w, out->height = h;
   out->is_dense = false;

@@ -5,6 +5,7 @@
 #include "sati/perception/organized_cloud.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/plane_regions.h"
+#include "reused_cloud.h"
 
 #include <algorithm>
 #include <chrono>
@@ -44,11 +45,9 @@ PclNormalEstimation::NormalEstimationMethod ToPcl(NormalMethod m) {
 pcl::PointCloud<pcl::Normal>::Ptr EstimateNormals(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                                                   const SegmentParams& params) {
   const float smoothing = std::max(2.0f, static_cast<float>(params.normal_smoothing_size / params.plane_decimation));
-  /* The service segments one frame after another: the last frame's normals are reused when
-     nobody holds them any more (no allocation, no page faults per frame). */
+  /* The last frame's normals when nobody holds them any more. */
   thread_local pcl::PointCloud<pcl::Normal>::Ptr kept;
-  if (!kept || kept.use_count() > 1) kept.reset(new pcl::PointCloud<pcl::Normal>);
-  pcl::PointCloud<pcl::Normal>::Ptr normals = kept;
+  pcl::PointCloud<pcl::Normal>::Ptr normals = internal::ReusedCloud<pcl::Normal>(kept);
   if (params.normal_method == NormalMethod::kCovarianceMatrix) {
     EstimateCovarianceNormals(*cloud, smoothing, static_cast<float>(params.max_depth_change_factor), *normals);
     return normals;
