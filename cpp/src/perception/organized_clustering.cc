@@ -122,7 +122,7 @@ std::size_t NextBreak(const std::vector<std::uint8_t>& joins, std::size_t from, 
   return to;
 }
 
-/* A run's depths summed from its first pixel on (its list positions [begin, begin + count)). */
+/* The depths of a run's count pixels summed from its first on (pixels: the run's first). */
 double RunDepthSum(const PointView& cloud, const int* pixels, std::size_t count) {
   double sum = cloud.z(static_cast<std::size_t>(pixels[0]));
   for (std::size_t k = 1; k < count; ++k) sum += cloud.z(static_cast<std::size_t>(pixels[k]));

@@ -59,9 +59,10 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
 TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud,
                            const std::optional<Eigen::Vector3d>& up, const SegmentParams& params);
 
-/// Finds the table in an unorganized cloud (any layout): pcl::SACSegmentation with a plane
-/// perpendicular to prior.up within prior.max_angle (RANSAC on a seeded subset of
-/// params.sac_sample_points points), refitted to every inlier of the full cloud, checked by
+/// Finds the table in an unorganized cloud (any layout): pcl::RandomSampleConsensus on PCL's
+/// plane model perpendicular to prior.up within prior.max_angle (what pcl::SACSegmentation
+/// runs, with a vectorised inlier count: the same hypotheses and plane) on a seeded subset of
+/// params.sac_sample_points points, refitted to every inlier of the full cloud, checked by
 /// ChooseSupportPlane, with the 2D convex hull of its inliers.
 /// \throws std::invalid_argument if the cloud has fewer than 3 points.
 TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& prior, const SegmentParams& params);
