@@ -101,7 +101,7 @@ struct VoxelScratch {
   std::vector<float> cx, cy, cz;          // per voxel: centroid
   std::vector<int> parent;                // union-find over the voxels
   std::vector<Eigen::Vector3i> coarse;    // per coarse cell, in lexicographic order
-  std::vector<std::uint64_t> coarse_key;  // JoinVoxels: per coarse cell, packed (+ a sentinel)
+  std::vector<std::uint64_t> coarse_key;  // JoinVoxels: per coarse cell, packed (+ 3 sentinels)
   std::vector<int> start;                 // per coarse cell: its first voxel (+ one past the end)
   std::vector<int> near;                  // JoinVoxels: the voxels near one voxel
 };
@@ -151,17 +151,24 @@ void FindRuns(const PointView& cloud, const std::vector<int>& indices, float inv
   __m128i last = _mm_set1_epi32(std::numeric_limits<int>::max());  // no cell: FloorToInt(v) < INT_MAX for |v| < 2^31
   __m128i vlo = last, vhi = _mm_set1_epi32(std::numeric_limits<int>::min());
   __m128 sum = _mm_setzero_ps();
+  /* Raw pointers and a local copy of the view: a vector store may alias anything, so the
+     compiler would otherwise reload every vector's data and the view's fields per point. */
+  Cell4* const run_cell = s.run_cell.data();
+  Float4* const run_sum = s.run_sum.data();
+  int* const run_start = s.run_start.data();
+  const int* const index = indices.data();
+  const PointView view = cloud;
   for (std::size_t k = 0; k < n; ++k) {
-    if (k + kPrefetchAhead < n) __builtin_prefetch(cloud.bytes(static_cast<std::size_t>(indices[k + kPrefetchAhead])));
-    const Float4 p = LoadPoint(cloud, static_cast<std::size_t>(indices[k]));
+    if (k + kPrefetchAhead < n) __builtin_prefetch(view.bytes(static_cast<std::size_t>(index[k + kPrefetchAhead])));
+    const Float4 p = LoadPoint(view, static_cast<std::size_t>(index[k]));
     const Cell4 cell = CellOf(p, inv_leaf);
     const __m128i c = _mm_load_si128(reinterpret_cast<const __m128i*>(cell.v));
-    _mm_store_si128(reinterpret_cast<__m128i*>(s.run_cell[runs].v), c);
-    s.run_start[runs] = static_cast<int>(k);
+    _mm_store_si128(reinterpret_cast<__m128i*>(run_cell[runs].v), c);
+    run_start[runs] = static_cast<int>(k);
     const bool fresh = (_mm_movemask_epi8(_mm_cmpeq_epi32(c, last)) & 0xFFF) != 0xFFF;
     runs += fresh;
     sum = _mm_add_ps(_mm_andnot_ps(_mm_castsi128_ps(_mm_set1_epi32(-static_cast<int>(fresh))), sum), _mm_load_ps(p.v));
-    _mm_store_ps(s.run_sum[runs - 1].v, sum);
+    _mm_store_ps(run_sum[runs - 1].v, sum);
     last = c;
     const __m128i below = _mm_cmplt_epi32(c, vlo), above = _mm_cmpgt_epi32(c, vhi);
     vlo = _mm_or_si128(_mm_and_si128(below, c), _mm_andnot_si128(below, vlo));
@@ -246,24 +253,43 @@ void Voxelize(const PointView& cloud, const std::vector<int>& indices, float inv
   /* At most one voxel and one coarse cell per run (indexed writes, no push_back per voxel). */
   Grow(s.voxel_of, runs), Grow(s.count, runs), Grow(s.sum, runs), Grow(s.coarse, runs), Grow(s.start, runs + 1);
   std::size_t voxels = 0, cells = 0;
-  std::uint64_t voxel_key = ~std::uint64_t{0};
-  for (std::uint64_t entry : s.order) {
-    const auto r = static_cast<std::size_t>(entry & run_mask);
-    const std::uint64_t key = entry >> run_bits;
-    if (key != voxel_key) {
-      if (cells == 0 || key >> 3 != voxel_key >> 3)
-        s.coarse[cells] = CoarseOf(s.run_cell[r]), s.start[cells] = static_cast<int>(voxels), ++cells;
-      s.count[voxels] = 0, s.sum[voxels] = Float4{{0.0f, 0.0f, 0.0f, 0.0f}}, ++voxels;
-      voxel_key = key;
-    }
-    s.count[voxels - 1] += s.run_start[r + 1] - s.run_start[r];
-    Float4& sum = s.sum[voxels - 1];
+  std::uint64_t voxel_key = ~std::uint64_t{0};  // no key: keys are below 2^(64 - run bits)
+  /* Without a branch per run (a voxel or a coarse cell begins at ~40 % of them,
+     unpredictably), as in FindRuns: each run writes its coarse cell to the next cell's slot,
+     which only a new cell keeps, and its voxel's running sum and count to its voxel's. */
+  int* const count = s.count.data();
+  Float4* const sum = s.sum.data();
+  int* const voxel_of = s.voxel_of.data();
+  Eigen::Vector3i* const coarse = s.coarse.data();
+  int* const start = s.start.data();
+  const Cell4* const run_cell = s.run_cell.data();
+  const Float4* const run_sum = s.run_sum.data();
+  const int* const run_start = s.run_start.data();
+  const std::uint64_t* const order = s.order.data();
 #if defined(__SSE2__)
-    _mm_store_ps(sum.v, _mm_add_ps(_mm_load_ps(sum.v), _mm_load_ps(s.run_sum[r].v)));
+  __m128 acc = _mm_setzero_ps();
 #else
-    for (int a = 0; a < 3; ++a) sum.v[a] += s.run_sum[r].v[a];
+  Float4 acc{{0.0f, 0.0f, 0.0f, 0.0f}};
 #endif
-    s.voxel_of[r] = static_cast<int>(voxels) - 1;
+  int points = 0;
+  for (std::size_t e = 0; e < runs; ++e) {
+    const auto r = static_cast<std::size_t>(order[e] & run_mask);
+    const std::uint64_t key = order[e] >> run_bits;
+    const bool fresh = key != voxel_key, fresh_cell = key >> 3 != voxel_key >> 3;
+    coarse[cells] = CoarseOf(run_cell[r]), start[cells] = static_cast<int>(voxels);
+    cells += fresh_cell, voxels += fresh;
+#if defined(__SSE2__)
+    acc = _mm_add_ps(_mm_andnot_ps(_mm_castsi128_ps(_mm_set1_epi32(-static_cast<int>(fresh))), acc),
+                     _mm_load_ps(run_sum[r].v));
+    _mm_store_ps(sum[voxels - 1].v, acc);
+#else
+    for (int a = 0; a < 3; ++a) acc.v[a] = (fresh ? 0.0f : acc.v[a]) + run_sum[r].v[a];
+    sum[voxels - 1] = acc;
+#endif
+    points = (fresh ? 0 : points) + run_start[r + 1] - run_start[r];
+    count[voxels - 1] = points;
+    voxel_of[r] = static_cast<int>(voxels) - 1;
+    voxel_key = key;
   }
   s.voxels = voxels, s.cells = cells;
   s.start[cells] = static_cast<int>(voxels);
@@ -359,8 +385,8 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
   const std::size_t cells = s.cells;
   /* The coarse cells as 21-bit fields of one key (x, y, z from one below their least), when
      they fit with a neighbour's: lexicographic order is the keys' order, and a column's cells
-     are those with keys in [its first, x y (z + 2)), one compare per step of a cursor (a
-     sentinel ends the list). Else the cells are compared coordinate by coordinate. */
+     are those with keys in [its first, x y (z + 2)), one compare per step of a cursor (3
+     sentinels end the list). Else the cells are compared coordinate by coordinate. */
   constexpr int kField = 21;
   Eigen::Vector3i least = Eigen::Vector3i::Constant(std::numeric_limits<int>::max()), most = -least;
   for (std::size_t c = 0; c < cells; ++c) least = least.cwiseMin(s.coarse[c]), most = most.cwiseMax(s.coarse[c]);
@@ -373,9 +399,9 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
            static_cast<std::uint64_t>(static_cast<std::int64_t>(v.z()) - least.z() + 1);
   };
   if (packed) {
-    Grow(s.coarse_key, cells + 1);
+    Grow(s.coarse_key, cells + 3);
     for (std::size_t c = 0; c < cells; ++c) s.coarse_key[c] = key_of(s.coarse[c]);
-    s.coarse_key[cells] = ~std::uint64_t{0};
+    for (std::size_t c = cells; c < cells + 3; ++c) s.coarse_key[c] = ~std::uint64_t{0};
   }
   constexpr std::uint64_t kX = std::uint64_t{1} << (2 * kField), kY = std::uint64_t{1} << kField;
   const std::uint64_t* keys = s.coarse_key.data();
@@ -389,9 +415,14 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
         /* here's key plus the column's offset, then its z + 2 (every field stays in range) */
         const std::uint64_t column = keys[c] + kColumns[j][0] * kX + kColumns[j][1] * kY;
         const std::uint64_t first = column + kColumns[j][2], end = column + 2;
+        /* Without a branch per step where the steps are few (a cursor moves 0-2 cells, a
+           column holds 0-3 and the keys ascend; their trip counts are unpredictable): the
+           first three steps and the column's cells as sums of compares (3 sentinels). */
+        q += keys[q] < first;
+        q += keys[q] < first;
+        q += keys[q] < first;
         while (keys[q] < first) ++q;
-        o = q;
-        while (keys[o] < end) ++o;
+        o = q + (keys[q] < end) + (keys[q + 1] < end) + (keys[q + 2] < end);
       } else {
         const Eigen::Vector3i first = here + Eigen::Vector3i(kColumns[j][0], kColumns[j][1], kColumns[j][2]);
         while (q < cells && before(s.coarse[q], first)) ++q;
