@@ -372,7 +372,8 @@ int NearRange(const VoxelScratch& s, float x, float y, float z, int j0, int j1, 
    neighbours after it in lexicographic order, which lie in 5 columns (x + dx, y + dy, z - 1
    .. z + 1) whose cells, and so whose voxels, are consecutive in the sorted list; a cursor
    per column walks it once. Each voxel is compared with the voxels after it in its cell and
-   with those 5 ranges of voxels where they lie (no copy of them per cell). */
+   with those 5 ranges of voxels where they lie (no copy of them per cell; ranges close
+   together merged). */
 void JoinVoxels(float tol2, VoxelScratch& s) {
   const std::size_t voxels = s.voxels;
   s.parent.resize(voxels);
@@ -435,6 +436,16 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
     /* The cell above in its column, when there is one, follows it: one range with it. */
     int own_end = s.start[c + 1], column = 0;
     if (from[0] == own_end) own_end = to[0], column = 1;
+    /* Columns less than a block apart in the list are one range (fewer, longer calls): the
+       cells between them are 2 coarse cells or more from this one, their voxels more than
+       2 voxels = 1.15 tolerances away, so they add compares and no pair. */
+    constexpr int kMergeGap = 8;
+    int ranges = column;
+    for (int j = column; j < 5; ++j) {
+      if (from[j] == to[j]) continue;
+      if (ranges > column && from[j] - to[ranges - 1] <= kMergeGap) to[ranges - 1] = to[j];
+      else from[ranges] = from[j], to[ranges] = to[j], ++ranges;
+    }
     for (int a = s.start[c]; a < s.start[c + 1]; ++a) {
       /* a's root, kept current: a neighbour hanging off it directly is already joined. */
       int ra = Root(s.parent, a);
@@ -442,7 +453,7 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
       const float x = s.cx[k], y = s.cy[k], z = s.cz[k];
       int* near = s.near.data();
       int hits = NearRange(s, x, y, z, a + 1, own_end, tol2, near);
-      for (int j = column; j < 5; ++j) hits += NearRange(s, x, y, z, from[j], to[j], tol2, near + hits);
+      for (int j = column; j < ranges; ++j) hits += NearRange(s, x, y, z, from[j], to[j], tol2, near + hits);
       for (int h = 0; h < hits; ++h) {
         const int b = near[h];
         if (s.parent[static_cast<std::size_t>(b)] == ra) continue;
