@@ -446,16 +446,24 @@ void JoinVoxels(float tol2, VoxelScratch& s) {
       if (ranges > column && from[j] - to[ranges - 1] <= kMergeGap) to[ranges - 1] = to[j];
       else from[ranges] = from[j], to[ranges] = to[j], ++ranges;
     }
-    for (int a = s.start[c]; a < s.start[c + 1]; ++a) {
-      /* a's root, kept current: a neighbour hanging off it directly is already joined. */
-      int ra = Root(s.parent, a);
+    /* The cell's voxels' near voxels first, then their joins: the hits are read back well
+       after the vector stores that wrote them (a load right behind a wider store to the
+       same place waits for it). */
+    const int a0 = s.start[c], a1 = s.start[c + 1];
+    int hits_of[8], hits = 0;  // a coarse cell holds at most 8 voxels
+    for (int a = a0; a < a1; ++a) {
       const auto k = static_cast<std::size_t>(a);
       const float x = s.cx[k], y = s.cy[k], z = s.cz[k];
-      int* near = s.near.data();
-      int hits = NearRange(s, x, y, z, a + 1, own_end, tol2, near);
-      for (int j = column; j < ranges; ++j) hits += NearRange(s, x, y, z, from[j], to[j], tol2, near + hits);
-      for (int h = 0; h < hits; ++h) {
-        const int b = near[h];
+      int* near = s.near.data() + hits;
+      int found = NearRange(s, x, y, z, a + 1, own_end, tol2, near);
+      for (int j = column; j < ranges; ++j) found += NearRange(s, x, y, z, from[j], to[j], tol2, near + found);
+      hits_of[a - a0] = found, hits += found;
+    }
+    for (int a = a0, h = 0; a < a1; ++a) {
+      /* a's root, kept current: a neighbour hanging off it directly is already joined. */
+      int ra = Root(s.parent, a);
+      for (const int end = h + hits_of[a - a0]; h < end; ++h) {
+        const int b = s.near[static_cast<std::size_t>(h)];
         if (s.parent[static_cast<std::size_t>(b)] == ra) continue;
         const int rb = Root(s.parent, b);
         if (rb < ra) s.parent[static_cast<std::size_t>(ra)] = rb, ra = rb;
@@ -479,9 +487,9 @@ std::vector<std::vector<int>> ClusterKdTree(const PointView& cloud,
     s.cx[i] = s.sum[i].v[0] / n, s.cy[i] = s.sum[i].v[1] / n, s.cz[i] = s.sum[i].v[2] / n;
   }
   for (std::size_t i = voxels; i < voxels + 7; ++i) s.cx[i] = s.cy[i] = s.cz[i] = std::numeric_limits<float>::infinity();
-  /* One coarse cell and its 13 neighbours hold at most 14 coarse cells' voxels, 8 each; the
-     last range's block writes up to 7 past its hits. */
-  s.near.resize(14 * 8 + 8);
+  /* One coarse cell and its 13 neighbours hold at most 14 coarse cells' voxels, 8 each: at
+     most 8 x 14 x 8 hits for a cell's voxels; the last range's block writes up to 7 past. */
+  s.near.resize(8 * 14 * 8 + 8);
   JoinVoxels(static_cast<float>(params.cluster_tolerance * params.cluster_tolerance), s);
   /* Every parent is smaller than its child: one ascending pass points each voxel at its root. */
   for (std::size_t i = 0; i < voxels; ++i) s.parent[i] = s.parent[static_cast<std::size_t>(s.parent[i])];
