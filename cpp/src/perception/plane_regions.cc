@@ -5,6 +5,9 @@
 #include <limits>
 #include <stdexcept>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <pcl/common/centroid.h>
 #include <pcl/common/eigen.h>
 
@@ -103,15 +106,39 @@ bool Grows(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<unsign
    grown pixel taking the region's label at once. */
 void Refine(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<unsigned>& labels,
             std::vector<int>& label_to_region, std::vector<PlaneRegion>& regions) {
-  const std::size_t w = cloud.width, h = cloud.height;
+  const std::size_t w = cloud.width, h = cloud.height, n = labels.size();
   auto visit = [&](std::size_t from, std::size_t to) {
     if (!Grows(cloud, labels, label_to_region, regions, from, to)) return;
     labels[to] = labels[from];
     regions[static_cast<std::size_t>(label_to_region[labels[from]])].inliers.push_back(static_cast<int>(to));
   };
+  /* A pixel that is missing or in a region before the sweeps stays so (growing only adds
+     pixels to regions): a pixel whose two targets are both settled grows nothing and is
+     passed over, sixteen at a time where whole stretches are (most of a table's pixels). */
+  thread_local std::vector<std::uint8_t> settled;
+  settled.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    settled[i] = labels[i] == kInvalid || label_to_region[labels[i]] >= 0 ? 0xFF : 0;
+  const std::uint8_t* const done = settled.data();
+  /* Whether pixels [i, i + 16) all have both targets (i + a, i + b) settled. */
+  auto all_settled = [done](std::size_t i, std::ptrdiff_t a, std::ptrdiff_t b) {
+#if defined(__SSE2__)
+    const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(done + i + a));
+    const __m128i y = _mm_loadu_si128(reinterpret_cast<const __m128i*>(done + i + b));
+    return _mm_movemask_epi8(_mm_and_si128(x, y)) == 0xFFFF;
+#else
+    for (int k = 0; k < 16; ++k)
+      if (!(done[i + a + k] & done[i + b + k])) return false;
+    return true;
+#endif
+  };
   for (std::size_t r = 0; r + 1 < h; ++r)
     for (std::size_t c = 0; c + 1 < w; ++c) {
       const std::size_t i = r * w + c;
+      if (c + 16 < w && all_settled(i, 1, static_cast<std::ptrdiff_t>(w))) {
+        c += 15;
+        continue;
+      }
       if (labels[i] == kInvalid || labels[i + 1] == kInvalid) continue;
       visit(i, i + 1);
       if (labels[i + w] == kInvalid) continue;
@@ -120,6 +147,10 @@ void Refine(const pcl::PointCloud<pcl::PointXYZ>& cloud, std::vector<unsigned>& 
   for (std::size_t r = h - 1; r >= 1; --r)
     for (std::size_t c = w; c-- > 0;) {
       const std::size_t i = r * w + c;
+      if (c >= 15 && all_settled(i - 15, -1, -static_cast<std::ptrdiff_t>(w))) {  // pixels i - 15 .. i
+        c -= 15;
+        continue;
+      }
       if (labels[i] == kInvalid || labels[i - 1] == kInvalid) continue;
       visit(i, i - 1);
       if (labels[i - w] == kInvalid) continue;
@@ -157,10 +188,19 @@ std::vector<PlaneRegion> SegmentPlaneRegions(const pcl::PointCloud<pcl::PointXYZ
   }
   std::vector<int> label_to_region(count, -1);
   std::vector<std::vector<int>> members(count);
+  /* Filled by the same runs, through a cursor per label (a push_back per pixel kept the
+     vector's end in memory). */
+  std::vector<int*> next(count, nullptr);
   for (unsigned l = 0; l < count; ++l)
-    if (sizes[l] > params.min_inliers) members[l].reserve(sizes[l]);
-  for (std::size_t i = 0; i < labels.size(); ++i)
-    if (labels[i] != kInvalid && sizes[labels[i]] > params.min_inliers) members[labels[i]].push_back(static_cast<int>(i));
+    if (sizes[l] > params.min_inliers) members[l].resize(sizes[l]), next[l] = members[l].data();
+  for (std::size_t i = 0, n = labels.size(); i < n;) {
+    const unsigned l = labels[i];
+    std::size_t j = i + 1;
+    while (j < n && labels[j] == l) ++j;
+    if (l != kInvalid && next[l] != nullptr)
+      for (int*& out = next[l]; i < j; ++i) *out++ = static_cast<int>(i);
+    i = j;
+  }
 
   std::vector<PlaneRegion> regions;
   /* As in PCL, the viewpoint that orients the normals is not reset per region: it is minus the
