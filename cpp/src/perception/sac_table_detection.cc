@@ -3,14 +3,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <random>
 #include <stdexcept>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
-#if defined(__SSE2__)
-#include <xmmintrin.h>
-#endif
-#include <pcl/common/point_tests.h>
 #include <pcl/sample_consensus/ransac.h>
 
 #include "height_scan.h"
@@ -29,83 +25,107 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxOutlinePoints = 5000;
 double MsSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-/* Whether every point of cloud is finite: with packed points, v * 0 over the whole buffer
-   sums to 0 exactly when no coordinate is NaN or infinite (both give NaN), four at a time. */
-bool AllFinite(const PointView& cloud) {
-  if (cloud.stride_bytes() != 3 * sizeof(float)) return false;  // the caller counts per point
-  const std::size_t floats = 3 * cloud.size();
-  const auto* v = reinterpret_cast<const float*>(cloud.bytes(0));
-  std::size_t i = 0;
-  float tail = 0.0f;
-#if defined(__SSE2__)
-  const __m128 zero = _mm_setzero_ps();
-  __m128 acc = zero;
-  for (; i + 4 <= floats; i += 4) acc = _mm_add_ps(acc, _mm_mul_ps(_mm_loadu_ps(v + i), zero));
-  alignas(16) float lanes[4];
-  _mm_store_ps(lanes, acc);
-  tail = lanes[0] + lanes[1] + lanes[2] + lanes[3];
-#endif
-  for (; i < floats; ++i) tail += v[i] * 0.0f;
-  return tail == 0.0f;
+/* splitmix64 (Steele, Lea and Flood 2014), the sample's generator: a fixed seed gives the same
+   sequence on every platform (std::uniform_int_distribution's mapping is the library's own)
+   at a few cycles a draw. */
+class SampleGenerator {
+ public:
+  /* Uniform in [0, bound) for bound > 0 (Lemire's multiply-shift: bias below bound / 2^64). */
+  std::size_t Below(std::size_t bound) {
+    std::uint64_t z = state_ += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    z ^= z >> 31;
+    return static_cast<std::size_t>((static_cast<unsigned __int128>(z) * bound) >> 64);
+  }
+
+ private:
+  std::uint64_t state_ = 12345u;
+};
+
+/* One position drawn in each of `count` consecutive blocks of [0, n) (0 < count <= n, blocks
+   of n / count rounded either way), increasing: each position is drawn with probability
+   1 / its block's length. */
+std::vector<std::size_t> BlockDraws(std::size_t n, std::size_t count) {
+  SampleGenerator rng;
+  std::vector<std::size_t> out(count);
+  const auto block_start = [n, count](std::size_t k) {
+    return static_cast<std::size_t>(static_cast<unsigned __int128>(k) * n / count);
+  };
+  for (std::size_t k = 0, begin = 0; k < count; ++k) {
+    const std::size_t end = block_start(k + 1);
+    out[k] = begin + rng.Below(end - begin);
+    begin = end;
+  }
+  return out;
+}
+
+/* Calls visit(first, mask) over cloud's points as ScanHeightBand does, bit b of mask set when
+   point first + b is finite: 0 . p + 0 is 0 for a finite point and NaN otherwise. */
+template <class Visit>
+void ScanFinite(const PointView& cloud, Visit&& visit) {
+  internal::ScanHeightBand(cloud, Eigen::Vector3f::Zero(), 0.0f, 0.0f, 0.0f, visit);
 }
 
 /* The number of finite points of cloud. */
 std::size_t CountFinite(const PointView& cloud) {
-  if (AllFinite(cloud)) return cloud.size();
   std::size_t finite = 0;
-  for (std::size_t i = 0; i < cloud.size(); ++i) finite += cloud.Finite(i);
+  ScanFinite(cloud, [&finite](std::size_t, unsigned mask) { finite += static_cast<std::size_t>(__builtin_popcount(mask)); });
   return finite;
 }
 
-/* Up to `count` finite points, drawn without replacement by a fixed-seed generator: the same
-   cloud always gives the same plane. A partial Fisher-Yates shuffle of the finite points'
-   indices; when every point is finite those are 0..n-1, kept between calls and put back
-   after the draw (no pass building the list). */
+/* Up to `count` finite points of cloud, by a jittered systematic draw with a fixed-seed
+   generator (the same cloud always gives the same plane): the points are split into `count`
+   consecutive blocks and one point at a random position of each is kept. Every point is as
+   likely to be drawn (within the blocks' rounding) whatever the order of the points, and the
+   reads run forward through the frame, one point in each block, without a pass over it.
+   `finite` is the number of finite points. When every drawn point is finite it is taken to be
+   all of them: exact for a cloud without missing returns, and otherwise short by returns that
+   every block's draw missed (with m blocks of n points, k missing returns all escape with
+   probability about exp(-k m / n): 1 % for k = 4.6 n / m, 0.1 % of a VGA frame's points at
+   the default 5000 blocks). Else they are counted and the blocks split the finite points in their
+   order, which draws the same sample as from the cloud with its missing returns removed. */
 pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int count, std::size_t& finite) {
-  finite = CountFinite(cloud);
-  thread_local std::vector<int> identity;  // identity[i] == i outside this function
-  std::vector<int> listed;
-  const bool all = finite == cloud.size();
-  if (all) {
-    const std::size_t had = identity.size();
-    if (had < cloud.size()) {
-      identity.resize(cloud.size());
-      for (std::size_t i = had; i < identity.size(); ++i) identity[i] = static_cast<int>(i);
-    }
-  } else {
-    listed.reserve(finite);
-    for (std::size_t i = 0; i < cloud.size(); ++i)
-      if (cloud.Finite(i)) listed.push_back(static_cast<int>(i));
-  }
-  int* valid = all ? identity.data() : listed.data();
-  const std::size_t drawn = std::min(finite, static_cast<std::size_t>(std::max(0, count)));
-  /* Allocated before the shuffle: nothing below throws while identity is out of order. */
+  const std::size_t n = cloud.size(), wanted = static_cast<std::size_t>(std::max(0, count));
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
+  if (0 < wanted && wanted < n) {
+    out->reserve(wanted);
+    const std::vector<std::size_t> draws = BlockDraws(n, wanted);
+    /* The frame was just received: its points are fetched some draws ahead. */
+    constexpr std::size_t kAhead = 32;
+    for (std::size_t k = 0; k < std::min(kAhead, wanted); ++k) __builtin_prefetch(cloud.bytes(draws[k]));
+    for (std::size_t k = 0; k < wanted; ++k) {
+      if (k + kAhead < wanted) __builtin_prefetch(cloud.bytes(draws[k + kAhead]));
+      const Eigen::Vector3f p = cloud[draws[k]];
+      if (!p.allFinite()) break;
+      out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    }
+    if (out->size() == wanted) {
+      finite = n;
+      return out;
+    }
+    out->clear();
+  }
+  finite = CountFinite(cloud);
+  const std::size_t drawn = std::min(finite, wanted);
+  if (drawn == 0) return out;
   out->reserve(drawn);
-  std::vector<std::size_t> picked;  // the positions swapped, to put back
-  /* The draws do not depend on the indices: all of them first, then the swaps and the
-     points with their memory fetched some draws ahead (random reads of a multi-megabyte
-     frame: `sample` ~0.53 -> ~0.45 ms on a flattened floor frame). */
-  constexpr std::size_t kAhead = 16;
-  if (finite > drawn) {
-    std::mt19937 rng(12345u);
-    picked.resize(drawn);  // before the first swap
-    for (std::size_t i = 0; i < drawn; ++i) {
-      std::uniform_int_distribution<std::size_t> pick(i, finite - 1);
-      picked[i] = pick(rng);
+  /* Ordinal k of the finite points is drawn when it is picks[next] (every one when all are). */
+  const std::vector<std::size_t> picks = drawn < finite ? BlockDraws(finite, drawn) : std::vector<std::size_t>();
+  std::size_t ordinal = 0, next = 0;
+  ScanFinite(cloud, [&](std::size_t first, unsigned mask) {
+    const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
+    if (!picks.empty() && (next == picks.size() || ordinal + hits <= picks[next])) {
+      ordinal += hits;
+      return;
     }
-    for (std::size_t i = 0; i < drawn; ++i) {
-      if (i + kAhead < drawn) __builtin_prefetch(valid + picked[i + kAhead], 1);
-      std::swap(valid[i], valid[picked[i]]);
+    for (; mask != 0; mask &= mask - 1, ++ordinal) {
+      if (!picks.empty() && (next == picks.size() || picks[next] != ordinal)) continue;
+      const Eigen::Vector3f p = cloud[first + static_cast<std::size_t>(__builtin_ctz(mask))];
+      out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      ++next;
     }
-  }
-  for (std::size_t i = 0; i < drawn; ++i) {
-    if (i + kAhead < drawn) __builtin_prefetch(cloud.bytes(static_cast<std::size_t>(valid[i + kAhead])));
-    const Eigen::Vector3f p = cloud[static_cast<std::size_t>(valid[i])];
-    out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  }
-  if (all)
-    for (std::size_t i = 0; i < picked.size(); ++i) identity[i] = static_cast<int>(i), identity[picked[i]] = static_cast<int>(picked[i]);
+  });
   return out;
 }
 
@@ -150,22 +170,22 @@ Refitted Refit(const PointView& cloud, const Eigen::Vector4d& plane, double thre
   out.count = static_cast<int>(k);
   if (out.outline.size() < 3) return out;
   /* The moments about the first kept inlier, in double: no cancellation for clouds far from
-     the origin, and only the 6 distinct second moments. */
-  const Eigen::Vector3f origin = out.outline.points.front().getVector3fMap();
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+     the origin, and only the 6 distinct second moments. Plain scalars: an Eigen vector sum
+     here went through the stack, one store-forwarding stall per point. */
+  const pcl::PointXYZ& origin = out.outline.points.front();
+  double sx = 0, sy = 0, sz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
   for (const auto& p : out.outline.points) {
-    const Eigen::Vector3d q = (p.getVector3fMap() - origin).cast<double>();
-    sum += q;
-    xx += q.x() * q.x(), xy += q.x() * q.y(), xz += q.x() * q.z();
-    yy += q.y() * q.y(), yz += q.y() * q.z(), zz += q.z() * q.z();
+    const double qx = p.x - origin.x, qy = p.y - origin.y, qz = p.z - origin.z;  // float differences
+    sx += qx, sy += qy, sz += qz;
+    xx += qx * qx, xy += qx * qy, xz += qx * qz;
+    yy += qy * qy, yz += qy * qz, zz += qz * qz;
   }
   const double kept = static_cast<double>(out.outline.size());
   Eigen::Matrix3d outer;
   outer << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-  const Eigen::Vector3d local_mean = sum / kept;
+  const Eigen::Vector3d local_mean = Eigen::Vector3d(sx, sy, sz) / kept;
   const Eigen::Matrix3d cov = outer / kept - local_mean * local_mean.transpose();
-  out.mean = local_mean + origin.cast<double>();
+  out.mean = local_mean + origin.getVector3fMap().cast<double>();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   Eigen::Vector3d normal = eig.eigenvectors().col(0);
   if (normal.dot(plane.head<3>()) < 0) normal = -normal;

@@ -13,6 +13,7 @@ sati_add_gtest(perception_test
           plane_regions_test.cc
           voxel_clustering_test.cc
           sac_plane_model_test.cc
+          sac_table_detection_test.cc
           convex_outline_test.cc
           organized_clustering_test.cc
   LIBS sati_perception)

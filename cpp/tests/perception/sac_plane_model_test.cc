@@ -1,6 +1,6 @@
-/* CountingPlaneModel against PCL's own perpendicular-plane model: the same inlier count for
-   every hypothesis (points on both sides of the threshold, every tail length, planes in and
-   out of the cone) and hence the same RANSAC plane and inliers. */
+/* CountingPlaneModel against PCL's own perpendicular-plane model: the same inlier count and
+   selection for every hypothesis (points on both sides of the threshold, every tail length,
+   planes in and out of the cone) and hence the same RANSAC plane and inliers. */
 #include <random>
 
 #include <gtest/gtest.h>
@@ -33,7 +33,12 @@ Reference::Ptr Pcl(const Cloud::Ptr& cloud) {
   return Reference::Ptr(new Reference(cloud, all, false));
 }
 
-TEST(SacPlaneModelTest, CountsTheSamePointsAsPcl) {
+/* PCL's distances of the selected points (SampleConsensusModel keeps them, protected). */
+struct Distances : Reference {
+  static const std::vector<double>& Of(const Reference& model) { return model.*(&Distances::error_sqr_dists_); }
+};
+
+TEST(SacPlaneModelTest, CountsAndSelectsTheSamePointsAsPcl) {
   std::mt19937 rng(11);
   std::normal_distribution<float> g(0.0f, 1.0f);
   for (std::size_t n : {0u, 1u, 3u, 7u, 8u, 9u, 15u, 17u, 100u, 5003u}) {
@@ -43,13 +48,20 @@ TEST(SacPlaneModelTest, CountsTheSamePointsAsPcl) {
     for (auto* m : {static_cast<Reference*>(&dut), reference.get()}) m->setAxis(Eigen::Vector3f(0, -0.3f, -1).normalized()), m->setEpsAngle(0.6);
     for (int trial = 0; trial < 200; ++trial) {
       Eigen::Vector3f normal(0.02f * g(rng), -0.3f + 0.05f * g(rng), -1.0f + 0.05f * g(rng));
-      if (trial % 10 == 9) normal = Eigen::Vector3f(g(rng), g(rng), g(rng));  // often outside the cone
+      const bool anywhere = trial % 10 == 9;  // often outside the cone
+      if (anywhere) normal = Eigen::Vector3f(g(rng), g(rng), g(rng));
       normal.normalize();
       Eigen::VectorXf c(4);
       c << normal, -normal.dot(Eigen::Vector3f(0, 0, 0.8f + 0.01f * g(rng)));
       for (double threshold : {0.015, 0.01, 0.0031}) {
         EXPECT_EQ(dut.countWithinDistance(c, threshold), reference->countWithinDistance(c, threshold))
             << "n " << n << " trial " << trial << " threshold " << threshold;
+        if (anywhere) continue;  // PCL selects only for a valid model (RANSAC's best)
+        pcl::Indices got{42}, want;
+        dut.selectWithinDistance(c, threshold, got);
+        reference->selectWithinDistance(c, threshold, want);
+        ASSERT_EQ(got, want) << "n " << n << " trial " << trial << " threshold " << threshold;
+        ASSERT_EQ(Distances::Of(dut), Distances::Of(*reference)) << "n " << n << " trial " << trial;
       }
     }
   }
