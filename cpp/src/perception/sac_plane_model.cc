@@ -119,8 +119,8 @@ CountingPlaneModel::CountingPlaneModel(const pcl::PointCloud<pcl::PointXYZ>::Con
             std::iota(all.begin(), all.end(), 0);
             return all;
           }(), false) {
-  x_.reserve(cloud->size()), y_.reserve(cloud->size()), z_.reserve(cloud->size());
-  for (const auto& p : cloud->points) x_.push_back(p.x), y_.push_back(p.y), z_.push_back(p.z);
+  x_.resize(cloud->size()), y_.resize(cloud->size()), z_.resize(cloud->size());
+  for (std::size_t i = 0; i < cloud->size(); ++i) x_[i] = (*cloud)[i].x, y_[i] = (*cloud)[i].y, z_[i] = (*cloud)[i].z;
 }
 
 std::size_t CountingPlaneModel::countWithinDistance(const Eigen::VectorXf& model_coefficients, double threshold) const {

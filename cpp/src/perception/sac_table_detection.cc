@@ -152,10 +152,14 @@ Refitted Refit(const PointView& cloud, const Eigen::Vector4d& plane, double thre
   const Eigen::Vector3f n = plane.head<3>().cast<float>();
   const float d = static_cast<float>(plane[3]), t = static_cast<float>(threshold);
   std::size_t k = 0, next_kept = 0;  // every stride-th inlier is kept (no division per inlier)
-  out.outline.reserve(expected / stride + 16);
+  /* Room for every kept inlier, written through a local pointer and count: push_back kept the
+     vector's end in memory, a store-forwarding chain through every kept point. */
+  out.outline.resize(cloud.size() / stride + 1);
+  pcl::PointXYZ* const slots = out.outline.points.data();
+  std::size_t kept_count = 0;
   auto keep = [&](std::size_t i) {
     const Eigen::Vector3f p = cloud[i];
-    out.outline.push_back(pcl::PointXYZ(p.x(), p.y(), p.z())), next_kept += stride;
+    slots[kept_count++] = pcl::PointXYZ(p.x(), p.y(), p.z()), next_kept += stride;
   };
   /* The band [-t, t] is |h| <= t (NaN fails both). */
   internal::ScanHeightBand(cloud, n, d, -t, t, [&](std::size_t first, unsigned mask) {
@@ -168,6 +172,7 @@ Refitted Refit(const PointView& cloud, const Eigen::Vector4d& plane, double thre
       if (k == next_kept) keep(first + static_cast<std::size_t>(__builtin_ctz(mask)));
   });
   out.count = static_cast<int>(k);
+  out.outline.resize(kept_count);
   if (out.outline.size() < 3) return out;
   /* The moments about the first kept inlier, in double: no cancellation for clouds far from
      the origin, and only the 6 distinct second moments. Plain scalars: an Eigen vector sum
@@ -241,10 +246,11 @@ SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const U
     pcl::PointIndices sample_inliers;
     if (!SacPlane(rest, prior, params, candidate.coefficients, sample_inliers)) break;
     candidate.support = static_cast<int>(sample_inliers.indices.size() * scale);
-    std::vector<bool> drop(rest->size(), false);
+    std::vector<unsigned char> drop(rest->size(), 0);  // bytes: no bit arithmetic per point
     pcl::PointCloud<pcl::PointXYZ> inliers;
+    inliers.reserve(sample_inliers.indices.size());
     for (int k : sample_inliers.indices) {
-      drop[static_cast<std::size_t>(k)] = true;
+      drop[static_cast<std::size_t>(k)] = 1;
       inliers.push_back(rest->points[static_cast<std::size_t>(k)]);
     }
     /* A plane of the cone can cut a wall in a strip of inliers; their least-squares plane
@@ -262,7 +268,7 @@ SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const U
       const auto d = static_cast<float>(fit.plane[3]);
       const auto foot = static_cast<float>(std::max(params.sac_distance_threshold, kSupportMinRise));
       for (std::size_t k = 0; k < rest->size(); ++k)
-        if (std::abs(n.dot(rest->points[k].getVector3fMap()) + d) <= foot) drop[k] = true;
+        drop[k] |= std::abs(n.dot(rest->points[k].getVector3fMap()) + d) <= foot;
       inliers = std::move(fit.outline);
     } else {
       if (fit.count >= 3) candidate.coefficients = fit.plane;
@@ -271,6 +277,7 @@ SampledPlanes FindPlanes(const pcl::PointCloud<pcl::PointXYZ>::Ptr& all, const U
     out.candidates.push_back(candidate);
     out.inliers.push_back(std::move(inliers));
     pcl::PointCloud<pcl::PointXYZ>::Ptr next(new pcl::PointCloud<pcl::PointXYZ>);
+    next->reserve(rest->size());
     for (std::size_t k = 0; k < rest->size(); ++k)
       if (!drop[k]) next->push_back(rest->points[k]);
     rest = next;
