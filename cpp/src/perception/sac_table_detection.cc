@@ -88,43 +88,44 @@ std::size_t CountFinite(const PointView& cloud) {
 pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int count, std::size_t& finite) {
   const std::size_t n = cloud.size(), wanted = static_cast<std::size_t>(std::max(0, count));
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
+  /* Points are written through a local pointer (push_back keeps the vector's end in memory). */
   if (0 < wanted && wanted < n) {
-    out->reserve(wanted);
     const std::vector<std::size_t> draws = BlockDraws(n, wanted);
+    out->resize(wanted);
+    pcl::PointXYZ* const slots = out->points.data();
     /* The frame was just received: its points are fetched some draws ahead. */
     constexpr std::size_t kAhead = 32;
     for (std::size_t k = 0; k < std::min(kAhead, wanted); ++k) __builtin_prefetch(cloud.bytes(draws[k]));
-    for (std::size_t k = 0; k < wanted; ++k) {
+    std::size_t k = 0;
+    for (; k < wanted; ++k) {
       if (k + kAhead < wanted) __builtin_prefetch(cloud.bytes(draws[k + kAhead]));
       const Eigen::Vector3f p = cloud[draws[k]];
       if (!p.allFinite()) break;
-      out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      slots[k] = pcl::PointXYZ(p.x(), p.y(), p.z());
     }
-    if (out->size() == wanted) {
+    if (k == wanted) {
       finite = n;
       return out;
     }
-    out->clear();
   }
   finite = CountFinite(cloud);
   const std::size_t drawn = std::min(finite, wanted);
+  out->resize(drawn);
   if (drawn == 0) return out;
-  out->reserve(drawn);
-  /* Ordinal k of the finite points is drawn when it is picks[next] (every one when all are). */
-  const std::vector<std::size_t> picks = drawn < finite ? BlockDraws(finite, drawn) : std::vector<std::size_t>();
-  std::size_t ordinal = 0, next = 0;
+  /* The finite points' ordinals drawn (all of them when drawn == finite), picked up in one
+     pass. */
+  const std::vector<std::size_t> picks = BlockDraws(finite, drawn);
+  pcl::PointXYZ* const slots = out->points.data();
+  std::size_t ordinal = 0, next = 0;  // finite points before the block; picks taken
   ScanFinite(cloud, [&](std::size_t first, unsigned mask) {
     const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
-    if (!picks.empty() && (next == picks.size() || ordinal + hits <= picks[next])) {
-      ordinal += hits;
-      return;
+    for (; next < drawn && picks[next] < ordinal + hits; ++next) {
+      unsigned bits = mask;
+      for (std::size_t skip = picks[next] - ordinal; skip > 0; --skip) bits &= bits - 1;
+      const Eigen::Vector3f p = cloud[first + static_cast<std::size_t>(__builtin_ctz(bits))];
+      slots[next] = pcl::PointXYZ(p.x(), p.y(), p.z());
     }
-    for (; mask != 0; mask &= mask - 1, ++ordinal) {
-      if (!picks.empty() && (next == picks.size() || picks[next] != ordinal)) continue;
-      const Eigen::Vector3f p = cloud[first + static_cast<std::size_t>(__builtin_ctz(mask))];
-      out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-      ++next;
-    }
+    ordinal += hits;
   });
   return out;
 }
