@@ -62,8 +62,9 @@ TableDetection DetectTable(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud
 /// Finds the table in an unorganized cloud (any layout): pcl::RandomSampleConsensus on PCL's
 /// plane model perpendicular to prior.up within prior.max_angle (what pcl::SACSegmentation
 /// runs, with a vectorised inlier count: the same hypotheses and plane) on a seeded subset of
-/// params.sac_sample_points points, refitted to every inlier of the full cloud, checked by
-/// ChooseSupportPlane, with the 2D convex hull of its inliers.
+/// params.sac_sample_points finite points (one from each of as many consecutive blocks of the
+/// cloud; a missing return is passed over as if removed), refitted to every inlier of the full
+/// cloud, checked by ChooseSupportPlane, with the 2D convex hull of its inliers.
 /// \throws std::invalid_argument if the cloud has fewer than 3 points.
 TableDetection DetectTableUnorganized(const PointView& cloud, const UpPrior& prior, const SegmentParams& params);
 
