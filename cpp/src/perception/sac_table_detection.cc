@@ -49,11 +49,13 @@ class SampleGenerator {
 std::vector<std::size_t> BlockDraws(std::size_t n, std::size_t count) {
   SampleGenerator rng;
   std::vector<std::size_t> out(count);
-  const auto block_start = [n, count](std::size_t k) {
-    return static_cast<std::size_t>(static_cast<unsigned __int128>(k) * n / count);
-  };
-  for (std::size_t k = 0, begin = 0; k < count; ++k) {
-    const std::size_t end = block_start(k + 1);
+  /* Block k ends at floor((k + 1) n / count) = (k + 1) q + floor((k + 1) r / count), the
+     fraction carried from block to block (no division per block). */
+  const std::size_t q = n / count, r = n % count;
+  for (std::size_t k = 0, begin = 0, carried = 0; k < count; ++k) {
+    std::size_t end = begin + q;
+    carried += r;
+    if (carried >= count) carried -= count, ++end;
     out[k] = begin + rng.Below(end - begin);
     begin = end;
   }
