@@ -29,24 +29,24 @@ inline float Height(const float plane[4], float x, float y, float z) {
 }
 
 #if defined(SATI_HAVE_AVX2)
-/* Height's eight lanes for points i..i+7. */
+/* Height's eight lanes for points i..i+7 (the broadcasts leave the callers' loops). */
 __attribute__((target("avx2"))) inline __m256 Height8(const float* x, const float* y, const float* z, std::size_t i,
-                                                     const __m256 plane[4]) {
-  const __m256 sign = _mm256_set1_ps(-0.0f);
-  return _mm256_andnot_ps(sign, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(plane[0], _mm256_loadu_ps(x + i)),
-                                                            _mm256_mul_ps(plane[2], _mm256_loadu_ps(z + i))),
-                                              _mm256_add_ps(_mm256_mul_ps(plane[1], _mm256_loadu_ps(y + i)), plane[3])));
+                                                     const float plane[4]) {
+  const __m256 a = _mm256_set1_ps(plane[0]), b = _mm256_set1_ps(plane[1]), c = _mm256_set1_ps(plane[2]);
+  const __m256 d = _mm256_set1_ps(plane[3]), sign = _mm256_set1_ps(-0.0f);
+  const __m256 h = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a, _mm256_loadu_ps(x + i)), _mm256_mul_ps(c, _mm256_loadu_ps(z + i))),
+                                 _mm256_add_ps(_mm256_mul_ps(b, _mm256_loadu_ps(y + i)), d));
+  return _mm256_andnot_ps(sign, h);
 }
 
 /* CountNearPlane's loop, 8 points at a time; returns the count of [0, done) in done's units. */
 __attribute__((target("avx2"))) std::size_t Count8(const float* x, const float* y, const float* z, std::size_t n,
                                                   const float plane[4], float limit, std::size_t& done) {
-  const __m256 p[4] = {_mm256_set1_ps(plane[0]), _mm256_set1_ps(plane[1]), _mm256_set1_ps(plane[2]), _mm256_set1_ps(plane[3])};
   const __m256 t = _mm256_set1_ps(limit);
   __m256i count = _mm256_setzero_si256();
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8)  // each lane's mask is -1 where it counts
-    count = _mm256_sub_epi32(count, _mm256_castps_si256(_mm256_cmp_ps(Height8(x, y, z, i, p), t, _CMP_LE_OQ)));
+    count = _mm256_sub_epi32(count, _mm256_castps_si256(_mm256_cmp_ps(Height8(x, y, z, i, plane), t, _CMP_LE_OQ)));
   alignas(32) int lanes[8];
   _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), count);
   done = i;
@@ -57,12 +57,11 @@ __attribute__((target("avx2"))) std::size_t Count8(const float* x, const float* 
 __attribute__((target("avx2"))) std::size_t Select8(const float* x, const float* y, const float* z, std::size_t n,
                                                    const float plane[4], float limit, pcl::Indices& indices,
                                                    std::vector<double>& distances) {
-  const __m256 p[4] = {_mm256_set1_ps(plane[0]), _mm256_set1_ps(plane[1]), _mm256_set1_ps(plane[2]), _mm256_set1_ps(plane[3])};
   const __m256 t = _mm256_set1_ps(limit);
   alignas(32) float h[8];
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
-    const __m256 lanes = Height8(x, y, z, i, p);
+    const __m256 lanes = Height8(x, y, z, i, plane);
     auto mask = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(lanes, t, _CMP_LE_OQ)));
     if (mask == 0) continue;
     _mm256_store_ps(h, lanes);

@@ -72,8 +72,49 @@ void ScanFinite(const PointView& cloud, Visit&& visit) {
 /* The number of finite points of cloud. */
 std::size_t CountFinite(const PointView& cloud) {
   std::size_t finite = 0;
-  ScanFinite(cloud, [&finite](std::size_t, unsigned mask) { finite += static_cast<std::size_t>(__builtin_popcount(mask)); });
+  ScanFinite(cloud, [&finite](std::size_t, unsigned mask) {
+    finite += static_cast<std::size_t>(__builtin_popcount(mask));
+  });
   return finite;
+}
+
+/* One point at the drawn position of each of `count` blocks of cloud (0 < count < its size)
+   into out; false, with out unspecified, at the first that is not finite. Written through a
+   local pointer (push_back keeps the vector's end in memory), the points fetched some draws
+   ahead (the frame was just received). */
+bool DrawFromBlocks(const PointView& cloud, std::size_t count, pcl::PointCloud<pcl::PointXYZ>& out) {
+  const std::vector<std::size_t> draws = BlockDraws(cloud.size(), count);
+  out.resize(count);
+  pcl::PointXYZ* const slots = out.points.data();
+  constexpr std::size_t kAhead = 32;
+  for (std::size_t k = 0; k < std::min(kAhead, count); ++k) __builtin_prefetch(cloud.bytes(draws[k]));
+  for (std::size_t k = 0; k < count; ++k) {
+    if (k + kAhead < count) __builtin_prefetch(cloud.bytes(draws[k + kAhead]));
+    const Eigen::Vector3f p = cloud[draws[k]];
+    if (!p.allFinite()) return false;
+    slots[k] = pcl::PointXYZ(p.x(), p.y(), p.z());
+  }
+  return true;
+}
+
+/* The same draw over the `finite` finite points of cloud in their order, `count` of them
+   (0 < count <= finite; all when equal), into out, picked up in one pass. */
+void DrawFromFinite(const PointView& cloud, std::size_t finite, std::size_t count,
+                    pcl::PointCloud<pcl::PointXYZ>& out) {
+  const std::vector<std::size_t> picks = BlockDraws(finite, count);
+  out.resize(count);
+  pcl::PointXYZ* const slots = out.points.data();
+  std::size_t ordinal = 0, next = 0;  // finite points before the block; picks taken
+  ScanFinite(cloud, [&](std::size_t first, unsigned mask) {
+    const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
+    for (; next < count && picks[next] < ordinal + hits; ++next) {
+      unsigned bits = mask;
+      for (std::size_t skip = picks[next] - ordinal; skip > 0; --skip) bits &= bits - 1;
+      const Eigen::Vector3f p = cloud[first + static_cast<std::size_t>(__builtin_ctz(bits))];
+      slots[next] = pcl::PointXYZ(p.x(), p.y(), p.z());
+    }
+    ordinal += hits;
+  });
 }
 
 /* Up to `count` finite points of cloud, by a jittered systematic draw with a fixed-seed
@@ -85,50 +126,20 @@ std::size_t CountFinite(const PointView& cloud) {
    all of them: exact for a cloud without missing returns, and otherwise short by returns that
    every block's draw missed (with m blocks of n points, k missing returns all escape with
    probability about exp(-k m / n): 1 % for k = 4.6 n / m, 0.1 % of a VGA frame's points at
-   the default 5000 blocks). Else they are counted and the blocks split the finite points in their
-   order, which draws the same sample as from the cloud with its missing returns removed. */
+   the default 5000 blocks). Else they are counted and the blocks split the finite points in
+   their order, which draws the same sample as from the cloud with its missing returns
+   removed. */
 pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int count, std::size_t& finite) {
-  const std::size_t n = cloud.size(), wanted = static_cast<std::size_t>(std::max(0, count));
+  const std::size_t wanted = static_cast<std::size_t>(std::max(0, count));
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
-  /* Points are written through a local pointer (push_back keeps the vector's end in memory). */
-  if (0 < wanted && wanted < n) {
-    const std::vector<std::size_t> draws = BlockDraws(n, wanted);
-    out->resize(wanted);
-    pcl::PointXYZ* const slots = out->points.data();
-    /* The frame was just received: its points are fetched some draws ahead. */
-    constexpr std::size_t kAhead = 32;
-    for (std::size_t k = 0; k < std::min(kAhead, wanted); ++k) __builtin_prefetch(cloud.bytes(draws[k]));
-    std::size_t k = 0;
-    for (; k < wanted; ++k) {
-      if (k + kAhead < wanted) __builtin_prefetch(cloud.bytes(draws[k + kAhead]));
-      const Eigen::Vector3f p = cloud[draws[k]];
-      if (!p.allFinite()) break;
-      slots[k] = pcl::PointXYZ(p.x(), p.y(), p.z());
-    }
-    if (k == wanted) {
-      finite = n;
-      return out;
-    }
+  if (0 < wanted && wanted < cloud.size() && DrawFromBlocks(cloud, wanted, *out)) {
+    finite = cloud.size();
+    return out;
   }
   finite = CountFinite(cloud);
   const std::size_t drawn = std::min(finite, wanted);
-  out->resize(drawn);
-  if (drawn == 0) return out;
-  /* The finite points' ordinals drawn (all of them when drawn == finite), picked up in one
-     pass. */
-  const std::vector<std::size_t> picks = BlockDraws(finite, drawn);
-  pcl::PointXYZ* const slots = out->points.data();
-  std::size_t ordinal = 0, next = 0;  // finite points before the block; picks taken
-  ScanFinite(cloud, [&](std::size_t first, unsigned mask) {
-    const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
-    for (; next < drawn && picks[next] < ordinal + hits; ++next) {
-      unsigned bits = mask;
-      for (std::size_t skip = picks[next] - ordinal; skip > 0; --skip) bits &= bits - 1;
-      const Eigen::Vector3f p = cloud[first + static_cast<std::size_t>(__builtin_ctz(bits))];
-      slots[next] = pcl::PointXYZ(p.x(), p.y(), p.z());
-    }
-    ordinal += hits;
-  });
+  out->clear();
+  if (drawn > 0) DrawFromFinite(cloud, finite, drawn, *out);
   return out;
 }
 

@@ -39,7 +39,9 @@ Scene TableScene() {
   return out;
 }
 
-PointView Row(const std::vector<float>& xyz) { return PointView(xyz.data(), 12, static_cast<std::uint32_t>(xyz.size() / 3), 1); }
+PointView Row(const std::vector<float>& xyz) {
+  return PointView(xyz.data(), 12, static_cast<std::uint32_t>(xyz.size() / 3), 1);
+}
 
 bool Finite(const float* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
@@ -109,7 +111,8 @@ TEST(SacTableDetectionTest, TheOrderOfThePointsDoesNotDecideThePlane) {
     std::vector<std::size_t> order(flat.size() / 3);
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     if (seed == 3)
-      std::sort(order.begin(), order.end(), [&flat](std::size_t a, std::size_t b) { return flat[3 * a + 2] > flat[3 * b + 2]; });
+      std::sort(order.begin(), order.end(),
+                [&flat](std::size_t a, std::size_t b) { return flat[3 * a + 2] > flat[3 * b + 2]; });
     else
       std::shuffle(order.begin(), order.end(), std::mt19937(seed));
     std::vector<float> moved;
@@ -141,7 +144,8 @@ TEST(SacTableDetectionTest, ValidPointsAreCountedExactly) {
   for (double share : {0.0, 0.3}) {
     const std::vector<float> xyz = Thinned(wall, share, 11);
     const std::size_t valid = WithoutMissing(xyz).size() / 3;
-    const TableDetection dut = DetectTableUnorganized(Row(xyz), ResolveUp(std::nullopt, std::nullopt, SegmentParams{}), SegmentParams{});
+    const UpPrior optical = ResolveUp(std::nullopt, std::nullopt, SegmentParams{});
+    const TableDetection dut = DetectTableUnorganized(Row(xyz), optical, SegmentParams{});
     ASSERT_FALSE(dut.table.has_value());
     EXPECT_EQ(NeededPoints(dut.message), static_cast<long>(std::ceil(0.05 * valid))) << dut.message;
   }
