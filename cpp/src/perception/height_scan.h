@@ -32,6 +32,10 @@ __attribute__((target("avx2"))) std::size_t ScanPacked8(const unsigned char* byt
   std::size_t i = 0;
   for (; i + 8 <= size; i += 8) {
     const float* p = reinterpret_cast<const float*>(bytes + 12 * i);
+    /* 4 KB ahead: the frame was just received, and the hardware's stream prefetch stops at
+       each 4 KB page (the unorganized table's refit pass 0.39 -> 0.30 ms on a flattened
+       floor frame in the service, A/B). */
+    __builtin_prefetch(p + 1024);
     /* lanes 0-3 hold points 0-3, lanes 4-7 points 4-7 */
     const __m256 m03 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p)), _mm_loadu_ps(p + 12), 1);
     const __m256 m14 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 4)), _mm_loadu_ps(p + 16), 1);
