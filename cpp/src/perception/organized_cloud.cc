@@ -104,11 +104,17 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr DecimateOrganized(const PointView& cloud, in
   /* Each output pixel is the first finite point of its k x k block in row-major order, so
      that scattered missing returns do not punch holes into the decimated image (holes stop
      the integral-image normals from smoothing across them). */
+  const std::size_t size = cloud.size(), kAhead = 4096 / std::max<std::size_t>(12, cloud.stride_bytes());
   for (std::uint32_t r = 0; r < h; ++r) {
     const std::uint32_t rows = std::min(k, height - r * k);
     for (std::uint32_t c = 0; c < w; ++c) {
       const std::uint32_t cols = std::min(k, width - c * k);
       std::size_t pick = static_cast<std::size_t>(r) * k * width + c * k;
+      /* 4 KB ahead in the rows read (as the height scan): the frame was just received, and the
+         hardware's stream prefetch stops at each page. */
+      const std::size_t ahead = c * k + kAhead;
+      const std::size_t next = ahead < width ? pick + kAhead : (static_cast<std::size_t>(r) + 1) * k * width + (ahead - width);
+      if (next < size) __builtin_prefetch(cloud.bytes(next));
       bool found = cloud.Finite(pick);
       for (std::uint32_t dr = 0; dr < rows && !found; ++dr)
         for (std::uint32_t dc = 0; dc < cols; ++dc) {
