@@ -36,6 +36,39 @@ struct Tail {
   std::size_t kept;
 };
 
+/* The k-th smallest (0-based, k < n) of a[0, n), exactly nth_element's value; a and tmp (room
+   for n values) are overwritten. Each pass splits the values around a pivot into those below
+   and above it with no branch per value (both sides written, the right one's end advanced:
+   nth_element's branches mispredict on every other value of an unordered tail), the values
+   equal to the pivot only counted (ties end the search), and goes on in the side holding k,
+   swapping the buffers' roles. The pivot is the median of three values spread over the
+   range, as nth_element's. */
+inline double SelectRank(double* a, std::size_t n, std::size_t k, double* tmp) {
+  while (n > 32) {
+    double x0 = a[n / 4], x1 = a[n / 2], x2 = a[n - 1 - n / 4];
+    if (x1 < x0) std::swap(x0, x1);
+    if (x2 < x1) x1 = x0 < x2 ? x2 : x0;
+    const double pivot = x1;
+    std::size_t below = 0, above_start = n;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = a[i];
+      tmp[below] = x, tmp[above_start - 1] = x;  // both within the unfilled [below, above_start)
+      below += static_cast<std::size_t>(x < pivot), above_start -= static_cast<std::size_t>(pivot < x);
+    }
+    if (k < below) {
+      n = below;
+    } else if (k < above_start) {
+      return pivot;
+    } else {
+      k -= above_start, n -= above_start;
+      tmp += above_start;
+    }
+    std::swap(a, tmp);
+  }
+  std::nth_element(a, a + k, a + n);
+  return a[k];
+}
+
 /* The k-th first (0-based) of values in the order before, k < values' count: the k + 1 first
    kept sorted in a small buffer (one comparison for most values when they come in no
    particular order, as a sample's do). */
@@ -108,19 +141,16 @@ class TailSelection {
      when a tail kept too few values. */
   bool Finish(double* low, double* high) {
     if ((lo_ != kNone && low_.kept < lo_ + 1) || high_.kept < n_ - hi_) return false;
-    if (lo_ != kNone) {
-      std::nth_element(low_.buf, low_.buf + lo_, low_.buf + low_.kept);
-      *low = low_.buf[lo_];
-    }
+    double* const tmp = tmp_scratch_.Get(std::max(low_.kept, high_.kept));
+    if (lo_ != kNone) *low = SelectRank(low_.buf, low_.kept, lo_, tmp);
     const std::size_t k = hi_ - (n_ - high_.kept);  // hi's rank among the kept upper tail
-    std::nth_element(high_.buf, high_.buf + k, high_.buf + high_.kept);
-    *high = high_.buf[k];
+    *high = SelectRank(high_.buf, high_.kept, k, tmp);
     return true;
   }
 
  private:
   static constexpr double kInf = std::numeric_limits<double>::infinity();
-  Scratch<double> lo_scratch_, hi_scratch_;
+  Scratch<double> lo_scratch_, hi_scratch_, tmp_scratch_;
   Tail low_{kInf, nullptr, 0}, high_{-kInf, nullptr, 0};
   std::size_t n_ = 0, lo_ = 0, hi_ = 0;
 };

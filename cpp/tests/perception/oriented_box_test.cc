@@ -197,6 +197,29 @@ TEST(OrientedBoxTest, TailSelectionGivesTheOrderStatisticsOfEveryValue) {
   }
 }
 
+TEST(OrientedBoxTest, SelectRankGivesEveryOrderStatistic) {
+  /* Every rank of orders that trouble a quickselect (sorted, reversed, all equal, two values,
+     an organ pipe) and of random values, against a sorted copy, to the bit. */
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (const std::size_t n : {std::size_t{1}, std::size_t{33}, std::size_t{100}, std::size_t{1001}}) {
+    std::vector<std::vector<double>> inputs(6, std::vector<double>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      inputs[0][i] = static_cast<double>(i), inputs[1][i] = -static_cast<double>(i), inputs[2][i] = 0.25;
+      inputs[3][i] = static_cast<double>(i % 2), inputs[4][i] = static_cast<double>(std::min(i, n - 1 - i));
+      inputs[5][i] = u01(rng);
+    }
+    for (const auto& values : inputs) {
+      std::vector<double> sorted = values;
+      std::sort(sorted.begin(), sorted.end());
+      for (std::size_t k = 0; k < n; ++k) {
+        std::vector<double> a = values, tmp(n);
+        ASSERT_EQ(internal::SelectRank(a.data(), n, k, tmp.data()), sorted[k]) << "n " << n << " k " << k;
+      }
+    }
+  }
+}
+
 TEST(OrientedBoxTest, VectorPassesGiveTheScalarDefinitionsBits) {
   /* Project, MarkCells and FeedExtents (four points at a time where the CPU has AVX2) against
      their scalar definitions, to the bit: Eigen's dot products, the cell by division (points
