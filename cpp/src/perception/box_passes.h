@@ -1,10 +1,10 @@
 #pragma once
 /* internal: the passes over an object's points that FitPseudo2dBox (oriented_box.cc) makes:
    their plane coordinates and heights, the occupied PCA cells, and the values its extent
-   quantiles are selected from. With AVX2 (chosen at run time) four points at a time, else one;
-   both paths do the same double operations in the same order (no FMA) as Eigen's scalar
-   expressions (p.dot(u) = (p0 u0 + p1 u1) + p2 u2, q.dot(a) = q0 a0 + q1 a1), so they give the
-   same bits. */
+   quantiles are selected from. With AVX-512 eight points at a time (box_passes_avx512.h), with
+   AVX2 four, else one (chosen at run time, BoxUses); every path does the same double operations
+   in the same order (no FMA) as Eigen's scalar expressions (p.dot(u) = (p0 u0 + p1 u1) + p2 u2,
+   q.dot(a) = q0 a0 + q1 a1), so they give the same bits. */
 
 #include <algorithm>
 #include <cstddef>
@@ -14,39 +14,14 @@
 
 #include <Eigen/Core>
 
+#include "box_pass_data.h"
+#include "box_passes_avx512.h"
 #include "sati/perception/point_view.h"
 #include "tail_selection.h"
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
-#define SATI_HAVE_AVX2_BOX 1
-#endif
-
 namespace sati::perception::internal {
 
-/* The table's frame: in-plane basis (u, v), unit normal n, offset d (height = n . p + d). */
-struct PlaneFrame {
-  Eigen::Vector3d u, v, n;
-  double d;
-};
-
-/* The points' coordinates u, v and heights h (arrays of the points' count), and how many are
-   at least Project's min_height high with their bounding rectangle (lo = +inf, hi = -inf when
-   none is). */
-struct Projection {
-  double* u;
-  double* v;
-  double* h;
-  std::size_t raised_count = 0;
-  Eigen::Vector2d raised_lo, raised_hi;
-};
-
 #if defined(SATI_HAVE_AVX2_BOX)
-inline bool BoxCpuHasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
-
 /* Project's loop, four points at a time; returns the number done (a multiple of 4). Each
    point is read as 8 + 4 bytes (never past its z). */
 __attribute__((target("avx2"))) inline std::size_t Project4(const PointView& cloud, const int* idx,
@@ -111,7 +86,11 @@ inline void Project(const PointView& cloud, const std::vector<int>& indices, con
   out.raised_count = 0, out.raised_lo.setConstant(inf), out.raised_hi.setConstant(-inf);
   std::size_t k = 0;
 #if defined(SATI_HAVE_AVX2_BOX)
-  if (BoxCpuHasAvx2()) k = Project4(cloud, indices.data(), indices.size(), f, min_height, out);
+  if (BoxUses(BoxSimd::kAvx512)) {
+    Project8(cloud, indices.data(), indices.size(), f, min_height, out);
+    return;
+  }
+  if (BoxUses(BoxSimd::kAvx2)) k = Project4(cloud, indices.data(), indices.size(), f, min_height, out);
 #endif
   for (; k < indices.size(); ++k) {
     const Eigen::Vector3d p = cloud[static_cast<std::size_t>(indices[k])].cast<double>();
@@ -124,19 +103,6 @@ inline void Project(const PointView& cloud, const std::vector<int>& indices, con
     }
   }
 }
-
-/* The occupancy grid: nx x ny cells of size cell from origin, cell (i, j) at i * ny + j, and
-   one spare byte after them (nx * ny < 2^31). */
-struct CellGrid {
-  Eigen::Vector2d origin;
-  double cell;
-  std::size_t nx, ny;
-  std::uint8_t* occupied;
-
-  /* The cell of t = x - origin.x() (or y) along an axis of last index `last`, as
-     min(last, size_t(t / cell)). */
-  std::size_t Index(double t, std::size_t last) const { return std::min(last, static_cast<std::size_t>(t / cell)); }
-};
 
 #if defined(SATI_HAVE_AVX2_BOX)
 /* MarkCells' loop, four points at a time; returns the number done. t / cell is taken as
@@ -184,17 +150,13 @@ __attribute__((target("avx2"))) inline std::size_t MarkCells4(const Projection& 
 inline void MarkCells(const Projection& p, std::size_t count, double min_height, const CellGrid& g) {
   std::size_t k = 0;
 #if defined(SATI_HAVE_AVX2_BOX)
-  if (BoxCpuHasAvx2()) k = MarkCells4(p, count, min_height, g);
+  if (BoxUses(BoxSimd::kAvx512)) return MarkCells8(p, count, min_height, g);
+  if (BoxUses(BoxSimd::kAvx2)) k = MarkCells4(p, count, min_height, g);
 #endif
   for (; k < count; ++k)
     if (p.h[k] >= min_height)
       g.occupied[g.Index(p.u[k] - g.origin.x(), g.nx - 1) * g.ny + g.Index(p.v[k] - g.origin.y(), g.ny - 1)] = 1;
 }
-
-/* The three selections of a box's extents: along its major and minor axes and upwards. */
-struct ExtentSelections {
-  TailSelection along_major, along_minor, up;
-};
 
 #if defined(SATI_HAVE_AVX2_BOX)
 /* For each 4-bit mask, the 32-bit lane indices that pack the set 64-bit lanes of a vector of
@@ -210,7 +172,7 @@ struct PackTable {
 inline constexpr PackTable kPackTable{};
 
 /* Appends to tail the lanes of x set in mask, in lane order (writes four values: the tail's
-   buffer has 3 spare slots). */
+   buffer has spare slots). */
 __attribute__((target("avx2"))) inline void KeepLanes(int mask, __m256d x, Tail& tail) {
   const __m256i order = _mm256_load_si256(reinterpret_cast<const __m256i*>(kPackTable.lanes[mask]));
   _mm256_storeu_pd(tail.buf + tail.kept, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(x), order)));
@@ -223,11 +185,10 @@ __attribute__((target("avx2"))) inline std::size_t FeedExtents4(const Projection
                                                                ExtentSelections& s) {
   const __m256d a0 = _mm256_set1_pd(major.x()), a1 = _mm256_set1_pd(major.y());
   const __m256d b0 = _mm256_set1_pd(minor.x()), b1 = _mm256_set1_pd(minor.y());
-  Tail a_low = s.along_major.low(), a_high = s.along_major.high();
-  Tail b_low = s.along_minor.low(), b_high = s.along_minor.high(), h_high = s.up.high();
-  const __m256d a_lo = _mm256_set1_pd(a_low.cut), a_hi = _mm256_set1_pd(a_high.cut);
-  const __m256d b_lo = _mm256_set1_pd(b_low.cut), b_hi = _mm256_set1_pd(b_high.cut);
-  const __m256d h_hi = _mm256_set1_pd(h_high.cut);
+  ExtentTails t(s);
+  const __m256d a_lo = _mm256_set1_pd(t.a_low.cut), a_hi = _mm256_set1_pd(t.a_high.cut);
+  const __m256d b_lo = _mm256_set1_pd(t.b_low.cut), b_hi = _mm256_set1_pd(t.b_high.cut);
+  const __m256d h_hi = _mm256_set1_pd(t.h_high.cut);
   const double *const pu = p.u, *const pv = p.v, *const ph = p.h;
   std::size_t k = 0;
   for (; k + 4 <= count; k += 4) {
@@ -240,11 +201,10 @@ __attribute__((target("avx2"))) inline std::size_t FeedExtents4(const Projection
     const int mb_hi = _mm256_movemask_pd(_mm256_cmp_pd(b, b_hi, _CMP_GE_OQ));
     const int mh_hi = _mm256_movemask_pd(_mm256_cmp_pd(h, h_hi, _CMP_GE_OQ));
     if ((ma_lo | ma_hi | mb_lo | mb_hi | mh_hi) == 0) continue;
-    KeepLanes(ma_lo, a, a_low), KeepLanes(ma_hi, a, a_high), KeepLanes(mb_lo, b, b_low);
-    KeepLanes(mb_hi, b, b_high), KeepLanes(mh_hi, h, h_high);
+    KeepLanes(ma_lo, a, t.a_low), KeepLanes(ma_hi, a, t.a_high), KeepLanes(mb_lo, b, t.b_low);
+    KeepLanes(mb_hi, b, t.b_high), KeepLanes(mh_hi, h, t.h_high);
   }
-  s.along_major.low() = a_low, s.along_major.high() = a_high, s.along_minor.low() = b_low;
-  s.along_minor.high() = b_high, s.up.high() = h_high;
+  t.StoreTo(s);
   return k;
 }
 #endif
@@ -255,7 +215,8 @@ inline void FeedExtents(const Projection& p, std::size_t count, const Eigen::Vec
                         const Eigen::Vector2d& minor, ExtentSelections& s) {
   std::size_t k = 0;
 #if defined(SATI_HAVE_AVX2_BOX)
-  if (BoxCpuHasAvx2()) k = FeedExtents4(p, count, major, minor, s);
+  if (BoxUses(BoxSimd::kAvx512)) return FeedExtents8(p, count, major, minor, s);
+  if (BoxUses(BoxSimd::kAvx2)) k = FeedExtents4(p, count, major, minor, s);
 #endif
   for (; k < count; ++k) {
     const Eigen::Vector2d q(p.u[k], p.v[k]);

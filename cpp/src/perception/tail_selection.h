@@ -29,7 +29,7 @@ class Scratch {
 };
 
 /* The values of one tail kept so far: those at or beyond cut, in buf[0, kept); buf has room
-   for 3 values more than the selection's count (a vector store of four may run past). */
+   for 7 values more than the selection's count (a vector store of eight may run past). */
 struct Tail {
   double cut;
   double* buf;
@@ -104,7 +104,7 @@ class TailSelection {
   /* Starts a selection of n values; sample: some of them, spread over the stream. */
   void Plan(std::size_t n, std::size_t lo, std::size_t hi, const std::vector<double>& sample) {
     n_ = n, lo_ = lo, hi_ = hi;
-    low_.buf = lo_scratch_.Get(n + 3), high_.buf = hi_scratch_.Get(n + 3);  // 3 spare: see Tail
+    low_.buf = lo_scratch_.Get(n + 7), high_.buf = hi_scratch_.Get(n + 7);  // 7 spare: see Tail
     Open();
     const std::size_t m = sample.size();
     /* Sample values to take so that the cut keeps `needed` values or more, with a margin of 4

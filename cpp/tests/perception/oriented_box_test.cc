@@ -111,12 +111,16 @@ TEST(OrientedBoxTest, RefusesDegenerateInput) {
                std::invalid_argument);
 }
 
-/* The q-quantile (0 = minimum) of values as the box defines it: the order statistic of rank
-   round(q (n - 1)). */
-double ExactQuantile(std::vector<double> values, double q) {
-  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+/* The order statistic of rank k (0 = minimum) of values. */
+double ExactQuantileRank(std::vector<double> values, std::size_t k) {
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
   return values[k];
+}
+
+/* The q-quantile (0 = minimum) of values as the box defines it: the order statistic of rank
+   round(q (n - 1)). */
+double ExactQuantile(const std::vector<double>& values, double q) {
+  return ExactQuantileRank(values, static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1))));
 }
 
 TEST(OrientedBoxTest, TrimmedExtentsAreTheExactQuantilesOfTheCoordinates) {
@@ -220,23 +224,9 @@ TEST(OrientedBoxTest, SelectRankGivesEveryOrderStatistic) {
   }
 }
 
-TEST(OrientedBoxTest, VectorPassesGiveTheScalarDefinitionsBits) {
-  /* Project, MarkCells and FeedExtents (four points at a time where the CPU has AVX2) against
-     their scalar definitions, to the bit: Eigen's dot products, the cell by division (points
-     exactly on and within 1e-12 of cell borders included), and every value beyond the cuts. */
-  std::mt19937 rng(2);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  pcl::PointCloud<pcl::PointXYZ> cloud;
-  const double cell = 0.005;
-  for (int i = 0; i < 4003; ++i) {
-    double x = -0.2 + 0.4 * u01(rng), y = -0.1 + 0.3 * u01(rng);
-    if (i % 3 == 0) x = std::round(x / cell) * cell;             // on a border
-    if (i % 5 == 0) y = std::round(y / cell) * cell + 1e-12;      // just past one
-    cloud.push_back(pcl::PointXYZ(float(x), float(y), float(0.3 * u01(rng) - 0.05)));
-  }
-  std::vector<int> indices(cloud.size());
-  std::iota(indices.begin(), indices.end(), 0);
-  std::shuffle(indices.begin(), indices.end(), rng);
+/* Project, MarkCells and FeedExtents on cloud[indices] against their scalar definitions, to
+   the bit (the path is the caller's BoxSimdLimit). */
+void ExpectPassesGiveTheDefinitionsBits(const PointView& cloud, const std::vector<int>& indices, double cell) {
   const Eigen::Vector3d n = Eigen::Vector3d(0.1, -0.2, 1.0).normalized();
   const Eigen::Vector3d u = (Eigen::Vector3d::UnitX() - n.x() * n).normalized(), v = n.cross(u);
   const internal::PlaneFrame frame{u, v, n, 0.013};
@@ -247,7 +237,7 @@ TEST(OrientedBoxTest, VectorPassesGiveTheScalarDefinitionsBits) {
   std::size_t raised = 0;
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
   for (std::size_t k = 0; k < count; ++k) {
-    const Eigen::Vector3d p = cloud[indices[k]].getVector3fMap().cast<double>();
+    const Eigen::Vector3d p = cloud[indices[k]].cast<double>();
     ASSERT_EQ(pu[k], p.dot(u)) << k;
     ASSERT_EQ(pv[k], p.dot(v)) << k;
     ASSERT_EQ(ph[k], n.dot(p) + 0.013) << k;
@@ -270,27 +260,74 @@ TEST(OrientedBoxTest, VectorPassesGiveTheScalarDefinitionsBits) {
   EXPECT_EQ(grid, expected);
 
   const Eigen::Vector2d major = Eigen::Vector2d(0.8, 0.6), minor(-major.y(), major.x());
-  internal::ExtentSelections s;
-  std::vector<double> empty;
-  const std::size_t lo_rank = 40, hi_rank = count - 41;
-  s.along_major.Plan(count, lo_rank, hi_rank, empty), s.along_minor.Plan(count, lo_rank, hi_rank, empty);
-  s.up.Plan(count, internal::TailSelection::kNone, hi_rank, empty);
-  internal::FeedExtents(dut, count, major, minor, s);  // open cuts: every value kept
   std::vector<double> a, b;
   for (std::size_t k = 0; k < count; ++k) {
     a.push_back(Eigen::Vector2d(pu[k], pv[k]).dot(major)), b.push_back(Eigen::Vector2d(pu[k], pv[k]).dot(minor));
   }
-  double a_lo, a_hi, b_lo, b_hi, unused, h_hi;
-  ASSERT_TRUE(s.along_major.Finish(&a_lo, &a_hi) && s.along_minor.Finish(&b_lo, &b_hi) && s.up.Finish(&unused, &h_hi));
-  const auto rank = [](std::vector<double> x, std::size_t k) {
-    std::nth_element(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(k), x.end());
-    return x[k];
-  };
-  EXPECT_EQ(a_lo, rank(a, lo_rank));
-  EXPECT_EQ(a_hi, rank(a, hi_rank));
-  EXPECT_EQ(b_lo, rank(b, lo_rank));
-  EXPECT_EQ(b_hi, rank(b, hi_rank));
-  EXPECT_EQ(h_hi, rank(ph, hi_rank));
+  const std::size_t lo_rank = 40, hi_rank = count - 41;
+  /* Open cuts (every value kept), then cuts from a sample: the tails hold exactly the values
+     at or beyond their cuts. */
+  for (const bool sampled : {false, true}) {
+    internal::ExtentSelections s;
+    std::vector<double> sample_a, sample_b, sample_h;
+    for (std::size_t k = 0; sampled && k < count; k += 7) sample_a.push_back(a[k]), sample_b.push_back(b[k]), sample_h.push_back(ph[k]);
+    s.along_major.Plan(count, lo_rank, hi_rank, sample_a), s.along_minor.Plan(count, lo_rank, hi_rank, sample_b);
+    s.up.Plan(count, internal::TailSelection::kNone, hi_rank, sample_h);
+    internal::FeedExtents(dut, count, major, minor, s);
+    const auto expect_tail = [](const internal::Tail& tail, const std::vector<double>& values, bool low) {
+      std::vector<double> kept(tail.buf, tail.buf + tail.kept), beyond;
+      for (double x : values)
+        if (low ? x <= tail.cut : x >= tail.cut) beyond.push_back(x);
+      std::sort(kept.begin(), kept.end()), std::sort(beyond.begin(), beyond.end());
+      EXPECT_EQ(kept, beyond) << "cut " << tail.cut;
+    };
+    expect_tail(s.along_major.low(), a, true), expect_tail(s.along_major.high(), a, false);
+    expect_tail(s.along_minor.low(), b, true), expect_tail(s.along_minor.high(), b, false);
+    expect_tail(s.up.high(), ph, false);
+    if (sampled) EXPECT_LT(s.along_major.low().kept, count / 2) << "the sample's cut keeps a tail only";
+    double a_lo, a_hi, b_lo, b_hi, unused, h_hi;
+    ASSERT_TRUE(s.along_major.Finish(&a_lo, &a_hi) && s.along_minor.Finish(&b_lo, &b_hi) && s.up.Finish(&unused, &h_hi));
+    EXPECT_EQ(a_lo, ExactQuantileRank(a, lo_rank));
+    EXPECT_EQ(a_hi, ExactQuantileRank(a, hi_rank));
+    EXPECT_EQ(b_lo, ExactQuantileRank(b, lo_rank));
+    EXPECT_EQ(b_hi, ExactQuantileRank(b, hi_rank));
+    EXPECT_EQ(h_hi, ExactQuantileRank(ph, hi_rank));
+  }
+}
+
+TEST(OrientedBoxTest, VectorPassesGiveTheScalarDefinitionsBits) {
+  /* Each path the CPU has (eight points at a time with AVX-512, four with AVX2, one) against
+     the scalar definitions, to the bit: Eigen's dot products, the cell by division (points
+     exactly on and within 1e-12 of cell borders included), and every value beyond the cuts;
+     on a PCL cloud in shuffled order, and on the wire format's packed triples with indices in
+     runs, as a cluster's are, and a count that is no multiple of 8. */
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  const double cell = 0.005;
+  for (int i = 0; i < 4003; ++i) {
+    double x = -0.2 + 0.4 * u01(rng), y = -0.1 + 0.3 * u01(rng);
+    if (i % 3 == 0) x = std::round(x / cell) * cell;             // on a border
+    if (i % 5 == 0) y = std::round(y / cell) * cell + 1e-12;      // just past one
+    cloud.push_back(pcl::PointXYZ(float(x), float(y), float(0.3 * u01(rng) - 0.05)));
+  }
+  std::vector<int> shuffled(cloud.size()), runs;
+  std::iota(shuffled.begin(), shuffled.end(), 0);
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  for (int i = 0; i < static_cast<int>(cloud.size()); ++i)
+    if ((i / 37) % 3 != 1 || i % 11 == 0) runs.push_back(i);  // runs of 37, gaps with lone points
+  std::vector<float> packed;
+  for (const auto& p : cloud.points) packed.insert(packed.end(), {p.x, p.y, p.z});
+  const PointView triples(packed.data(), 12, static_cast<std::uint32_t>(cloud.size()), 1);
+  const internal::BoxSimd widest = internal::BoxSimdLimit();
+  for (const auto simd : {internal::BoxSimd::kScalar, internal::BoxSimd::kAvx2, internal::BoxSimd::kAvx512}) {
+    internal::BoxSimdLimit() = simd;
+    if (!internal::BoxUses(simd)) continue;  // not on this CPU
+    SCOPED_TRACE(static_cast<int>(simd));
+    ExpectPassesGiveTheDefinitionsBits(cloud, shuffled, cell);
+    ExpectPassesGiveTheDefinitionsBits(triples, runs, cell);
+  }
+  internal::BoxSimdLimit() = widest;
 }
 
 }  // namespace
