@@ -85,8 +85,7 @@ std::size_t QuantileRank(std::size_t n, double q) {
 /* The extents of the points along the box's axes and up: the q- and (1 - q)-quantiles of the
    coordinates along major and minor, the (1 - q)-quantile of the heights. The cuts come from a
    sample of points at fractions 0.5 + i phi (mod 1) of the list (the golden-ratio sequence:
-   spread evenly, no stride for the image's rows to beat with, and in no spatial order, which
-   keeps the cuts' bounded heaps from filling on every value). */
+   spread evenly, with no stride for the image's rows to beat with). */
 void SelectExtents(const internal::Projection& p, std::size_t count, const Eigen::Vector2d& major,
                    const Eigen::Vector2d& minor, double q, Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
   const std::size_t lo_rank = QuantileRank(count, q), hi_rank = QuantileRank(count, 1.0 - q);

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <functional>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -42,13 +41,15 @@ struct Tail {
    nth_element's branches mispredict on every other value of an unordered tail), the values
    equal to the pivot only counted (ties end the search), and goes on in the side holding k,
    swapping the buffers' roles. The pivot is the median of three values spread over the
-   range, as nth_element's. */
+   range, as nth_element's, or their smallest (largest) when k lies in the first (last)
+   eighth: k's side is then likely the small one (a quantile's cut in a sample). */
 inline double SelectRank(double* a, std::size_t n, std::size_t k, double* tmp) {
   while (n > 32) {
     double x0 = a[n / 4], x1 = a[n / 2], x2 = a[n - 1 - n / 4];
     if (x1 < x0) std::swap(x0, x1);
-    if (x2 < x1) x1 = x0 < x2 ? x2 : x0;
-    const double pivot = x1;
+    if (x2 < x1) std::swap(x1, x2);
+    if (x1 < x0) std::swap(x0, x1);
+    const double pivot = k < n / 8 ? x0 : k >= n - n / 8 ? x2 : x1;
     std::size_t below = 0, above_start = n;
     for (std::size_t i = 0; i < n; ++i) {
       const double x = a[i];
@@ -69,22 +70,11 @@ inline double SelectRank(double* a, std::size_t n, std::size_t k, double* tmp) {
   return a[k];
 }
 
-/* The k-th first (0-based) of values in the order before, k < values' count: the k + 1 first
-   kept sorted in a small buffer (one comparison for most values when they come in no
-   particular order, as a sample's do). */
-template <class Before>
-double KthFirst(const std::vector<double>& values, std::size_t k, Before before) {
-  thread_local std::vector<double> first;
-  first.assign(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k + 1));
-  std::sort(first.begin(), first.end(), before);
-  for (std::size_t i = k + 1; i < values.size(); ++i) {
-    const double x = values[i];
-    if (!before(x, first.back())) continue;
-    std::size_t j = k;  // shift the later ones up over the last, then place x
-    for (; j > 0 && before(x, first[j - 1]); --j) first[j] = first[j - 1];
-    first[j] = x;
-  }
-  return first.back();
+/* The k-th smallest (0-based) of values, which stay as they are. */
+inline double KthSmallest(const std::vector<double>& values, std::size_t k) {
+  thread_local std::vector<double> copy, tmp;
+  copy.assign(values.begin(), values.end()), tmp.resize(values.size());
+  return SelectRank(copy.data(), copy.size(), k, tmp.data());
 }
 
 /* The order statistics of rank lo and hi (0-based, lo <= hi < n) of n values fed one at a time
@@ -115,10 +105,10 @@ class TailSelection {
     };
     if (lo_ != kNone) {
       const std::size_t r = sample_rank(lo_ + 1);
-      if (r < m) low_.cut = KthFirst(sample, r - 1, std::less<double>());
+      if (r < m) low_.cut = KthSmallest(sample, r - 1);
     }
     const std::size_t r = sample_rank(n - hi_);
-    if (r < m) high_.cut = KthFirst(sample, r - 1, std::greater<double>());
+    if (r < m) high_.cut = KthSmallest(sample, m - r);  // the r-th largest
   }
 
   /* Opens the cuts and forgets the values kept: every value fed from now on is kept. */
