@@ -42,9 +42,11 @@ struct Tail {
    equal to the pivot only counted (ties end the search), and goes on in the side holding k,
    swapping the buffers' roles. The pivot is the median of three values spread over the
    range, as nth_element's, or their smallest (largest) when k lies in the first (last)
-   eighth: k's side is then likely the small one (a quantile's cut in a sample). */
+   eighth: k's side is then likely the small one (a quantile's cut in a sample). The last 8
+   values or fewer are sorted by insertion (nth_element's set-up cost more on the many short
+   tails of small objects). */
 inline double SelectRank(double* a, std::size_t n, std::size_t k, double* tmp) {
-  while (n > 32) {
+  while (n > 8) {
     double x0 = a[n / 4], x1 = a[n / 2], x2 = a[n - 1 - n / 4];
     if (x1 < x0) std::swap(x0, x1);
     if (x2 < x1) std::swap(x1, x2);
@@ -66,7 +68,8 @@ inline double SelectRank(double* a, std::size_t n, std::size_t k, double* tmp) {
     }
     std::swap(a, tmp);
   }
-  std::nth_element(a, a + k, a + n);
+  for (std::size_t i = 1; i < n; ++i)  // at most 8 values: insertion sort
+    for (std::size_t j = i; j > 0 && a[j] < a[j - 1]; --j) std::swap(a[j], a[j - 1]);
   return a[k];
 }
 
