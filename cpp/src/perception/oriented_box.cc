@@ -68,13 +68,14 @@ Eigen::Matrix2d CellCovariance(const internal::Projection& p, std::size_t count,
   return PointCovariance(centres.data(), centres.size());
 }
 
-/* Values sampled for the quantiles' cuts from n: about 0.7 n^(2/3), at least 256 (all of them
+/* Values sampled for the quantiles' cuts from n: about 0.7 n^(2/3), at least 128 (all of them
    below that), which balanced the work on the sample against that on the tails its cuts keep
    (4 standard deviations of the sample's count wide: about 4 n sqrt(q / m)) on the bench's
-   objects; none below 64 (the plain selection). */
+   objects (0.5 n^(2/3) measured the same; the floor of 256 cost small objects more once the
+   tails' selection was cheap); none below 64 (the plain selection). */
 std::size_t SampleSize(std::size_t n) {
   if (n < 64) return 0;
-  return std::min(n, std::max<std::size_t>(256, static_cast<std::size_t>(0.7 * std::cbrt(static_cast<double>(n) * n))));
+  return std::min(n, std::max<std::size_t>(128, static_cast<std::size_t>(0.7 * std::cbrt(static_cast<double>(n) * n))));
 }
 
 /* The rank of the q-quantile (0 = minimum, 1 = maximum) of n values. */
