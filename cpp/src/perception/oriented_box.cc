@@ -68,13 +68,14 @@ Eigen::Matrix2d CellCovariance(const internal::Projection& p, std::size_t count,
   return PointCovariance(centres.data(), centres.size());
 }
 
-/* Values sampled for the quantiles' cuts from n: about 0.7 n^(2/3), at least 256 (all of them
+/* Values sampled for the quantiles' cuts from n: about 0.7 n^(2/3), at least 128 (all of them
    below that), which balanced the work on the sample against that on the tails its cuts keep
    (4 standard deviations of the sample's count wide: about 4 n sqrt(q / m)) on the bench's
-   objects; none below 64 (the plain selection). */
+   objects (0.5 n^(2/3) measured the same; the floor of 256 cost small objects more once the
+   tails' selection was cheap); none below 64 (the plain selection). */
 std::size_t SampleSize(std::size_t n) {
   if (n < 64) return 0;
-  return std::min(n, std::max<std::size_t>(256, static_cast<std::size_t>(0.7 * std::cbrt(static_cast<double>(n) * n))));
+  return std::min(n, std::max<std::size_t>(128, static_cast<std::size_t>(0.7 * std::cbrt(static_cast<double>(n) * n))));
 }
 
 /* The rank of the q-quantile (0 = minimum, 1 = maximum) of n values. */
@@ -85,8 +86,7 @@ std::size_t QuantileRank(std::size_t n, double q) {
 /* The extents of the points along the box's axes and up: the q- and (1 - q)-quantiles of the
    coordinates along major and minor, the (1 - q)-quantile of the heights. The cuts come from a
    sample of points at fractions 0.5 + i phi (mod 1) of the list (the golden-ratio sequence:
-   spread evenly, no stride for the image's rows to beat with, and in no spatial order, which
-   keeps the cuts' bounded heaps from filling on every value). */
+   spread evenly, with no stride for the image's rows to beat with). */
 void SelectExtents(const internal::Projection& p, std::size_t count, const Eigen::Vector2d& major,
                    const Eigen::Vector2d& minor, double q, Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
   const std::size_t lo_rank = QuantileRank(count, q), hi_rank = QuantileRank(count, 1.0 - q);

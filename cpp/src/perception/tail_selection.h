@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <functional>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -29,29 +28,56 @@ class Scratch {
 };
 
 /* The values of one tail kept so far: those at or beyond cut, in buf[0, kept); buf has room
-   for 3 values more than the selection's count (a vector store of four may run past). */
+   for 7 values more than the selection's count (a vector store of eight may run past). */
 struct Tail {
   double cut;
   double* buf;
   std::size_t kept;
 };
 
-/* The k-th first (0-based) of values in the order before, k < values' count: the k + 1 first
-   kept sorted in a small buffer (one comparison for most values when they come in no
-   particular order, as a sample's do). */
-template <class Before>
-double KthFirst(const std::vector<double>& values, std::size_t k, Before before) {
-  thread_local std::vector<double> first;
-  first.assign(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k + 1));
-  std::sort(first.begin(), first.end(), before);
-  for (std::size_t i = k + 1; i < values.size(); ++i) {
-    const double x = values[i];
-    if (!before(x, first.back())) continue;
-    std::size_t j = k;  // shift the later ones up over the last, then place x
-    for (; j > 0 && before(x, first[j - 1]); --j) first[j] = first[j - 1];
-    first[j] = x;
+/* The k-th smallest (0-based, k < n) of a[0, n), exactly nth_element's value; a and tmp (room
+   for n values) are overwritten. Each pass splits the values around a pivot into those below
+   and above it with no branch per value (both sides written, the right one's end advanced:
+   nth_element's branches mispredict on every other value of an unordered tail), the values
+   equal to the pivot only counted (ties end the search), and goes on in the side holding k,
+   swapping the buffers' roles. The pivot is the median of three values spread over the
+   range, as nth_element's, or their smallest (largest) when k lies in the first (last)
+   eighth: k's side is then likely the small one (a quantile's cut in a sample). The last 8
+   values or fewer are sorted by insertion (nth_element's set-up cost more on the many short
+   tails of small objects). */
+inline double SelectRank(double* a, std::size_t n, std::size_t k, double* tmp) {
+  while (n > 8) {
+    double x0 = a[n / 4], x1 = a[n / 2], x2 = a[n - 1 - n / 4];
+    if (x1 < x0) std::swap(x0, x1);
+    if (x2 < x1) std::swap(x1, x2);
+    if (x1 < x0) std::swap(x0, x1);
+    const double pivot = k < n / 8 ? x0 : k >= n - n / 8 ? x2 : x1;
+    std::size_t below = 0, above_start = n;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = a[i];
+      tmp[below] = x, tmp[above_start - 1] = x;  // both within the unfilled [below, above_start)
+      below += static_cast<std::size_t>(x < pivot), above_start -= static_cast<std::size_t>(pivot < x);
+    }
+    if (k < below) {
+      n = below;
+    } else if (k < above_start) {
+      return pivot;
+    } else {
+      k -= above_start, n -= above_start;
+      tmp += above_start;
+    }
+    std::swap(a, tmp);
   }
-  return first.back();
+  for (std::size_t i = 1; i < n; ++i)  // at most 8 values: insertion sort
+    for (std::size_t j = i; j > 0 && a[j] < a[j - 1]; --j) std::swap(a[j], a[j - 1]);
+  return a[k];
+}
+
+/* The k-th smallest (0-based) of values, which stay as they are. */
+inline double KthSmallest(const std::vector<double>& values, std::size_t k) {
+  thread_local std::vector<double> copy, tmp;
+  copy.assign(values.begin(), values.end()), tmp.resize(values.size());
+  return SelectRank(copy.data(), copy.size(), k, tmp.data());
 }
 
 /* The order statistics of rank lo and hi (0-based, lo <= hi < n) of n values fed one at a time
@@ -71,7 +97,7 @@ class TailSelection {
   /* Starts a selection of n values; sample: some of them, spread over the stream. */
   void Plan(std::size_t n, std::size_t lo, std::size_t hi, const std::vector<double>& sample) {
     n_ = n, lo_ = lo, hi_ = hi;
-    low_.buf = lo_scratch_.Get(n + 3), high_.buf = hi_scratch_.Get(n + 3);  // 3 spare: see Tail
+    low_.buf = lo_scratch_.Get(n + 7), high_.buf = hi_scratch_.Get(n + 7);  // 7 spare: see Tail
     Open();
     const std::size_t m = sample.size();
     /* Sample values to take so that the cut keeps `needed` values or more, with a margin of 4
@@ -82,10 +108,10 @@ class TailSelection {
     };
     if (lo_ != kNone) {
       const std::size_t r = sample_rank(lo_ + 1);
-      if (r < m) low_.cut = KthFirst(sample, r - 1, std::less<double>());
+      if (r < m) low_.cut = KthSmallest(sample, r - 1);
     }
     const std::size_t r = sample_rank(n - hi_);
-    if (r < m) high_.cut = KthFirst(sample, r - 1, std::greater<double>());
+    if (r < m) high_.cut = KthSmallest(sample, m - r);  // the r-th largest
   }
 
   /* Opens the cuts and forgets the values kept: every value fed from now on is kept. */
@@ -108,19 +134,16 @@ class TailSelection {
      when a tail kept too few values. */
   bool Finish(double* low, double* high) {
     if ((lo_ != kNone && low_.kept < lo_ + 1) || high_.kept < n_ - hi_) return false;
-    if (lo_ != kNone) {
-      std::nth_element(low_.buf, low_.buf + lo_, low_.buf + low_.kept);
-      *low = low_.buf[lo_];
-    }
+    double* const tmp = tmp_scratch_.Get(std::max(low_.kept, high_.kept));
+    if (lo_ != kNone) *low = SelectRank(low_.buf, low_.kept, lo_, tmp);
     const std::size_t k = hi_ - (n_ - high_.kept);  // hi's rank among the kept upper tail
-    std::nth_element(high_.buf, high_.buf + k, high_.buf + high_.kept);
-    *high = high_.buf[k];
+    *high = SelectRank(high_.buf, high_.kept, k, tmp);
     return true;
   }
 
  private:
   static constexpr double kInf = std::numeric_limits<double>::infinity();
-  Scratch<double> lo_scratch_, hi_scratch_;
+  Scratch<double> lo_scratch_, hi_scratch_, tmp_scratch_;
   Tail low_{kInf, nullptr, 0}, high_{-kInf, nullptr, 0};
   std::size_t n_ = 0, lo_ = 0, hi_ = 0;
 };
