@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -25,6 +26,31 @@ Eigen::Matrix2d PointCovariance(const Eigen::Vector2d* pts, std::size_t count) {
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
   for (std::size_t k = 0; k < count; ++k) cov += (pts[k] - mean) * (pts[k] - mean).transpose();
   return cov / static_cast<double>(count);
+}
+
+/* The centres of g's occupied cells, row by row, into out (room for nx * ny); returns their
+   count. Each cell's centre is written and the count advanced by its byte, with no branch
+   (which cells are occupied is too irregular to predict), and eight empty cells are skipped
+   at once. */
+std::size_t OccupiedCentres(const internal::CellGrid& g, Eigen::Vector2d* out) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < g.nx; ++i) {
+    const double x = g.origin.x() + (i + 0.5) * g.cell;
+    const std::uint8_t* const row = g.occupied + i * g.ny;
+    const auto add = [&](std::size_t j) {
+      out[n] = Eigen::Vector2d(x, g.origin.y() + (j + 0.5) * g.cell);
+      n += row[j];
+    };
+    std::size_t j = 0;
+    for (; j + 8 <= g.ny; j += 8) {
+      std::uint64_t eight;
+      std::memcpy(&eight, row + j, sizeof eight);
+      if (eight != 0)
+        for (std::size_t b = 0; b < 8; ++b) add(j + b);
+    }
+    for (; j < g.ny; ++j) add(j);
+  }
+  return n;
 }
 
 /* Covariance of the centres of the occupied cells of the points of p at least min_height
@@ -62,10 +88,9 @@ Eigen::Matrix2d CellCovariance(const internal::Projection& p, std::size_t count,
   occupied.assign(nx * ny + 1, 0);                  // + the grid's spare byte
   const internal::CellGrid grid{origin, cell, nx, ny, occupied.data()};
   internal::MarkCells(p, count, min_height, grid);
-  for (std::size_t i = 0; i < nx; ++i)
-    for (std::size_t j = 0; j < ny; ++j)
-      if (grid.occupied[i * ny + j]) centres.emplace_back(origin.x() + (i + 0.5) * cell, origin.y() + (j + 0.5) * cell);
-  return PointCovariance(centres.data(), centres.size());
+  thread_local internal::Scratch<Eigen::Vector2d> cell_centres;
+  Eigen::Vector2d* const out = cell_centres.Get(nx * ny);
+  return PointCovariance(out, OccupiedCentres(grid, out));
 }
 
 /* Values sampled for the quantiles' cuts from n: about 0.7 n^(2/3), at least 128 (all of them
