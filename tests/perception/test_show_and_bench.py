@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 
 import numpy as np
 import pytest
@@ -42,6 +44,7 @@ def test_bench_runs_and_reports_both_sides() -> None:
     assert first["sati"]["objects"] == 1
     assert {"median", "p95"} <= set(first["sati"]["stages_ms"]["total"])
     assert first["sati_all_cores"]["frames"] >= 1
+    assert "open3d" not in first and result["interleaved"]["open3d_frames_per_round"] == 0
     assert "synthetic_1" in perception.format(result)
 
 
@@ -54,8 +57,17 @@ def test_bench_has_each_real_cloud_organized_and_flattened_beside_the_peer() -> 
 
     if not all((SHARED_DATA / f).is_file() for _, f, _ in perception.REAL_PCDS):
         pytest.skip(f"the shared real clouds are absent ({SHARED_DATA} is not mounted)")
-    result = perception.run(argparse.Namespace(repeats=1, peer_repeats=1, objects="1", no_peer=False))
+    rounds = 2
+    result = perception.run(argparse.Namespace(repeats=4, peer_repeats=rounds, objects="1", no_peer=False))
+    # Interleaved: every scene has one Open3D (1 thread) frame per round, beside a block of SATI frames.
+    assert result["interleaved"] == {"rounds": rounds, "sati_frames_per_round": 2, "open3d_frames_per_round": 1}
     scenes = {s["name"]: s for s in result["scenes"]}
+    for scene in scenes.values():
+        assert scene["open3d"]["threads_1"]["frames"] == rounds
+        assert len(scene["speedup_median"]["single_thread_rounds"]) == rounds
+        assert scene["speedup_median"]["single_thread_per_round"] > 0
+        assert scene["open3d"]["threads_all"]["stages_ms"]["total"]["median"] > 0
+    assert "per round" in perception.format(result)
     for name, _, _ in perception.REAL_PCDS:
         assert scenes[f"{name}_org"]["sati"]["method"] == "organized"
         assert scenes[f"{name}_flat"]["sati"]["method"] == "unorganized"
@@ -63,3 +75,35 @@ def test_bench_has_each_real_cloud_organized_and_flattened_beside_the_peer() -> 
             scene = scenes[f"{name}_{layout}"]
             assert scene["open3d"]["threads_1"]["stages_ms"]["total"]["median"] > 0
             assert scene["speedup_median"]["single_thread"] > 0
+
+
+def _table_with_block() -> np.ndarray:
+    """World-frame points: a 1 m table at z = 0 and a solid 10 x 10 x 5 cm block 3 cm above it (5 mm grid)."""
+    g = np.arange(-0.5, 0.5, 0.005)
+    x, y = np.meshgrid(g, g)
+    table = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    b = np.arange(0.0, 0.1, 0.005)
+    bx, by, bz = np.meshgrid(b, b, np.arange(0.03, 0.08, 0.005))
+    return np.vstack([table, np.column_stack([bx.ravel(), by.ravel(), bz.ravel()])])
+
+
+def test_open3d_worker_serves_frames_and_fails_clearly() -> None:
+    """The benchmark's persistent Open3D worker runs one frame per request, refuses an unknown
+    scene with a clear error and keeps serving, and a worker that died gives a RuntimeError
+    (not a hang), its process reaped."""
+    pytest.importorskip("open3d", reason="the Open3D peer is not installed")
+    from sati.perception.open3d_peer import Open3dWorker
+
+    with Open3dWorker({"table": _table_with_block()}, threads=1, frame_timeout=120.0) as dut:
+        ms, boxes = dut.run("table")
+        assert ms["total"] > 0 and len(boxes) == 1
+        np.testing.assert_allclose(sorted(boxes[0]["extent"]), [0.045, 0.095, 0.095], atol=0.01)
+        with pytest.raises(RuntimeError, match="no frame named 'nowhere'"):
+            dut.run("nowhere")
+        assert len(dut.run("table")[1]) == 1
+        pid = dut.pid
+        os.kill(pid, signal.SIGKILL)
+        with pytest.raises(RuntimeError, match="the Open3D worker exited"):
+            dut.run("table")
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)  # reaped, not a zombie

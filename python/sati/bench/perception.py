@@ -4,11 +4,14 @@ Scenes: synthetic tabletops with 1, 5 and 20 boxes (sati.perception.synthetic, K
 noise) and PCL's recorded clouds when ../shared/data has them (the stereo mug scene and two
 Kinect frames of a floor with a laptop and a box), each real cloud both organized and
 flattened to an unorganized cloud of its finite points (the core's second path).
-SATI is measured single-threaded (one core process; its timing_ms per stage, plus the client's
-round trip), then with every core (one core process per CPU, frames dealt round-robin: the
-throughput of a pipelined sensor stream), and with kd-tree clustering instead of organized
-connected components. The peer (sati.perception.open3d_peer) runs with one thread and with
-Open3D's default (all cores). Box errors are measured the same way for both pipelines.
+SATI single-threaded (one core process; its timing_ms per stage, plus the client's round trip)
+and the peer with one thread (sati.perception.open3d_peer, a persistent worker) are measured
+interleaved, in rounds: each round runs, scene after scene, a block of SATI frames and then one
+Open3D frame, so both sides of a scene are measured seconds apart under the same machine
+conditions throughout the run. Then, for information: SATI with kd-tree clustering instead of
+organized connected components, with every core (one core process per CPU, frames dealt
+round-robin: the throughput of a pipelined sensor stream), and the peer with Open3D's default
+(all cores). Box errors are measured the same way for both pipelines.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ import argparse
 import os
 import threading
 import time
+from contextlib import nullcontext
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +30,7 @@ import numpy as np
 from sati.core import CoreProcess
 from sati.core.perception_api import Segmentation
 from sati.perception.evaluation import WorldBox, box_errors, box_from_axes, quaternion_to_matrix
-from sati.perception.open3d_peer import run_in_subprocess
+from sati.perception.open3d_peer import Open3dWorker, run_in_subprocess
 from sati.perception.pcd import read_pcd
 from sati.perception.synthetic import RenderedScene, render, tabletop
 
@@ -39,7 +44,8 @@ REAL_PCDS = (("real_mug", "table_scene_mug_stereo_textured.pcd", 1),
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=30, help="SATI frames per scene (default 30)")
-    parser.add_argument("--peer-repeats", type=int, default=3, help="Open3D frames per scene and mode (default 3)")
+    parser.add_argument("--peer-repeats", type=int, default=5,
+                        help="Open3D frames per scene and mode, and the interleaved rounds (default 5)")
     parser.add_argument("--objects", default="1,5,20", help="synthetic scenes' object counts (default 1,5,20)")
     parser.add_argument("--no-peer", action="store_true", help="skip the Open3D pipeline")
 
@@ -96,17 +102,24 @@ def _sati_boxes(seg: Segmentation) -> list[WorldBox]:
     return [box_from_axes(o.centroid, quaternion_to_matrix(o.orientation), o.size) for o in seg.objects]
 
 
-def _run_sati(core: CoreProcess, frame: _Frame, repeats: int, params: dict[str, Any] | None = None) -> dict[str, Any]:
-    for _ in range(3):  # warm-up: first-touch allocations in the core
-        core.segment(frame.xyz, frame.rgb, params=params, **frame.pose_kwargs())
+def _sati_frames(core: CoreProcess, frame: _Frame, repeats: int, params: dict[str, Any] | None = None
+                 ) -> tuple[list[dict[str, float]], list[float], Segmentation]:
+    """`repeats` (>= 1) frames: the core's timing_ms of each, the client's round trips (ms), the last result."""
     runs, trips = [], []
-    seg = None
     for _ in range(repeats):
         start = time.perf_counter()
         seg = core.segment(frame.xyz, frame.rgb, params=params, **frame.pose_kwargs())
         trips.append((time.perf_counter() - start) * 1e3)
         runs.append(seg.timing_ms)
-    assert seg is not None
+    return runs, trips, seg
+
+
+def _warm_up(core: CoreProcess, frame: _Frame, params: dict[str, Any] | None = None) -> None:
+    for _ in range(3):  # first-touch allocations in the core
+        core.segment(frame.xyz, frame.rgb, params=params, **frame.pose_kwargs())
+
+
+def _sati_summary(frame: _Frame, runs: list[dict[str, float]], trips: list[float], seg: Segmentation) -> dict[str, Any]:
     out: dict[str, Any] = {"stages_ms": _stage_stats(runs), "roundtrip_ms": _stats(trips), "objects": len(seg.objects),
                            "method": seg.method, "table_angle_to_up_deg": round(float(np.degrees(seg.table.angle_to_up)), 2),
                            "table_normal": [round(float(v), 4) for v in seg.table.normal]}
@@ -115,6 +128,63 @@ def _run_sati(core: CoreProcess, frame: _Frame, repeats: int, params: dict[str, 
     else:
         out["object_sizes_m"] = [[round(float(v), 4) for v in o.size] for o in seg.objects]
     return out
+
+
+def _run_sati(core: CoreProcess, frame: _Frame, repeats: int, params: dict[str, Any] | None = None) -> dict[str, Any]:
+    _warm_up(core, frame, params)
+    return _sati_summary(frame, *_sati_frames(core, frame, repeats, params))
+
+
+def _peer_boxes(frame: _Frame, boxes: list[dict[str, Any]]) -> dict[str, Any]:
+    """The peer's object count and its box errors (synthetic) or sizes (real)."""
+    out: dict[str, Any] = {"objects": len(boxes)}
+    if frame.rendered is not None:
+        world = [box_from_axes(np.asarray(b["center"]), np.asarray(b["axes"]), np.asarray(b["extent"])) for b in boxes]
+        out["box_errors"] = box_errors(frame.rendered.scene.boxes, world).as_dict()
+    else:
+        out["object_sizes_m"] = [[round(v, 4) for v in sorted(b["extent"], reverse=True)] for b in boxes]
+    return out
+
+
+@dataclass
+class _Interleaved:
+    """One scene's frames of the interleaved part: SATI's in blocks, one Open3D frame per round."""
+
+    sati_runs: list[dict[str, float]] = field(default_factory=list)
+    sati_trips: list[float] = field(default_factory=list)
+    sati_block_medians: list[float] = field(default_factory=list)
+    peer_runs: list[dict[str, float]] = field(default_factory=list)
+    peer_boxes: list[dict[str, Any]] = field(default_factory=list)
+    last_seg: Segmentation | None = None
+
+
+def _interleave(core: CoreProcess, worker: Open3dWorker | None, frames: list[_Frame], rounds: int,
+                block: int) -> list[_Interleaved]:
+    """`rounds` rounds of, per scene, `block` SATI frames then one Open3D frame (none without a worker)."""
+    out = [_Interleaved() for _ in frames]
+    for _ in range(rounds):
+        for frame, acc in zip(frames, out):
+            runs, trips, acc.last_seg = _sati_frames(core, frame, block)
+            acc.sati_runs += runs
+            acc.sati_trips += trips
+            acc.sati_block_medians.append(float(np.median([r["total"] for r in runs])))
+            if worker is not None:
+                ms, acc.peer_boxes = worker.run(frame.name)
+                acc.peer_runs.append(ms)
+    return out
+
+
+def _single_thread_worker(frames: list[_Frame]) -> Open3dWorker:
+    return Open3dWorker({f.name: f.world_points() for f in frames}, threads=1)
+
+
+def _speedups(acc: _Interleaved) -> dict[str, Any]:
+    """Open3D 1 thread / SATI: of the run's medians, and per round (Open3D's frame / SATI's block median)."""
+    sati = float(np.median([r["total"] for r in acc.sati_runs]))
+    peer = float(np.median([r["total"] for r in acc.peer_runs]))
+    per_round = [r["total"] / b for r, b in zip(acc.peer_runs, acc.sati_block_medians)]
+    return {"single_thread": round(peer / sati, 1), "single_thread_per_round": round(float(np.median(per_round)), 1),
+            "single_thread_rounds": [round(v, 1) for v in per_round]}
 
 
 def _run_parallel(cores: list[CoreProcess], frame: _Frame, repeats: int) -> dict[str, Any]:
@@ -141,22 +211,10 @@ def _run_parallel(cores: list[CoreProcess], frame: _Frame, repeats: int) -> dict
             "roundtrip_ms": _stats(latencies)}
 
 
-def _peer(frames: list[_Frame], repeats: int) -> dict[str, dict[str, Any]]:
+def _peer_all_cores(frames: list[_Frame], repeats: int) -> dict[str, dict[str, Any]]:
+    """Open3D with its default thread count (all cores), in one fresh interpreter: stage figures per scene."""
     worlds = {f.name: f.world_points() for f in frames}
-    out: dict[str, dict[str, Any]] = {f.name: {} for f in frames}
-    for mode, threads in (("threads_1", 1), ("threads_all", None)):
-        for item in run_in_subprocess(worlds, repeats, threads):
-            entry = out[item["name"]]
-            entry[mode] = {"stages_ms": _stage_stats(item["runs"])}
-            entry["objects"] = len(item["boxes"])
-            frame = next(f for f in frames if f.name == item["name"])
-            boxes = [box_from_axes(np.asarray(b["center"]), np.asarray(b["axes"]), np.asarray(b["extent"]))
-                     for b in item["boxes"]]
-            if frame.rendered is not None:
-                entry["box_errors"] = box_errors(frame.rendered.scene.boxes, boxes).as_dict()
-            else:
-                entry["object_sizes_m"] = [[round(v, 4) for v in sorted(b["extent"], reverse=True)] for b in item["boxes"]]
-    return out
+    return {item["name"]: {"stages_ms": _stage_stats(item["runs"])} for item in run_in_subprocess(worlds, repeats, None)}
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
@@ -169,15 +227,28 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "cloud": "640x480 organized (and *_flat: the finite points as one row), float32 xyz + uint8 rgb",
         "scenes": [],
     }
-    with CoreProcess() as core:
+    peer = not getattr(args, "no_peer", False)
+    rounds = max(1, getattr(args, "peer_repeats", 5))
+    block = max(1, repeats // rounds)
+    result["interleaved"] = {"rounds": rounds, "sati_frames_per_round": block, "open3d_frames_per_round": int(peer)}
+    with CoreProcess() as core, (_single_thread_worker(frames) if peer else nullcontext()) as worker:
         for frame in frames:
-            scene: dict[str, Any] = {"name": frame.name, "true_objects": frame.true_objects}
-            scene["sati"] = _run_sati(core, frame, repeats)
+            _warm_up(core, frame)
+        measured = _interleave(core, worker, frames, rounds, block)
+        for frame, acc in zip(frames, measured):
+            assert acc.last_seg is not None
+            scene: dict[str, Any] = {"name": frame.name, "true_objects": frame.true_objects,
+                                     "sati": _sati_summary(frame, acc.sati_runs, acc.sati_trips, acc.last_seg)}
+            if peer:
+                scene["open3d"] = {"threads_1": {"stages_ms": _stage_stats(acc.peer_runs), "frames": len(acc.peer_runs)},
+                                   **_peer_boxes(frame, acc.peer_boxes)}
+                scene["speedup_median"] = _speedups(acc)
+            result["scenes"].append(scene)
+        for frame, scene in zip(frames, result["scenes"]):
             if scene["sati"]["method"] == "organized":
                 kd = _run_sati(core, frame, max(3, repeats // 6), params={"clustering": "kdtree"})
                 scene["sati_kdtree_clustering"] = {"clustering_ms": kd["stages_ms"]["clustering"],
                                                    "total_ms": kd["stages_ms"]["total"], "objects": kd["objects"]}
-            result["scenes"].append(scene)
     n_cpu = os.cpu_count() or 1
     cores = [CoreProcess() for _ in range(n_cpu)]
     try:
@@ -186,15 +257,13 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     finally:
         for c in cores:
             c.close()
-    if not getattr(args, "no_peer", False):
-        peer = _peer(frames, getattr(args, "peer_repeats", 3))
+    if peer:
+        all_cores = _peer_all_cores(frames, rounds)
         for scene in result["scenes"]:
-            scene["open3d"] = peer[scene["name"]]
-            sati_ms = scene["sati"]["stages_ms"]["total"]["median"]
-            o3d_ms = scene["open3d"]["threads_1"]["stages_ms"]["total"]["median"]
-            o3d_all = scene["open3d"]["threads_all"]["stages_ms"]["total"]["median"]
-            scene["speedup_median"] = {"single_thread": round(o3d_ms / sati_ms, 1),
-                                       "open3d_all_cores_vs_sati_one": round(o3d_all / sati_ms, 1)}
+            scene["open3d"]["threads_all"] = all_cores[scene["name"]]
+            o3d_all = all_cores[scene["name"]]["stages_ms"]["total"]["median"]
+            scene["speedup_median"]["open3d_all_cores_vs_sati_one"] = round(
+                o3d_all / scene["sati"]["stages_ms"]["total"]["median"], 1)
     result["load_average_1min_after"] = round(os.getloadavg()[0], 2)
     return result
 
@@ -205,8 +274,13 @@ def format(result: dict[str, Any]) -> str:
     title = (f"perception benchmark, {result['cloud']}, {machine['cpus']} CPUs, "
              f"load {machine['load_average_1min']} -> {result['load_average_1min_after']}")
     lines = [title]
+    il = result.get("interleaved")
+    if il:
+        lines.append(f"interleaved: {il['rounds']} rounds of, per scene, {il['sati_frames_per_round']} SATI frames then "
+                     f"{il['open3d_frames_per_round']} Open3D (1 thread) frame; speedup = ratio of the run's medians, "
+                     "per round = median over rounds of Open3D's frame / SATI's block median")
     head = f"{'scene':<19}{'SATI ms med/p95':>18}{'round trip':>12}{'2-core fps':>12}{'kd-tree clust':>15}" \
-           f"{'O3D 1T ms':>11}{'O3D all ms':>11}{'speedup':>9}{'objects S/O3D/true':>20}"
+           f"{'O3D 1T ms':>11}{'O3D all ms':>11}{'speedup':>9}{'per round':>10}{'objects S/O3D/true':>20}"
     lines.append(head)
     for s in result["scenes"]:
         sati = s["sati"]["stages_ms"]["total"]
@@ -214,11 +288,12 @@ def format(result: dict[str, Any]) -> str:
         o1 = o3d.get("threads_1", {}).get("stages_ms", {}).get("total", {}).get("median", float("nan"))
         oa = o3d.get("threads_all", {}).get("stages_ms", {}).get("total", {}).get("median", float("nan"))
         speed = s.get("speedup_median", {}).get("single_thread", float("nan"))
+        per_round = s.get("speedup_median", {}).get("single_thread_per_round", float("nan"))
         lines.append(
             f"{s['name']:<19}{sati['median']:>9.1f}/{sati['p95']:<8.1f}{s['sati']['roundtrip_ms']['median']:>12.1f}"
             f"{s['sati_all_cores']['throughput_fps']:>12.1f}"
             f"{s.get('sati_kdtree_clustering', {}).get('clustering_ms', {}).get('median', float('nan')):>15.1f}"
-            f"{o1:>11.1f}{oa:>11.1f}{speed:>8.1f}x{s['sati']['objects']:>10}/{o3d.get('objects', '-')}/{s['true_objects']}"
+            f"{o1:>11.1f}{oa:>11.1f}{speed:>8.1f}x{per_round:>9.1f}x{s['sati']['objects']:>10}/{o3d.get('objects', '-')}/{s['true_objects']}"
         )
     lines.append("")
     lines.append("SATI stage medians (ms): " + "; ".join(

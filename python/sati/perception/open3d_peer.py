@@ -3,20 +3,24 @@
 (``get_oriented_bounding_box``) per cluster.
 
 It runs in a worker subprocess so that its thread count can be fixed (Open3D reads
-OMP_NUM_THREADS when it loads).
+OMP_NUM_THREADS when it loads): either once over every frame (`run_in_subprocess`) or as a
+persistent worker that runs one frame per request (`Open3dWorker`), so that the benchmark can
+measure it between SATI's frames, under the same conditions.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import queue
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, Never, Self
 
 import numpy as np
 
@@ -85,6 +89,19 @@ def _worker(path: str, repeats: int) -> None:
     json.dump(out, sys.stdout)
 
 
+def _save_frames(path: Path, frames: dict[str, np.ndarray], params: Open3dParams) -> None:
+    """The frames and settings as the .npz a worker reads."""
+    arrays = {f"frame_{k}": v for k, v in frames.items()}
+    np.savez(path, names=np.array(list(frames)), params=json.dumps(params.__dict__), **arrays)
+
+
+def _worker_env(threads: int | None) -> dict[str, str]:
+    env = dict(os.environ)
+    if threads is not None:
+        env["OMP_NUM_THREADS"] = str(threads)
+    return env
+
+
 def run_in_subprocess(frames: dict[str, np.ndarray], repeats: int, threads: int | None,
                       params: Open3dParams | None = None, timeout: float = 1800.0) -> list[dict[str, Any]]:
     """Runs the peer on every frame (world-frame (n, 3) points) in a fresh interpreter.
@@ -98,14 +115,150 @@ def run_in_subprocess(frames: dict[str, np.ndarray], repeats: int, threads: int 
     params = params or Open3dParams()
     with tempfile.TemporaryDirectory(prefix="sati-o3d-") as tmp:
         path = Path(tmp) / "frames.npz"
-        arrays = {f"frame_{k}": v for k, v in frames.items()}
-        np.savez(path, names=np.array(list(frames)), params=json.dumps(params.__dict__), **arrays)
-        env = dict(os.environ)
-        if threads is not None:
-            env["OMP_NUM_THREADS"] = str(threads)
+        _save_frames(path, frames, params)
         code = f"from sati.perception.open3d_peer import _worker; _worker({str(path)!r}, {int(repeats)})"
-        proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=timeout,
-                              check=False)
+        proc = subprocess.run([sys.executable, "-c", code], env=_worker_env(threads), capture_output=True, text=True,
+                              timeout=timeout, check=False)
         if proc.returncode != 0:
             raise RuntimeError(f"the Open3D worker failed: {proc.stderr.strip()[-2000:]}")
         return json.loads(proc.stdout)
+
+
+def _serve(path: str) -> None:
+    """Persistent worker entry: frames from an .npz, then one scene name per stdin line and one
+    JSON line per frame ({"name", "ms", "boxes"} or {"error"}) on the original stdout."""
+    import open3d  # noqa: F401  (loaded before "ready", so that no frame is charged for it)
+
+    replies = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)  # Open3D's own prints go to stderr, never into the replies
+    data = np.load(path)
+    params = Open3dParams(**json.loads(str(data["params"])))
+    frames = {str(n): data[f"frame_{n}"] for n in data["names"]}
+
+    def reply(message: dict[str, Any]) -> None:
+        replies.write(json.dumps(message) + "\n")
+        replies.flush()
+
+    reply({"ready": True})
+    for line in sys.stdin:
+        name = line.strip()
+        if name not in frames:
+            reply({"error": f"no frame named {name!r} (it has {', '.join(frames)})"})
+            continue
+        ms, boxes = run_pipeline(frames[name], params)
+        reply({"name": name, "ms": ms, "boxes": boxes})
+
+
+class Open3dWorker:
+    """One Open3D interpreter kept running: the frames are handed over once at the start, then
+    `run` measures one frame of `run_pipeline` per call.
+
+    The subprocess is always reaped: by `close` (or leaving the ``with`` block, also on an
+    exception) and when the worker fails.
+    """
+
+    def __init__(self, frames: dict[str, np.ndarray], threads: int | None = 1, params: Open3dParams | None = None,
+                 start_timeout: float = 300.0, frame_timeout: float = 300.0) -> None:
+        """Starts the worker and waits until Open3D is loaded.
+
+        Args:
+            frames: scene name -> world-frame (n, 3) points.
+            threads: OMP_NUM_THREADS for Open3D, or None for its default (all cores).
+            start_timeout: seconds to wait for the worker to load Open3D and the frames.
+            frame_timeout: seconds to wait for one frame's reply.
+
+        Raises:
+            RuntimeError: the worker did not start (Open3D missing: install the ``bench`` extra).
+        """
+        self._frame_timeout = frame_timeout
+        self._tmp = tempfile.TemporaryDirectory(prefix="sati-o3d-")
+        self._replies: queue.Queue[str | None] = queue.Queue()
+        try:
+            path = Path(self._tmp.name) / "frames.npz"
+            _save_frames(path, frames, params or Open3dParams())
+            self._stderr: IO[str] = open(Path(self._tmp.name) / "stderr.txt", "w+")  # noqa: SIM115 (closed in close)
+            code = f"from sati.perception.open3d_peer import _serve; _serve({str(path)!r})"
+            self._proc = subprocess.Popen([sys.executable, "-c", code], env=_worker_env(threads), text=True,
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr)
+            threading.Thread(target=self._read_replies, daemon=True).start()
+            self._next_reply(start_timeout, "start")
+        except BaseException:
+            self.close()
+            raise
+
+    @property
+    def pid(self) -> int:
+        """The worker's process id."""
+        return self._proc.pid
+
+    def run(self, name: str) -> tuple[dict[str, float], list[dict[str, Any]]]:
+        """One frame of the scene `name`: its stage times (ms) and boxes, as `run_pipeline` gives them.
+
+        Raises:
+            RuntimeError: the worker has no such scene, died or did not answer in time (it is
+                then stopped).
+        """
+        assert self._proc.stdin is not None
+        try:
+            self._proc.stdin.write(name + "\n")
+            self._proc.stdin.flush()
+        except OSError:
+            self._fail("exited")
+        reply = self._next_reply(self._frame_timeout, f"frame of {name}")
+        if "error" in reply:
+            raise RuntimeError(f"the Open3D worker refused the frame: {reply['error']}")
+        return reply["ms"], reply["boxes"]
+
+    def close(self) -> None:
+        """Stops the worker (end of input, then a kill if it does not leave) and removes its files."""
+        proc = getattr(self, "_proc", None)
+        if proc is not None and proc.poll() is None:
+            try:
+                if proc.stdin is not None:
+                    proc.stdin.close()
+                proc.wait(timeout=5.0)
+            except (OSError, subprocess.TimeoutExpired):
+                proc.kill()
+                proc.wait()
+        if proc is not None and proc.stdin is not None and not proc.stdin.closed:
+            try:
+                proc.stdin.close()
+            except OSError:
+                pass
+        stderr = getattr(self, "_stderr", None)
+        if stderr is not None:
+            stderr.close()
+        self._tmp.cleanup()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _read_replies(self) -> None:
+        assert self._proc.stdout is not None
+        for line in self._proc.stdout:
+            self._replies.put(line)
+        self._replies.put(None)
+
+    def _next_reply(self, timeout: float, what: str) -> dict[str, Any]:
+        try:
+            line = self._replies.get(timeout=timeout)
+        except queue.Empty:
+            self._fail(f"gave no reply to the {what} within {timeout:g} s")
+        if line is None:
+            self._fail("exited")
+        return json.loads(line)
+
+    def _fail(self, what: str) -> Never:
+        """Stops the worker and raises the error, with the end of its stderr."""
+        proc = self._proc
+        if proc.poll() is None:
+            proc.kill()
+        code = proc.wait()
+        self._stderr.flush()
+        self._stderr.seek(0)
+        tail = self._stderr.read().strip()[-2000:]
+        self.close()
+        raise RuntimeError(f"the Open3D worker {what} (exit code {code}){': ' + tail if tail else ''}")
