@@ -5,6 +5,10 @@
 #include <limits>
 #include <stdexcept>
 
+#include <immintrin.h>
+
+#include "cpu_features.h"
+
 #include <Eigen/Geometry>
 
 namespace sati::perception {
@@ -14,62 +18,203 @@ double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Ve
   return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
 }
 
-/* The indices of pts that can be hull vertices (Akl-Toussaint): all but those strictly inside
-   the polygon of the first point of largest x, x + y, y, y - x, -x, -x - y, -y and x - y (the
-   directions (1, 0), (1, 1), ... in angular order: a convex, counter-clockwise polygon), found
-   in one pass (a negated direction's first maximum is the first minimum of its positive one). */
-std::vector<std::size_t> HullCandidates(const std::vector<Eigen::Vector2d>& pts) {
-  std::size_t arg[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  const auto keys = [](const Eigen::Vector2d& p) {
-    return std::array<double, 4>{p.x(), p.x() + p.y(), p.y(), p.y() - p.x()};
-  };
-  std::array<double, 4> hi = keys(pts.front()), lo = hi;
-  for (std::size_t i = 1; i < pts.size(); ++i) {
-    const std::array<double, 4> k = keys(pts[i]);
-    for (int d = 0; d < 4; ++d) {
-      if (k[d] > hi[d]) hi[d] = k[d], arg[d] = i;
-      if (k[d] < lo[d]) lo[d] = k[d], arg[d + 4] = i;
+/* A point that can be a hull vertex, with its index in the input. */
+struct Candidate {
+  double x, y;
+  std::size_t index;
+};
+
+double Cross(const Candidate& o, const Candidate& a, const Candidate& b) {
+  return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+}
+
+/* (x + y, y - x) of p = (x, y). */
+inline __m128d DiagonalKeys(__m128d p) {
+  const __m128d q = _mm_shuffle_pd(p, p, 1);  // (y, x)
+  return _mm_move_sd(_mm_sub_pd(p, q), _mm_add_pd(p, q));
+}
+
+/* The first index of the largest x, x + y, y, y - x, -x, -x - y, -y and x - y of the n points
+   xy (interleaved): the first largest of each key, then the first smallest (a negated key's first
+   maximum is the first minimum of the key). The extremes first, then the first point reaching
+   each; a NaN coordinate takes the scan of the definition, which NaN comparisons steer. */
+std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
+  std::array<std::size_t, 8> arg{};
+  __m128d hi1 = _mm_loadu_pd(xy), lo1 = hi1, hi2 = DiagonalKeys(hi1), lo2 = hi2, nan = _mm_setzero_pd();
+  for (std::size_t i = 1; i < n; ++i) {
+    const __m128d p = _mm_loadu_pd(xy + 2 * i), k = DiagonalKeys(p);
+    hi1 = _mm_max_pd(hi1, p), lo1 = _mm_min_pd(lo1, p), hi2 = _mm_max_pd(hi2, k), lo2 = _mm_min_pd(lo2, k);
+    nan = _mm_or_pd(nan, _mm_cmpunord_pd(p, p));
+  }
+  if (_mm_movemask_pd(nan) != 0) {
+    const auto keys = [xy](std::size_t i) {
+      const double x = xy[2 * i], y = xy[2 * i + 1];
+      return std::array<double, 4>{x, x + y, y, y - x};
+    };
+    std::array<double, 4> hi = keys(0), lo = hi;
+    for (std::size_t i = 1; i < n; ++i) {
+      const std::array<double, 4> k = keys(i);
+      for (int d = 0; d < 4; ++d) {
+        if (k[d] > hi[d]) hi[d] = k[d], arg[d] = i;
+        if (k[d] < lo[d]) lo[d] = k[d], arg[d + 4] = i;
+      }
     }
+    return arg;
   }
-  std::vector<Eigen::Vector2d> poly;
-  for (std::size_t e : arg) {
-    const Eigen::Vector2d& extreme = pts[e];
-    if (poly.empty() || (extreme - poly.back()).squaredNorm() > 0) poly.push_back(extreme);
+  unsigned found = 0;
+  for (std::size_t i = 0; i < n && found != 0xFF; ++i) {
+    const __m128d p = _mm_loadu_pd(xy + 2 * i), k = DiagonalKeys(p);
+    const __m128d e1 = _mm_cmpeq_pd(p, hi1), e2 = _mm_cmpeq_pd(k, hi2), e3 = _mm_cmpeq_pd(p, lo1), e4 = _mm_cmpeq_pd(k, lo2);
+    if (_mm_movemask_pd(_mm_or_pd(_mm_or_pd(e1, e2), _mm_or_pd(e3, e4))) == 0) continue;
+    const unsigned h1 = _mm_movemask_pd(e1), h2 = _mm_movemask_pd(e2), l1 = _mm_movemask_pd(e3), l2 = _mm_movemask_pd(e4);
+    /* bit d for direction d: x, x + y, y, y - x, then their minima */
+    const unsigned reached = (h1 & 1) | (h2 & 1) << 1 | (h1 & 2) << 1 | (h2 & 2) << 2 |
+                             ((l1 & 1) | (l2 & 1) << 1 | (l1 & 2) << 1 | (l2 & 2) << 2) << 4;
+    for (unsigned fresh = reached & ~found; fresh != 0; fresh &= fresh - 1) arg[__builtin_ctz(fresh)] = i;
+    found |= reached;
   }
-  auto strictly_inside = [&poly](const Eigen::Vector2d& p) {
-    if (poly.size() < 3) return false;
-    for (std::size_t i = 0, j = 1; i < poly.size(); ++i, j = j + 1 == poly.size() ? 0 : j + 1)
-      if (Cross(poly[i], poly[j], p) <= 0) return false;
-    return true;
-  };
-  std::vector<std::size_t> kept;
-  for (std::size_t i = 0; i < pts.size(); ++i)
-    if (!strictly_inside(pts[i])) kept.push_back(i);
+  return arg;
+}
+
+/* The edges of a convex counter-clockwise polygon: p is strictly inside when every
+   (ex, ey) x (p - o) > 0, as Cross computes it (a NaN one counts as inside, as in Cross(...) <= 0
+   being false). No fused multiply-add anywhere (the build and target("avx2") have none): the
+   products round as in Cross. */
+struct Edges {
+  std::size_t count = 0;
+  double ox[8], oy[8], ex[8], ey[8];
+};
+
+/* Whether the point (x, y) is strictly inside edges. */
+bool StrictlyInside(double x, double y, const Edges& e) {
+  bool inside = true;
+  for (std::size_t k = 0; k < e.count; ++k) inside &= !(e.ex[k] * (y - e.oy[k]) - e.ey[k] * (x - e.ox[k]) <= 0);
+  return inside;
+}
+
+/* Writes point i of xy to out[kept]; returns the count past it when keep, else kept (the
+   next point overwrites it): no branch on a coin-toss condition. */
+inline std::size_t Emit(const double* xy, std::size_t i, bool keep, Candidate* out, std::size_t kept) {
+  out[kept] = {xy[2 * i], xy[2 * i + 1], i};
+  return kept + keep;
+}
+
+/* Writes to out the points of xy[2 * begin, 2 * n) (interleaved) that are not strictly inside
+   edges, in order, from out[kept]; returns the new count. Each point is written and the count
+   moves past it only when kept. */
+std::size_t KeepOutside1(const double* xy, std::size_t begin, std::size_t n, const Edges& e, Candidate* out, std::size_t kept) {
+  for (std::size_t i = begin; i < n; ++i) {
+    kept = Emit(xy, i, !StrictlyInside(xy[2 * i], xy[2 * i + 1], e), out, kept);
+  }
   return kept;
+}
+
+/* KeepOutside1 over all n points, two at a time. */
+std::size_t KeepOutside2(const double* xy, std::size_t n, const Edges& e, Candidate* out) {
+  std::size_t kept = 0, i = 0;
+  for (; i + 2 <= n; i += 2) {
+    const __m128d p0 = _mm_loadu_pd(xy + 2 * i), p1 = _mm_loadu_pd(xy + 2 * i + 2);
+    const __m128d x = _mm_unpacklo_pd(p0, p1), y = _mm_unpackhi_pd(p0, p1);
+    __m128d inside = _mm_castsi128_pd(_mm_set1_epi32(-1));
+    for (std::size_t k = 0; k < e.count; ++k) {
+      const __m128d c = _mm_sub_pd(_mm_mul_pd(_mm_load1_pd(e.ex + k), _mm_sub_pd(y, _mm_load1_pd(e.oy + k))),
+                                   _mm_mul_pd(_mm_load1_pd(e.ey + k), _mm_sub_pd(x, _mm_load1_pd(e.ox + k))));
+      inside = _mm_and_pd(inside, _mm_cmpnle_pd(c, _mm_setzero_pd()));
+    }
+    const int mask = _mm_movemask_pd(inside);
+    kept = Emit(xy, i, (mask & 1) == 0, out, kept);
+    kept = Emit(xy, i + 1, (mask & 2) == 0, out, kept);
+  }
+  return KeepOutside1(xy, i, n, e, out, kept);
+}
+
+#if defined(SATI_HAVE_AVX2)
+/* KeepOutside1 over all n points, four at a time. */
+__attribute__((target("avx2"))) std::size_t KeepOutside4(const double* xy, std::size_t n, const Edges& e, Candidate* out) {
+  std::size_t kept = 0, i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d a = _mm256_loadu_pd(xy + 2 * i), b = _mm256_loadu_pd(xy + 2 * i + 4);
+    /* lanes: points i, i + 2, i + 1, i + 3 (point i + j in lane (j & 1) * 2 + j / 2) */
+    const __m256d x = _mm256_unpacklo_pd(a, b), y = _mm256_unpackhi_pd(a, b);
+    __m256d inside = _mm256_castsi256_pd(_mm256_set1_epi32(-1));
+    for (std::size_t k = 0; k < e.count; ++k) {
+      const __m256d c = _mm256_sub_pd(_mm256_mul_pd(_mm256_broadcast_sd(e.ex + k), _mm256_sub_pd(y, _mm256_broadcast_sd(e.oy + k))),
+                                      _mm256_mul_pd(_mm256_broadcast_sd(e.ey + k), _mm256_sub_pd(x, _mm256_broadcast_sd(e.ox + k))));
+      inside = _mm256_and_pd(inside, _mm256_cmp_pd(c, _mm256_setzero_pd(), _CMP_NLE_UQ));
+    }
+    const int mask = _mm256_movemask_pd(inside);
+    for (std::size_t j = 0; j < 4; ++j) kept = Emit(xy, i + j, (mask >> ((j & 1) << 1 | j >> 1) & 1) == 0, out, kept);
+  }
+  return KeepOutside1(xy, i, n, e, out, kept);
+}
+#endif
+
+/* KeepOutside1 over all n points, on the widest vectors this CPU has. */
+std::size_t KeepOutside(const double* xy, std::size_t n, const Edges& e, Candidate* out) {
+#if defined(SATI_HAVE_AVX2)
+  if (internal::CpuHasAvx2()) return KeepOutside4(xy, n, e, out);
+#endif
+  return KeepOutside2(xy, n, e, out);
+}
+
+/* The points of pts that can be hull vertices (Akl-Toussaint), in input order: all but those
+   strictly inside the polygon of the first point of largest x, x + y, y, y - x, -x, -x - y, -y
+   and x - y (the directions (1, 0), (1, 1), ... in angular order: a convex, counter-clockwise
+   polygon), written to out (room for pts.size()); returns how many. */
+std::size_t HullCandidates(const std::vector<Eigen::Vector2d>& pts, Candidate* out) {
+  static_assert(sizeof(Eigen::Vector2d) == 2 * sizeof(double), "Vector2d is two packed doubles");
+  const double* xy = pts.front().data();
+  std::array<Eigen::Vector2d, 8> poly;
+  std::size_t m = 0;
+  for (std::size_t e : Extremes(xy, pts.size())) {
+    const Eigen::Vector2d& extreme = pts[e];
+    if (m == 0 || (extreme - poly[m - 1]).squaredNorm() > 0) poly[m++] = extreme;
+  }
+  if (m < 3) {  // a segment or a point: no inside
+    for (std::size_t i = 0; i < pts.size(); ++i) out[i] = {pts[i].x(), pts[i].y(), i};
+    return pts.size();
+  }
+  Edges edges;
+  edges.count = m;
+  for (std::size_t i = 0; i < m; ++i) {
+    const Eigen::Vector2d &o = poly[i], &a = poly[i + 1 == m ? 0 : i + 1];
+    edges.ox[i] = o.x(), edges.oy[i] = o.y(), edges.ex[i] = a.x() - o.x(), edges.ey[i] = a.y() - o.y();
+  }
+  return KeepOutside(xy, pts.size(), edges, out);
 }
 
 }  // namespace
 
 std::vector<std::size_t> ConvexHull2d(const std::vector<Eigen::Vector2d>& pts) {
   if (pts.empty()) return {};
-  std::vector<std::size_t> kept = HullCandidates(pts);
-  std::sort(kept.begin(), kept.end(), [&pts](std::size_t a, std::size_t b) {
-    const Eigen::Vector2d &p = pts[a], &q = pts[b];
-    return p.x() < q.x() || (p.x() == q.x() && (p.y() < q.y() || (p.y() == q.y() && a < b)));
+  /* Kept between calls: no allocation per frame. */
+  thread_local std::vector<Candidate> kept;
+  thread_local std::vector<std::size_t> chain;
+  if (kept.size() < pts.size()) kept.resize(pts.size());
+  const std::size_t count = HullCandidates(pts, kept.data());
+  const auto first = kept.begin(), last = first + static_cast<std::ptrdiff_t>(count);
+  std::sort(first, last, [](const Candidate& p, const Candidate& q) {
+    return p.x < q.x || (p.x == q.x && (p.y < q.y || (p.y == q.y && p.index < q.index)));
   });
-  if (kept.size() < 3) return kept;
-  std::vector<std::size_t> hull(2 * kept.size());
+  std::vector<std::size_t> hull;
+  if (count < 3) {
+    for (auto it = first; it != last; ++it) hull.push_back(it->index);
+    return hull;
+  }
+  /* Andrew's monotone chain over the sorted candidates: positions in kept. */
+  if (chain.size() < 2 * count) chain.resize(2 * count);
   std::size_t k = 0;
-  auto turns_left = [&](std::size_t c) { return Cross(pts[hull[k - 2]], pts[hull[k - 1]], pts[c]) > 0; };
-  for (std::size_t i = 0; i < kept.size(); ++i) {  // lower chain
-    while (k >= 2 && !turns_left(kept[i])) --k;
-    hull[k++] = kept[i];
+  auto turns_left = [&](std::size_t c) { return Cross(kept[chain[k - 2]], kept[chain[k - 1]], kept[c]) > 0; };
+  for (std::size_t i = 0; i < count; ++i) {  // lower chain
+    while (k >= 2 && !turns_left(i)) --k;
+    chain[k++] = i;
   }
-  for (std::size_t i = kept.size() - 1, t = k + 1; i > 0; --i) {  // upper chain
-    while (k >= t && !turns_left(kept[i - 1])) --k;
-    hull[k++] = kept[i - 1];
+  for (std::size_t i = count - 1, t = k + 1; i > 0; --i) {  // upper chain
+    while (k >= t && !turns_left(i - 1)) --k;
+    chain[k++] = i - 1;
   }
-  hull.resize(k - 1);
+  hull.reserve(k - 1);
+  for (std::size_t i = 0; i + 1 < k; ++i) hull.push_back(kept[chain[i]].index);
   return hull;
 }
 

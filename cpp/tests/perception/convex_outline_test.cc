@@ -4,6 +4,7 @@
 #include "sati/perception/convex_outline.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -169,6 +170,126 @@ TEST(ConvexOutlineTest, Hull2dKeepsEveryPointInside) {
       const Eigen::Vector2d a = pts[hull[i]], ab = pts[hull[(i + 1) % hull.size()]] - a;
       for (const auto& p : pts) EXPECT_GE(ab.x() * (p - a).y() - ab.y() * (p - a).x(), -1e-12);
     }
+  }
+}
+
+
+/* ConvexHull2d to the bit against the plain form it speeds up: the octagon of the first
+   extremes along x, x + y, y, y - x (largest then smallest) as one scalar scan, the points not
+   strictly inside it (Cross <= 0 on some edge) sorted by (x, y, index), Andrew's monotone
+   chain. Same indices in the same order. */
+namespace reference {
+
+double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+std::vector<std::size_t> ConvexHull2d(const std::vector<Eigen::Vector2d>& pts) {
+  if (pts.empty()) return {};
+  std::size_t arg[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  const auto keys = [](const Eigen::Vector2d& p) { return std::array<double, 4>{p.x(), p.x() + p.y(), p.y(), p.y() - p.x()}; };
+  std::array<double, 4> hi = keys(pts.front()), lo = hi;
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    const std::array<double, 4> k = keys(pts[i]);
+    for (int d = 0; d < 4; ++d) {
+      if (k[d] > hi[d]) hi[d] = k[d], arg[d] = i;
+      if (k[d] < lo[d]) lo[d] = k[d], arg[d + 4] = i;
+    }
+  }
+  std::vector<Eigen::Vector2d> poly;
+  for (std::size_t e : arg)
+    if (poly.empty() || (pts[e] - poly.back()).squaredNorm() > 0) poly.push_back(pts[e]);
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    bool inside = poly.size() >= 3;
+    for (std::size_t e = 0; inside && e < poly.size(); ++e)
+      if (Cross(poly[e], poly[(e + 1) % poly.size()], pts[i]) <= 0) inside = false;
+    if (!inside) kept.push_back(i);
+  }
+  std::sort(kept.begin(), kept.end(), [&pts](std::size_t a, std::size_t b) {
+    const Eigen::Vector2d &p = pts[a], &q = pts[b];
+    return p.x() < q.x() || (p.x() == q.x() && (p.y() < q.y() || (p.y() == q.y() && a < b)));
+  });
+  if (kept.size() < 3) return kept;
+  std::vector<std::size_t> hull(2 * kept.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    while (k >= 2 && !(Cross(pts[hull[k - 2]], pts[hull[k - 1]], pts[kept[i]]) > 0)) --k;
+    hull[k++] = kept[i];
+  }
+  for (std::size_t i = kept.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && !(Cross(pts[hull[k - 2]], pts[hull[k - 1]], pts[kept[i - 1]]) > 0)) --k;
+    hull[k++] = kept[i - 1];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+}  // namespace reference
+
+/* Point sets of many shapes: filled, ring-like outlines (most points near the hull), grids
+   with duplicates, collinear lines, a single repeated point, tiny sets, and scales from 1e-300
+   (squared distances underflow) to 1e300 (sums overflow), mixed with -0.0. */
+std::vector<Eigen::Vector2d> RandomPointSet(std::mt19937& rng, int shape) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> count(0, 3000), few(0, 5), cell(-3, 3);
+  const double scales[] = {1.0, 1e-3, 1e3, 1e-300, 1e300, 1e-160, 1e160};
+  const double scale = scales[std::uniform_int_distribution<int>(0, 6)(rng)];
+  const int n = shape == 5 ? few(rng) : count(rng);
+  const Eigen::Vector2d c(unit(rng), unit(rng)), dir = Eigen::Vector2d(unit(rng), unit(rng)).normalized();
+  std::vector<Eigen::Vector2d> pts;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector2d p;
+    switch (shape) {
+      case 0: p = Eigen::Vector2d(unit(rng), unit(rng)); break;
+      case 1: {  // a ring: an outline
+        const double a = 3.14159 * unit(rng), r = 1.0 + 0.01 * unit(rng);
+        p = Eigen::Vector2d(r * std::cos(a), 0.6 * r * std::sin(a));
+        break;
+      }
+      case 2: p = Eigen::Vector2d(cell(rng), cell(rng)); break;
+      case 3: p = c + unit(rng) * dir; break;
+      case 4: p = c; break;
+      case 5: p = Eigen::Vector2d(cell(rng), unit(rng)); break;
+      default: p = Eigen::Vector2d(std::round(4 * unit(rng)) * 0.25, unit(rng) > 0 ? -0.0 : 0.0); break;
+    }
+    pts.push_back(scale * p);
+  }
+  if (!pts.empty() && shape != 4) std::shuffle(pts.begin(), pts.end(), rng);
+  return pts;
+}
+
+TEST(ConvexOutlineTest, Hull2dIsTheReferenceToTheBit) {
+  std::mt19937 rng(20261217);
+  for (int trial = 0; trial < 3500; ++trial) {
+    const int shape = trial % 7;
+    const std::vector<Eigen::Vector2d> pts = RandomPointSet(rng, shape);
+    const std::vector<std::size_t> expected = reference::ConvexHull2d(pts);
+    ASSERT_EQ(ConvexHull2d(pts), expected) << "trial " << trial << " shape " << shape << " of " << pts.size() << " points";
+  }
+}
+
+TEST(ConvexOutlineTest, PlaneHullIsTheReferenceHullToTheBit) {
+  std::mt19937 rng(1217);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector4d plane = RandomPlane(rng);
+    const Eigen::Vector3d n = plane.head<3>(), u = n.unitOrthogonal(), v = n.cross(u);
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    const int count = 3 + trial * 7;
+    for (int i = 0; i < count; ++i) cloud.push_back(pcl::PointXYZ(unit(rng), unit(rng), trial % 3 == 0 ? 0.5f : unit(rng)));
+    std::vector<Eigen::Vector3d> projected;
+    std::vector<Eigen::Vector2d> uv;
+    for (const auto& pt : cloud.points) {
+      const Eigen::Vector3d p = pt.getVector3fMap().cast<double>();
+      const Eigen::Vector3d q = (p - (n.dot(p) + plane[3]) * n).cast<float>().cast<double>();
+      projected.push_back(q), uv.emplace_back(q.dot(u), q.dot(v));
+    }
+    const std::vector<Eigen::Vector3d> hull = PlaneConvexHull(cloud, plane);
+    const std::vector<std::size_t> expected = reference::ConvexHull2d(uv);
+    ASSERT_EQ(hull.size(), expected.size()) << "trial " << trial;
+    for (std::size_t i = 0; i < hull.size(); ++i)
+      ASSERT_EQ(hull[i], projected[expected[i]]) << "trial " << trial << " vertex " << i;
   }
 }
 
