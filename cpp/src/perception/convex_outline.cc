@@ -34,18 +34,42 @@ inline __m128d DiagonalKeys(__m128d p) {
   return _mm_move_sd(_mm_sub_pd(p, q), _mm_add_pd(p, q));
 }
 
-/* The first index of the largest x, x + y, y, y - x, -x, -x - y, -y and x - y of the n points
-   xy (interleaved): the first largest of each key, then the first smallest (a negated key's first
-   maximum is the first minimum of the key). The extremes first, then the first point reaching
-   each; a NaN coordinate takes the scan of the definition, which NaN comparisons steer. */
-std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
-  std::array<std::size_t, 8> arg{};
-  __m128d hi1 = _mm_loadu_pd(xy), lo1 = hi1, hi2 = DiagonalKeys(hi1), lo2 = hi2, nan = _mm_setzero_pd();
-  for (std::size_t i = 1; i < n; ++i) {
+/* Largest and smallest (x, y) and (x + y, y - x) over some points. */
+struct KeyBounds {
+  __m128d hi1, lo1, hi2, lo2;
+};
+
+KeyBounds BoundsOf(const double* xy, std::size_t begin, std::size_t end, __m128d& nan) {
+  const __m128d p = _mm_loadu_pd(xy + 2 * begin), k = DiagonalKeys(p);
+  KeyBounds b{p, p, k, k};
+  for (std::size_t i = begin + 1; i < end; ++i) {
     const __m128d p = _mm_loadu_pd(xy + 2 * i), k = DiagonalKeys(p);
-    hi1 = _mm_max_pd(hi1, p), lo1 = _mm_min_pd(lo1, p), hi2 = _mm_max_pd(hi2, k), lo2 = _mm_min_pd(lo2, k);
+    b.hi1 = _mm_max_pd(b.hi1, p), b.lo1 = _mm_min_pd(b.lo1, p), b.hi2 = _mm_max_pd(b.hi2, k), b.lo2 = _mm_min_pd(b.lo2, k);
     nan = _mm_or_pd(nan, _mm_cmpunord_pd(p, p));
   }
+  return b;
+}
+
+/* Bit d set when b reaches extreme d of all: x, x + y, y, y - x, then their minima. */
+unsigned Reached(const KeyBounds& b, const KeyBounds& all) {
+  const unsigned h1 = _mm_movemask_pd(_mm_cmpeq_pd(b.hi1, all.hi1)), h2 = _mm_movemask_pd(_mm_cmpeq_pd(b.hi2, all.hi2));
+  const unsigned l1 = _mm_movemask_pd(_mm_cmpeq_pd(b.lo1, all.lo1)), l2 = _mm_movemask_pd(_mm_cmpeq_pd(b.lo2, all.lo2));
+  return (h1 & 1) | (h2 & 1) << 1 | (h1 & 2) << 1 | (h2 & 2) << 2 |
+         ((l1 & 1) | (l2 & 1) << 1 | (l1 & 2) << 1 | (l2 & 2) << 2) << 4;
+}
+
+/* The first index of the largest x, x + y, y, y - x, -x, -x - y, -y and x - y of the n points
+   xy (interleaved), by the scan of the definition (a point takes direction d when it beats the
+   best so far; a negated key's first maximum is the first minimum of the key). Without NaN, the
+   same as: the extremes per block of points and of all, then the first point reaching each in
+   the first block that reaches it (the points before it all fall short). */
+std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
+  constexpr std::size_t kBlock = 64;
+  thread_local std::vector<KeyBounds> blocks;
+  blocks.clear();
+  __m128d nan = _mm_setzero_pd();
+  for (std::size_t b = 0; b < n; b += kBlock) blocks.push_back(BoundsOf(xy, b, std::min(n, b + kBlock), nan));
+  std::array<std::size_t, 8> arg{};
   if (_mm_movemask_pd(nan) != 0) {
     const auto keys = [xy](std::size_t i) {
       const double x = xy[2 * i], y = xy[2 * i + 1];
@@ -61,17 +85,18 @@ std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
     }
     return arg;
   }
+  KeyBounds all = blocks.front();
+  for (const KeyBounds& b : blocks)
+    all = {_mm_max_pd(all.hi1, b.hi1), _mm_min_pd(all.lo1, b.lo1), _mm_max_pd(all.hi2, b.hi2), _mm_min_pd(all.lo2, b.lo2)};
   unsigned found = 0;
-  for (std::size_t i = 0; i < n && found != 0xFF; ++i) {
-    const __m128d p = _mm_loadu_pd(xy + 2 * i), k = DiagonalKeys(p);
-    const __m128d e1 = _mm_cmpeq_pd(p, hi1), e2 = _mm_cmpeq_pd(k, hi2), e3 = _mm_cmpeq_pd(p, lo1), e4 = _mm_cmpeq_pd(k, lo2);
-    if (_mm_movemask_pd(_mm_or_pd(_mm_or_pd(e1, e2), _mm_or_pd(e3, e4))) == 0) continue;
-    const unsigned h1 = _mm_movemask_pd(e1), h2 = _mm_movemask_pd(e2), l1 = _mm_movemask_pd(e3), l2 = _mm_movemask_pd(e4);
-    /* bit d for direction d: x, x + y, y, y - x, then their minima */
-    const unsigned reached = (h1 & 1) | (h2 & 1) << 1 | (h1 & 2) << 1 | (h2 & 2) << 2 |
-                             ((l1 & 1) | (l2 & 1) << 1 | (l1 & 2) << 1 | (l2 & 2) << 2) << 4;
-    for (unsigned fresh = reached & ~found; fresh != 0; fresh &= fresh - 1) arg[__builtin_ctz(fresh)] = i;
-    found |= reached;
+  for (std::size_t b = 0; b < blocks.size() && found != 0xFF; ++b) {
+    const unsigned in_block = Reached(blocks[b], all) & ~found;
+    for (std::size_t i = b * kBlock; in_block & ~found; ++i) {
+      const __m128d p = _mm_loadu_pd(xy + 2 * i), k = DiagonalKeys(p);
+      const unsigned fresh = Reached({p, p, k, k}, all) & in_block & ~found;
+      for (unsigned f = fresh; f != 0; f &= f - 1) arg[__builtin_ctz(f)] = i;
+      found |= fresh;
+    }
   }
   return arg;
 }
