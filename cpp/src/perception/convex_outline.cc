@@ -147,6 +147,7 @@ std::size_t KeepOutside2(const double* xy, std::size_t n, const Edges& e, Candid
       inside = _mm_and_pd(inside, _mm_cmpnle_pd(c, _mm_setzero_pd()));
     }
     const int mask = _mm_movemask_pd(inside);
+    if (mask == 3) continue;  // most points: both inside
     kept = Emit(xy, i, (mask & 1) == 0, out, kept);
     kept = Emit(xy, i + 1, (mask & 2) == 0, out, kept);
   }
@@ -168,6 +169,7 @@ __attribute__((target("avx2"))) std::size_t KeepOutside4(const double* xy, std::
       inside = _mm256_and_pd(inside, _mm256_cmp_pd(c, _mm256_setzero_pd(), _CMP_NLE_UQ));
     }
     const int mask = _mm256_movemask_pd(inside);
+    if (mask == 0xF) continue;  // most points: all four inside
     for (std::size_t j = 0; j < 4; ++j) kept = Emit(xy, i + j, (mask >> ((j & 1) << 1 | j >> 1) & 1) == 0, out, kept);
   }
   return KeepOutside1(xy, i, n, e, out, kept);
