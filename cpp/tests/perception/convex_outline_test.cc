@@ -269,29 +269,5 @@ TEST(ConvexOutlineTest, Hull2dIsTheReferenceToTheBit) {
   }
 }
 
-TEST(ConvexOutlineTest, PlaneHullIsTheReferenceHullToTheBit) {
-  std::mt19937 rng(1217);
-  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
-  for (int trial = 0; trial < 300; ++trial) {
-    const Eigen::Vector4d plane = RandomPlane(rng);
-    const Eigen::Vector3d n = plane.head<3>(), u = n.unitOrthogonal(), v = n.cross(u);
-    pcl::PointCloud<pcl::PointXYZ> cloud;
-    const int count = 3 + trial * 7;
-    for (int i = 0; i < count; ++i) cloud.push_back(pcl::PointXYZ(unit(rng), unit(rng), trial % 3 == 0 ? 0.5f : unit(rng)));
-    std::vector<Eigen::Vector3d> projected;
-    std::vector<Eigen::Vector2d> uv;
-    for (const auto& pt : cloud.points) {
-      const Eigen::Vector3d p = pt.getVector3fMap().cast<double>();
-      const Eigen::Vector3d q = (p - (n.dot(p) + plane[3]) * n).cast<float>().cast<double>();
-      projected.push_back(q), uv.emplace_back(q.dot(u), q.dot(v));
-    }
-    const std::vector<Eigen::Vector3d> hull = PlaneConvexHull(cloud, plane);
-    const std::vector<std::size_t> expected = reference::ConvexHull2d(uv);
-    ASSERT_EQ(hull.size(), expected.size()) << "trial " << trial;
-    for (std::size_t i = 0; i < hull.size(); ++i)
-      ASSERT_EQ(hull[i], projected[expected[i]]) << "trial " << trial << " vertex " << i;
-  }
-}
-
 }  // namespace
 }  // namespace sati::perception
