@@ -50,6 +50,42 @@ KeyBounds BoundsOf(const double* xy, std::size_t begin, std::size_t end, __m128d
   return b;
 }
 
+#if defined(SATI_HAVE_AVX2)
+/* DiagonalKeys of two points: (x0 + y0, y0 - x0, x1 + y1, y1 - x1). */
+__attribute__((target("avx2"))) inline __m256d DiagonalKeys2(__m256d p) {
+  const __m256d q = _mm256_permute_pd(p, 0x5);
+  return _mm256_blend_pd(_mm256_sub_pd(p, q), _mm256_add_pd(p, q), 0x5);
+}
+
+/* The larger (or smaller) of the two points' halves of a. */
+__attribute__((target("avx2"))) inline __m128d MaxHalves(__m256d a) {
+  return _mm_max_pd(_mm256_castpd256_pd128(a), _mm256_extractf128_pd(a, 1));
+}
+__attribute__((target("avx2"))) inline __m128d MinHalves(__m256d a) {
+  return _mm_min_pd(_mm256_castpd256_pd128(a), _mm256_extractf128_pd(a, 1));
+}
+
+/* BoundsOf, two points at a time (max and min are exact: the same bounds). */
+__attribute__((target("avx2"))) KeyBounds BoundsOf2(const double* xy, std::size_t begin, std::size_t end, __m128d& nan) {
+  if (end - begin < 2) return BoundsOf(xy, begin, end, nan);
+  __m256d hi1 = _mm256_loadu_pd(xy + 2 * begin), lo1 = hi1, hi2 = DiagonalKeys2(hi1), lo2 = hi2;
+  __m256d bad = _mm256_cmp_pd(hi1, hi1, _CMP_UNORD_Q);
+  std::size_t i = begin + 2;
+  for (; i + 2 <= end; i += 2) {
+    const __m256d p = _mm256_loadu_pd(xy + 2 * i), k = DiagonalKeys2(p);
+    hi1 = _mm256_max_pd(hi1, p), lo1 = _mm256_min_pd(lo1, p), hi2 = _mm256_max_pd(hi2, k), lo2 = _mm256_min_pd(lo2, k);
+    bad = _mm256_or_pd(bad, _mm256_cmp_pd(p, p, _CMP_UNORD_Q));
+  }
+  KeyBounds b{MaxHalves(hi1), MinHalves(lo1), MaxHalves(hi2), MinHalves(lo2)};
+  nan = _mm_or_pd(nan, _mm_or_pd(_mm256_castpd256_pd128(bad), _mm256_extractf128_pd(bad, 1)));
+  if (i < end) {
+    const KeyBounds t = BoundsOf(xy, i, end, nan);
+    b = {_mm_max_pd(b.hi1, t.hi1), _mm_min_pd(b.lo1, t.lo1), _mm_max_pd(b.hi2, t.hi2), _mm_min_pd(b.lo2, t.lo2)};
+  }
+  return b;
+}
+#endif
+
 /* Bit d set when b reaches extreme d of all: x, x + y, y, y - x, then their minima. */
 unsigned Reached(const KeyBounds& b, const KeyBounds& all) {
   const unsigned h1 = _mm_movemask_pd(_mm_cmpeq_pd(b.hi1, all.hi1)), h2 = _mm_movemask_pd(_mm_cmpeq_pd(b.hi2, all.hi2));
@@ -68,7 +104,12 @@ std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
   thread_local std::vector<KeyBounds> blocks;
   blocks.clear();
   __m128d nan = _mm_setzero_pd();
-  for (std::size_t b = 0; b < n; b += kBlock) blocks.push_back(BoundsOf(xy, b, std::min(n, b + kBlock), nan));
+#if defined(SATI_HAVE_AVX2)
+  if (internal::CpuHasAvx2())
+    for (std::size_t b = 0; b < n; b += kBlock) blocks.push_back(BoundsOf2(xy, b, std::min(n, b + kBlock), nan));
+  else
+#endif
+    for (std::size_t b = 0; b < n; b += kBlock) blocks.push_back(BoundsOf(xy, b, std::min(n, b + kBlock), nan));
   std::array<std::size_t, 8> arg{};
   if (_mm_movemask_pd(nan) != 0) {
     const auto keys = [xy](std::size_t i) {
