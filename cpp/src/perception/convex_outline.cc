@@ -196,22 +196,48 @@ std::size_t KeepOutside2(const double* xy, std::size_t n, const Edges& e, Candid
 }
 
 #if defined(SATI_HAVE_AVX2)
-/* KeepOutside1 over all n points, four at a time. */
+/* The x and y of points i, i + 2, i + 1 and i + 3 of xy (point i + j in lane (j & 1) * 2 + j / 2). */
+__attribute__((target("avx2"))) inline void Load4(const double* xy, std::size_t i, __m256d& x, __m256d& y) {
+  const __m256d a = _mm256_loadu_pd(xy + 2 * i), b = _mm256_loadu_pd(xy + 2 * i + 4);
+  x = _mm256_unpacklo_pd(a, b), y = _mm256_unpackhi_pd(a, b);
+}
+
+/* Whether (x, y) is strictly left of edge (o, o + (ex, ey)) per lane, as StrictlyInside tests it. */
+__attribute__((target("avx2"))) inline __m256d Left4(__m256d x, __m256d y, __m256d ox, __m256d oy, __m256d ex, __m256d ey) {
+  const __m256d c = _mm256_sub_pd(_mm256_mul_pd(ex, _mm256_sub_pd(y, oy)), _mm256_mul_pd(ey, _mm256_sub_pd(x, ox)));
+  return _mm256_cmp_pd(c, _mm256_setzero_pd(), _CMP_NLE_UQ);
+}
+
+/* Emits points i .. i + 3 of xy not inside by mask (lanes as Load4's). */
+__attribute__((target("avx2"))) inline std::size_t Emit4(const double* xy, std::size_t i, int mask, Candidate* out, std::size_t kept) {
+  if (mask == 0xF) return kept;  // most points: all four inside
+  for (std::size_t j = 0; j < 4; ++j) kept = Emit(xy, i + j, (mask >> ((j & 1) << 1 | j >> 1) & 1) == 0, out, kept);
+  return kept;
+}
+
+/* KeepOutside1 over all n points, eight (two groups of four sharing each edge) and then four at a time. */
 __attribute__((target("avx2"))) std::size_t KeepOutside4(const double* xy, std::size_t n, const Edges& e, Candidate* out) {
   std::size_t kept = 0, i = 0;
-  for (; i + 4 <= n; i += 4) {
-    const __m256d a = _mm256_loadu_pd(xy + 2 * i), b = _mm256_loadu_pd(xy + 2 * i + 4);
-    /* lanes: points i, i + 2, i + 1, i + 3 (point i + j in lane (j & 1) * 2 + j / 2) */
-    const __m256d x = _mm256_unpacklo_pd(a, b), y = _mm256_unpackhi_pd(a, b);
-    __m256d inside = _mm256_castsi256_pd(_mm256_set1_epi32(-1));
+  const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi32(-1));
+  for (; i + 8 <= n; i += 8) {
+    __m256d x0, y0, x1, y1;
+    Load4(xy, i, x0, y0), Load4(xy, i + 4, x1, y1);
+    __m256d in0 = all, in1 = all;
     for (std::size_t k = 0; k < e.count; ++k) {
-      const __m256d c = _mm256_sub_pd(_mm256_mul_pd(_mm256_broadcast_sd(e.ex + k), _mm256_sub_pd(y, _mm256_broadcast_sd(e.oy + k))),
-                                      _mm256_mul_pd(_mm256_broadcast_sd(e.ey + k), _mm256_sub_pd(x, _mm256_broadcast_sd(e.ox + k))));
-      inside = _mm256_and_pd(inside, _mm256_cmp_pd(c, _mm256_setzero_pd(), _CMP_NLE_UQ));
+      const __m256d ox = _mm256_broadcast_sd(e.ox + k), oy = _mm256_broadcast_sd(e.oy + k);
+      const __m256d ex = _mm256_broadcast_sd(e.ex + k), ey = _mm256_broadcast_sd(e.ey + k);
+      in0 = _mm256_and_pd(in0, Left4(x0, y0, ox, oy, ex, ey)), in1 = _mm256_and_pd(in1, Left4(x1, y1, ox, oy, ex, ey));
     }
-    const int mask = _mm256_movemask_pd(inside);
-    if (mask == 0xF) continue;  // most points: all four inside
-    for (std::size_t j = 0; j < 4; ++j) kept = Emit(xy, i + j, (mask >> ((j & 1) << 1 | j >> 1) & 1) == 0, out, kept);
+    kept = Emit4(xy, i, _mm256_movemask_pd(in0), out, kept);
+    kept = Emit4(xy, i + 4, _mm256_movemask_pd(in1), out, kept);
+  }
+  for (; i + 4 <= n; i += 4) {
+    __m256d x, y, in = all;
+    Load4(xy, i, x, y);
+    for (std::size_t k = 0; k < e.count; ++k)
+      in = _mm256_and_pd(in, Left4(x, y, _mm256_broadcast_sd(e.ox + k), _mm256_broadcast_sd(e.oy + k),
+                                   _mm256_broadcast_sd(e.ex + k), _mm256_broadcast_sd(e.ey + k)));
+    kept = Emit4(xy, i, _mm256_movemask_pd(in), out, kept);
   }
   return KeepOutside1(xy, i, n, e, out, kept);
 }
