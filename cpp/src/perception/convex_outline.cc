@@ -14,16 +14,13 @@
 namespace sati::perception {
 namespace {
 
-double Cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-}
-
 /* A point that can be a hull vertex, with its index in the input. */
 struct Candidate {
   double x, y;
   std::size_t index;
 };
 
+/* The orientation of (o, a, b): > 0 when b is left of o -> a. */
 double Cross(const Candidate& o, const Candidate& a, const Candidate& b) {
   return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
 }
