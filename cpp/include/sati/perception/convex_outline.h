@@ -21,7 +21,8 @@ std::vector<std::size_t> ConvexHull2d(const std::vector<Eigen::Vector2d>& pts);
 
 /// Convex hull of points projected onto plane, counter-clockwise about its normal: the
 /// polygon qhull (pcl::ConvexHull in 2D) gives, by ConvexHull2d in the plane's coordinates. Each
-/// vertex is a point's projection rounded to float, as qhull's input was; nearly collinear
+/// vertex is a point's projection, meant rounded to float as qhull's input was (as built here,
+/// GCC 12 with Eigen 3.4 rounds only its z: the chained casts of x and y stay double); nearly collinear
 /// vertices that qhull merges may stay (they lie on the polygon's border within the float
 /// rounding of the points), and a polygon no wider than a few of those roundings (the
 /// projections of collinear points) is degenerate (where qhull returns a sliver or fails).
