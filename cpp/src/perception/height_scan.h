@@ -91,4 +91,11 @@ void ScanHeightBand(const PointView& cloud, const Eigen::Vector3f& n, float d, f
   }
 }
 
+/* Calls visit(first, mask) over cloud's points as ScanHeightBand does, bit b of mask set when
+   point first + b is finite (x, y and z): 0 . p + 0 is 0 for a finite point and NaN otherwise. */
+template <class Visit>
+void ScanFinite(const PointView& cloud, Visit&& visit) {
+  ScanHeightBand(cloud, Eigen::Vector3f::Zero(), 0.0f, 0.0f, 0.0f, visit);
+}
+
 }  // namespace sati::perception::internal

@@ -1,5 +1,6 @@
 #include "sati/perception/organized_cloud.h"
 
+#include "height_scan.h"
 #include "reused_cloud.h"
 
 #include <algorithm>
@@ -84,7 +85,7 @@ bool HasFinitePoint(const PointView& cloud) {
 
 std::size_t CountFinitePoints(const PointView& cloud) {
   std::size_t n = 0;
-  for (std::size_t i = 0; i < cloud.size(); ++i) n += cloud.Finite(i);
+  internal::ScanFinite(cloud, [&n](std::size_t, unsigned mask) { n += static_cast<std::size_t>(__builtin_popcount(mask)); });
   return n;
 }
 

@@ -12,6 +12,7 @@
 #include "height_scan.h"
 #include "sac_plane_model.h"
 #include "sati/perception/convex_outline.h"
+#include "sati/perception/organized_cloud.h"
 #include "sati/perception/plane_choice.h"
 #include "sati/perception/table_detection.h"
 #include "sati/perception/up_prior.h"
@@ -62,22 +63,6 @@ std::vector<std::size_t> BlockDraws(std::size_t n, std::size_t count) {
   return out;
 }
 
-/* Calls visit(first, mask) over cloud's points as ScanHeightBand does, bit b of mask set when
-   point first + b is finite: 0 . p + 0 is 0 for a finite point and NaN otherwise. */
-template <class Visit>
-void ScanFinite(const PointView& cloud, Visit&& visit) {
-  internal::ScanHeightBand(cloud, Eigen::Vector3f::Zero(), 0.0f, 0.0f, 0.0f, visit);
-}
-
-/* The number of finite points of cloud. */
-std::size_t CountFinite(const PointView& cloud) {
-  std::size_t finite = 0;
-  ScanFinite(cloud, [&finite](std::size_t, unsigned mask) {
-    finite += static_cast<std::size_t>(__builtin_popcount(mask));
-  });
-  return finite;
-}
-
 /* One point at the drawn position of each of `count` blocks of cloud (0 < count < its size)
    into out; false, with out unspecified, at the first that is not finite. Written through a
    local pointer (push_back keeps the vector's end in memory), the points fetched some draws
@@ -105,7 +90,7 @@ void DrawFromFinite(const PointView& cloud, std::size_t finite, std::size_t coun
   out.resize(count);
   pcl::PointXYZ* const slots = out.points.data();
   std::size_t ordinal = 0, next = 0;  // finite points before the block; picks taken
-  ScanFinite(cloud, [&](std::size_t first, unsigned mask) {
+  internal::ScanFinite(cloud, [&](std::size_t first, unsigned mask) {
     const auto hits = static_cast<std::size_t>(__builtin_popcount(mask));
     for (; next < count && picks[next] < ordinal + hits; ++next) {
       unsigned bits = mask;
@@ -136,7 +121,7 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr FiniteSample(const PointView& cloud, int cou
     finite = cloud.size();
     return out;
   }
-  finite = CountFinite(cloud);
+  finite = CountFinitePoints(cloud);
   const std::size_t drawn = std::min(finite, wanted);
   out->clear();
   if (drawn > 0) DrawFromFinite(cloud, finite, drawn, *out);

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -24,6 +26,27 @@ TEST(OrganizedCloudTest, MakeFromBuffersKeepsLayoutAndColours) {
   EXPECT_EQ(dut.rgb.size(), 18u);
   EXPECT_EQ(CountFinitePoints(*dut.xyz), 5u);
   EXPECT_THROW(MakeOrganizedCloud(0, 2, xyz.data(), nullptr), std::invalid_argument);
+}
+
+/* CountFinitePoints counts the points whose x, y and z are all finite (a NaN or an infinity in
+   any one coordinate makes a missing return), on packed wire triples and PCL points of every
+   length (the vectorised blocks and their scalar tails). */
+TEST(OrganizedCloudTest, CountFinitePointsCountsEveryCoordinate) {
+  std::mt19937 rng(7);
+  const float bad[3] = {kNan, std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
+  for (std::size_t n : {1u, 3u, 4u, 5u, 7u, 8u, 9u, 16u, 17u, 100u, 1001u}) {
+    std::vector<float> packed(3 * n);
+    std::size_t expected = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int k = 0; k < 3; ++k) packed[3 * i + k] = static_cast<float>(rng() % 2000) / 100.0f - 10.0f;
+      if (rng() % 3 == 0) packed[3 * i + rng() % 3] = bad[rng() % 3];
+      else ++expected;
+    }
+    EXPECT_EQ(CountFinitePoints(PointView(packed.data(), 12, static_cast<std::uint32_t>(n), 1)), expected) << n;
+    pcl::PointCloud<pcl::PointXYZ> pcl_cloud;
+    for (std::size_t i = 0; i < n; ++i) pcl_cloud.push_back(pcl::PointXYZ(packed[3 * i], packed[3 * i + 1], packed[3 * i + 2]));
+    EXPECT_EQ(CountFinitePoints(pcl_cloud), expected) << n;
+  }
 }
 
 TEST(OrganizedCloudTest, NonFinitePointsBecomeNanAndBuffersNeedNoAlignment) {
