@@ -10,9 +10,9 @@
 
 #include "tail_selection.h"
 
-#if defined(__x86_64__) && defined(__GNUC__)
+#include "cpu_features.h"
+#if defined(SATI_HAVE_AVX2)
 #include <immintrin.h>
-#define SATI_HAVE_AVX2_BOX 1
 #endif
 
 namespace sati::perception::internal {
@@ -78,12 +78,10 @@ inline BoxSimd& BoxSimdLimit() {
 
 /* Whether the passes take path `simd`: allowed and supported by the CPU (chosen at run time). */
 inline bool BoxUses(BoxSimd simd) {
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
   if (BoxSimdLimit() < simd) return false;
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  static const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-                             __builtin_cpu_supports("avx512dq");
-  return simd == BoxSimd::kScalar || (simd == BoxSimd::kAvx2 && avx2) || (simd == BoxSimd::kAvx512 && avx512);
+  return simd == BoxSimd::kScalar || (simd == BoxSimd::kAvx2 && CpuHasAvx2()) ||
+         (simd == BoxSimd::kAvx512 && CpuHasAvx512());
 #else
   return simd == BoxSimd::kScalar;
 #endif

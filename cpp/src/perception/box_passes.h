@@ -21,7 +21,7 @@
 
 namespace sati::perception::internal {
 
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
 /* Project's loop, four points at a time; returns the number done (a multiple of 4). Each
    point is read as 8 + 4 bytes (never past its z). */
 __attribute__((target("avx2"))) inline std::size_t Project4(const PointView& cloud, const int* idx,
@@ -85,7 +85,7 @@ inline void Project(const PointView& cloud, const std::vector<int>& indices, con
   const double inf = std::numeric_limits<double>::infinity();
   out.raised_count = 0, out.raised_lo.setConstant(inf), out.raised_hi.setConstant(-inf);
   std::size_t k = 0;
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
   if (BoxUses(BoxSimd::kAvx512)) {
     Project8(cloud, indices.data(), indices.size(), f, min_height, out);
     return;
@@ -104,7 +104,7 @@ inline void Project(const PointView& cloud, const std::vector<int>& indices, con
   }
 }
 
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
 /* MarkCells' loop, four points at a time; returns the number done. t / cell is taken as
    t * (1 / cell), whose truncation is t / cell's unless an integer lies within 1e-6 of it (the
    two differ by a few units in the last place): such lanes are divided exactly. */
@@ -149,7 +149,7 @@ __attribute__((target("avx2"))) inline std::size_t MarkCells4(const Projection& 
 /* Marks the cells of the points at least min_height high, all inside the grid's rectangle. */
 inline void MarkCells(const Projection& p, std::size_t count, double min_height, const CellGrid& g) {
   std::size_t k = 0;
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
   if (BoxUses(BoxSimd::kAvx512)) return MarkCells8(p, count, min_height, g);
   if (BoxUses(BoxSimd::kAvx2)) k = MarkCells4(p, count, min_height, g);
 #endif
@@ -158,7 +158,7 @@ inline void MarkCells(const Projection& p, std::size_t count, double min_height,
       g.occupied[g.Index(p.u[k] - g.origin.x(), g.nx - 1) * g.ny + g.Index(p.v[k] - g.origin.y(), g.ny - 1)] = 1;
 }
 
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
 /* For each 4-bit mask, the 32-bit lane indices that pack the set 64-bit lanes of a vector of
    four doubles to its front, in order. */
 struct PackTable {
@@ -214,7 +214,7 @@ __attribute__((target("avx2"))) inline std::size_t FeedExtents4(const Projection
 inline void FeedExtents(const Projection& p, std::size_t count, const Eigen::Vector2d& major,
                         const Eigen::Vector2d& minor, ExtentSelections& s) {
   std::size_t k = 0;
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
   if (BoxUses(BoxSimd::kAvx512)) return FeedExtents8(p, count, major, minor, s);
   if (BoxUses(BoxSimd::kAvx2)) k = FeedExtents4(p, count, major, minor, s);
 #endif

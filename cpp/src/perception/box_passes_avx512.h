@@ -13,7 +13,7 @@
 #include "sati/perception/point_view.h"
 #include "tail_selection.h"
 
-#if defined(SATI_HAVE_AVX2_BOX)
+#if defined(SATI_HAVE_AVX2)
 namespace sati::perception::internal {
 
 /* Products and sums with their rounding spelt out: the compiler cannot then fuse them into

@@ -13,6 +13,13 @@ inline bool CpuHasAvx2() {
   static const bool has = __builtin_cpu_supports("avx2");
   return has;
 }
+
+/* Whether this CPU runs the AVX-512 code (target("avx512f,avx512vl,avx512dq")). */
+inline bool CpuHasAvx512() {
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+                          __builtin_cpu_supports("avx512dq");
+  return has;
+}
 #endif
 
 }  // namespace sati::perception::internal
