@@ -175,32 +175,30 @@ std::vector<PlaneRegion> SegmentPlaneRegions(const pcl::PointCloud<pcl::PointXYZ
   thread_local std::vector<unsigned> labels;
   const unsigned count = ConnectedComponents(cloud, same, labels);
 
-  /* Each label's pixels, ascending, for the labels large enough to be a region. */
+  /* Each label's pixels, ascending, for the labels large enough to be a region, counted and
+     then filled by runs of one label (a region's pixels come in long runs): one memory update
+     per run instead of a chain of increments of one counter, and a cursor per label instead
+     of a push_back per pixel (which kept the vector's end in memory). */
+  auto for_each_run = [](auto&& visit) {  // visit(label, first, end) for every valid run (labels is thread_local)
+    for (std::size_t i = 0, n = labels.size(); i < n;) {
+      const unsigned l = labels[i];
+      std::size_t j = i + 1;
+      while (j < n && labels[j] == l) ++j;
+      if (l != kInvalid) visit(l, i, j);
+      i = j;
+    }
+  };
   std::vector<unsigned> sizes(count, 0);
-  /* Counted by runs of one label (a region's pixels come in long runs): one memory update per
-     run instead of a chain of increments of the same counter. */
-  for (std::size_t i = 0, n = labels.size(); i < n;) {
-    const unsigned l = labels[i];
-    std::size_t j = i + 1;
-    while (j < n && labels[j] == l) ++j;
-    if (l != kInvalid) sizes[l] += static_cast<unsigned>(j - i);
-    i = j;
-  }
+  for_each_run([&sizes](unsigned l, std::size_t i, std::size_t j) { sizes[l] += static_cast<unsigned>(j - i); });
   std::vector<int> label_to_region(count, -1);
   std::vector<std::vector<int>> members(count);
-  /* Filled by the same runs, through a cursor per label (a push_back per pixel kept the
-     vector's end in memory). */
   std::vector<int*> next(count, nullptr);
   for (unsigned l = 0; l < count; ++l)
     if (sizes[l] > params.min_inliers) members[l].resize(sizes[l]), next[l] = members[l].data();
-  for (std::size_t i = 0, n = labels.size(); i < n;) {
-    const unsigned l = labels[i];
-    std::size_t j = i + 1;
-    while (j < n && labels[j] == l) ++j;
-    if (l != kInvalid && next[l] != nullptr)
-      for (int*& out = next[l]; i < j; ++i) *out++ = static_cast<int>(i);
-    i = j;
-  }
+  for_each_run([&next](unsigned l, std::size_t i, std::size_t j) {
+    if (int*& out = next[l]; out != nullptr)
+      for (; i < j; ++i) *out++ = static_cast<int>(i);
+  });
 
   std::vector<PlaneRegion> regions;
   /* As in PCL, the viewpoint that orients the normals is not reset per region: it is minus the
