@@ -5,9 +5,13 @@
 #include <limits>
 #include <stdexcept>
 
-#include <immintrin.h>
-
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include "cpu_features.h"
+#if defined(SATI_HAVE_AVX2)
+#include <immintrin.h>
+#endif
 
 #include <Eigen/Geometry>
 
@@ -25,6 +29,27 @@ double Cross(const Candidate& o, const Candidate& a, const Candidate& b) {
   return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
 }
 
+/* The first index of the largest x, x + y, y, y - x, -x, -x - y, -y and x - y of the n points
+   xy (interleaved), by the scan of the definition: a point takes direction d when it beats the
+   best so far (a negated key's first maximum is the first minimum of the key). */
+std::array<std::size_t, 8> ScanExtremes(const double* xy, std::size_t n) {
+  std::array<std::size_t, 8> arg{};
+  const auto keys = [xy](std::size_t i) {
+    const double x = xy[2 * i], y = xy[2 * i + 1];
+    return std::array<double, 4>{x, x + y, y, y - x};
+  };
+  std::array<double, 4> hi = keys(0), lo = hi;
+  for (std::size_t i = 1; i < n; ++i) {
+    const std::array<double, 4> k = keys(i);
+    for (int d = 0; d < 4; ++d) {
+      if (k[d] > hi[d]) hi[d] = k[d], arg[d] = i;
+      if (k[d] < lo[d]) lo[d] = k[d], arg[d + 4] = i;
+    }
+  }
+  return arg;
+}
+
+#if defined(__SSE2__)
 /* (x + y, y - x) of p = (x, y). */
 inline __m128d DiagonalKeys(__m128d p) {
   const __m128d q = _mm_shuffle_pd(p, p, 1);  // (y, x)
@@ -91,11 +116,9 @@ unsigned Reached(const KeyBounds& b, const KeyBounds& all) {
          ((l1 & 1) | (l2 & 1) << 1 | (l1 & 2) << 1 | (l2 & 2) << 2) << 4;
 }
 
-/* The first index of the largest x, x + y, y, y - x, -x, -x - y, -y and x - y of the n points
-   xy (interleaved), by the scan of the definition (a point takes direction d when it beats the
-   best so far; a negated key's first maximum is the first minimum of the key). Without NaN, the
-   same as: the extremes per block of points and of all, then the first point reaching each in
-   the first block that reaches it (the points before it all fall short). */
+/* ScanExtremes' indices. Without NaN, the same as: the extremes per block of points and of
+   all, then the first point reaching each in the first block that reaches it (the points
+   before it all fall short). */
 std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
   constexpr std::size_t kBlock = 64;
   thread_local std::vector<KeyBounds> blocks;
@@ -107,22 +130,8 @@ std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
   else
 #endif
     for (std::size_t b = 0; b < n; b += kBlock) blocks.push_back(BoundsOf(xy, b, std::min(n, b + kBlock), nan));
+  if (_mm_movemask_pd(nan) != 0) return ScanExtremes(xy, n);
   std::array<std::size_t, 8> arg{};
-  if (_mm_movemask_pd(nan) != 0) {
-    const auto keys = [xy](std::size_t i) {
-      const double x = xy[2 * i], y = xy[2 * i + 1];
-      return std::array<double, 4>{x, x + y, y, y - x};
-    };
-    std::array<double, 4> hi = keys(0), lo = hi;
-    for (std::size_t i = 1; i < n; ++i) {
-      const std::array<double, 4> k = keys(i);
-      for (int d = 0; d < 4; ++d) {
-        if (k[d] > hi[d]) hi[d] = k[d], arg[d] = i;
-        if (k[d] < lo[d]) lo[d] = k[d], arg[d + 4] = i;
-      }
-    }
-    return arg;
-  }
   KeyBounds all = blocks.front();
   for (const KeyBounds& b : blocks)
     all = {_mm_max_pd(all.hi1, b.hi1), _mm_min_pd(all.lo1, b.lo1), _mm_max_pd(all.hi2, b.hi2), _mm_min_pd(all.lo2, b.lo2)};
@@ -138,6 +147,9 @@ std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) {
   }
   return arg;
 }
+#else
+std::array<std::size_t, 8> Extremes(const double* xy, std::size_t n) { return ScanExtremes(xy, n); }
+#endif
 
 /* The edges of a convex counter-clockwise polygon: p is strictly inside when every
    (ex, ey) x (p - o) > 0, as Cross computes it (a NaN one counts as inside, as in Cross(...) <= 0
@@ -172,6 +184,7 @@ std::size_t KeepOutside1(const double* xy, std::size_t begin, std::size_t n, con
   return kept;
 }
 
+#if defined(__SSE2__)
 /* KeepOutside1 over all n points, two at a time. */
 std::size_t KeepOutside2(const double* xy, std::size_t n, const Edges& e, Candidate* out) {
   std::size_t kept = 0, i = 0;
@@ -191,6 +204,7 @@ std::size_t KeepOutside2(const double* xy, std::size_t n, const Edges& e, Candid
   }
   return KeepOutside1(xy, i, n, e, out, kept);
 }
+#endif
 
 #if defined(SATI_HAVE_AVX2)
 /* The x and y of points i, i + 2, i + 1 and i + 3 of xy (point i + j in lane (j & 1) * 2 + j / 2). */
@@ -245,7 +259,11 @@ std::size_t KeepOutside(const double* xy, std::size_t n, const Edges& e, Candida
 #if defined(SATI_HAVE_AVX2)
   if (internal::CpuHasAvx2()) return KeepOutside4(xy, n, e, out);
 #endif
+#if defined(__SSE2__)
   return KeepOutside2(xy, n, e, out);
+#else
+  return KeepOutside1(xy, 0, n, e, out, 0);
+#endif
 }
 
 /* The points of pts that can be hull vertices (Akl-Toussaint), in input order: all but those
