@@ -76,23 +76,28 @@ def run_pipeline(points_world: np.ndarray, params: Open3dParams) -> tuple[dict[s
 
 def _worker(path: str, repeats: int) -> None:
     """Subprocess entry: frames from an .npz, results as JSON on stdout."""
-    data = np.load(path)
-    params = Open3dParams(**json.loads(str(data["params"])))
+    frames, params = _load_frames(path)
     out = []
-    for name in data["names"]:
-        frame = data[f"frame_{name}"]
+    for name, frame in frames.items():
         runs = []
         for _ in range(repeats):
             ms, boxes = run_pipeline(frame, params)
             runs.append(ms)
-        out.append({"name": str(name), "runs": runs, "boxes": boxes})
+        out.append({"name": name, "runs": runs, "boxes": boxes})
     json.dump(out, sys.stdout)
 
 
 def _save_frames(path: Path, frames: dict[str, np.ndarray], params: Open3dParams) -> None:
-    """The frames and settings as the .npz a worker reads."""
+    """The frames and settings as the .npz a worker reads (`_load_frames`)."""
     arrays = {f"frame_{k}": v for k, v in frames.items()}
     np.savez(path, names=np.array(list(frames)), params=json.dumps(params.__dict__), **arrays)
+
+
+def _load_frames(path: str) -> tuple[dict[str, np.ndarray], Open3dParams]:
+    """What `_save_frames` wrote: the frames by name, in their order, and the settings."""
+    data = np.load(path)
+    params = Open3dParams(**json.loads(str(data["params"])))
+    return {str(n): data[f"frame_{n}"] for n in data["names"]}, params
 
 
 def _worker_env(threads: int | None) -> dict[str, str]:
@@ -131,9 +136,7 @@ def _serve(path: str) -> None:
 
     replies = os.fdopen(os.dup(1), "w")
     os.dup2(2, 1)  # Open3D's own prints go to stderr, never into the replies
-    data = np.load(path)
-    params = Open3dParams(**json.loads(str(data["params"])))
-    frames = {str(n): data[f"frame_{n}"] for n in data["names"]}
+    frames, params = _load_frames(path)
 
     def reply(message: dict[str, Any]) -> None:
         replies.write(json.dumps(message) + "\n")
