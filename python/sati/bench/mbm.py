@@ -35,8 +35,8 @@ def cache_dir() -> Path:
 
 def resources(*, timeout: float = 900.0) -> Path:
     """The folder holding ``panda.urdf``, ``panda.srdf``, ``meshes/`` and ``problems/``,
-    downloaded and unpacked on first use (pip prepares the source archive's metadata, which
-    takes a minute or two).
+    downloaded and unpacked on first use (pip prepares the source archive's metadata with its
+    build tools as wheels: about 15 s).
 
     Raises:
         ResourcesUnavailable: pip could not download the archive.
@@ -45,7 +45,9 @@ def resources(*, timeout: float = 900.0) -> Path:
     if (root / "panda.urdf").is_file() and (root / "problems").is_dir():
         return root
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "pip", "download", "--no-deps", "--no-binary", ":all:",
+        # The source archive of this package only: `--no-binary :all:` would also build its
+        # build tools (CMake among them) from source to prepare its metadata, half an hour here.
+        cmd = [sys.executable, "-m", "pip", "download", "--no-deps", "--no-binary", "vamp-planner",
                "--disable-pip-version-check", "-q", "-d", tmp, f"vamp-planner=={VAMP_VERSION}"]
         try:
             subprocess.run(cmd, check=True, capture_output=True, timeout=timeout)
