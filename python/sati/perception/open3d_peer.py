@@ -215,19 +215,18 @@ class Open3dWorker:
     def close(self) -> None:
         """Stops the worker (end of input, then a kill if it does not leave) and removes its files."""
         proc = getattr(self, "_proc", None)
-        if proc is not None and proc.poll() is None:
-            try:
-                if proc.stdin is not None:
+        if proc is not None:
+            if proc.stdin is not None and not proc.stdin.closed:
+                try:
                     proc.stdin.close()
-                proc.wait(timeout=5.0)
-            except (OSError, subprocess.TimeoutExpired):
-                proc.kill()
-                proc.wait()
-        if proc is not None and proc.stdin is not None and not proc.stdin.closed:
-            try:
-                proc.stdin.close()
-            except OSError:
-                pass
+                except OSError:  # a broken pipe: the worker is gone (the pipe is closed all the same)
+                    pass
+            if proc.poll() is None:
+                try:
+                    proc.wait(timeout=5.0)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
         stderr = getattr(self, "_stderr", None)
         if stderr is not None:
             stderr.close()
