@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sati.core import CoreProcess
-from sati.perception.synthetic import Camera, Scene, SceneBox, render
+from sati.perception.synthetic import Camera, Scene, SceneBox, render, tabletop
 from testsupport import SHARED_DATA
 
 
@@ -87,6 +87,26 @@ def _table_with_block() -> np.ndarray:
     return np.vstack([table, np.column_stack([bx.ravel(), by.ravel(), bz.ravel()])])
 
 
+def test_open3d_worker_with_one_thread_keeps_to_one_core() -> None:
+    """The benchmark's "Open3D, 1 thread" peer really runs on one core: its CPU time per frame is
+    about its wall time. Open3D 0.19+ parallelises with TBB, which ignores OMP_NUM_THREADS: with
+    that variable alone the peer kept 1.4-1.65 cores busy on this frame, 1.8 on a real floor."""
+    pytest.importorskip("open3d", reason="the Open3D peer is not installed")
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one CPU: a second thread could not show")
+    from sati.perception.evaluation import quaternion_to_matrix
+    from sati.perception.open3d_peer import Open3dWorker
+
+    # The benchmark's synthetic_1 frame, in the world frame (without the limit: 1.4-1.65 cores).
+    rendered = render(tabletop(1, seed=1))
+    points = rendered.xyz[np.isfinite(rendered.xyz).all(axis=-1)].astype(np.float64)
+    world = points @ quaternion_to_matrix(rendered.orientation).T + rendered.position
+    with Open3dWorker({"tabletop": world}, threads=1, frame_timeout=120.0) as dut:
+        frames = [dut.run("tabletop") for _ in range(3)]
+    ratios = sorted(f.cpu_ms / f.ms["total"] for f in frames)
+    assert ratios[1] < 1.2, f"the 1-thread peer kept {ratios[1]:.2f} cores busy"
+
+
 def test_open3d_worker_serves_frames_and_fails_clearly() -> None:
     """The benchmark's persistent Open3D worker runs one frame per request, refuses an unknown
     scene with a clear error and keeps serving, and a worker that died gives a RuntimeError
@@ -95,7 +115,7 @@ def test_open3d_worker_serves_frames_and_fails_clearly() -> None:
     from sati.perception.open3d_peer import Open3dWorker
 
     with Open3dWorker({"table": _table_with_block()}, threads=1, frame_timeout=120.0) as dut:
-        ms, boxes = dut.run("table")
+        ms, boxes, _ = dut.run("table")
         assert ms["total"] > 0 and len(boxes) == 1
         np.testing.assert_allclose(sorted(boxes[0]["extent"]), [0.045, 0.095, 0.095], atol=0.01)
         with pytest.raises(RuntimeError, match="no frame named 'nowhere'"):

@@ -8,7 +8,9 @@ SATI single-threaded (one core process; its timing_ms per stage, plus the client
 and the peer with one thread (sati.perception.open3d_peer, a persistent worker) are measured
 interleaved, in rounds: each round runs, scene after scene, a block of SATI frames and then one
 Open3D frame, so both sides of a scene are measured seconds apart under the same machine
-conditions throughout the run. Then, for information: SATI with kd-tree clustering instead of
+conditions throughout the run. Each side's CPU time is recorded beside its wall time (the core
+process's over the whole interleaved part, the worker's per frame), so that the run shows that
+each really used one core. Then, for information: SATI with kd-tree clustering instead of
 organized connected components, with every core (one core process per CPU, frames dealt
 round-robin: the throughput of a pipelined sensor stream), and the peer with Open3D's default
 (all cores). Box errors are measured the same way for both pipelines.
@@ -154,6 +156,7 @@ class _Interleaved:
     sati_trips: list[float] = field(default_factory=list)
     sati_block_medians: list[float] = field(default_factory=list)
     peer_runs: list[dict[str, float]] = field(default_factory=list)
+    peer_cpu_ms: list[float] = field(default_factory=list)
     peer_boxes: list[dict[str, Any]] = field(default_factory=list)
     last_seg: Segmentation | None = None
 
@@ -169,8 +172,10 @@ def _interleave(core: CoreProcess, worker: Open3dWorker | None, frames: list[_Fr
             acc.sati_trips += trips
             acc.sati_block_medians.append(float(np.median([r["total"] for r in runs])))
             if worker is not None:
-                ms, acc.peer_boxes = worker.run(frame.name)
-                acc.peer_runs.append(ms)
+                peer = worker.run(frame.name)
+                acc.peer_runs.append(peer.ms)
+                acc.peer_cpu_ms.append(peer.cpu_ms)
+                acc.peer_boxes = peer.boxes
     return out
 
 
@@ -211,10 +216,24 @@ def _run_parallel(cores: list[CoreProcess], frame: _Frame, repeats: int) -> dict
             "roundtrip_ms": _stats(latencies)}
 
 
+def _cpu_per_wall(cpu_ms: list[float], runs: list[dict[str, float]]) -> float:
+    """Median over frames of CPU time / wall time: the cores a pipeline kept busy."""
+    return round(float(np.median([c / r["total"] for c, r in zip(cpu_ms, runs)])), 2)
+
+
+def _process_cpu_s(pid: int | None) -> float:
+    """CPU time (user + system, every thread) of a process so far, in s (clock-tick resolution)."""
+    if pid is None:
+        return float("nan")
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _peer_all_cores(frames: list[_Frame], repeats: int) -> dict[str, dict[str, Any]]:
     """Open3D with its default thread count (all cores), in one fresh interpreter: stage figures per scene."""
     worlds = {f.name: f.world_points() for f in frames}
-    return {item["name"]: {"stages_ms": _stage_stats(item["runs"])} for item in run_in_subprocess(worlds, repeats, None)}
+    return {item["name"]: {"stages_ms": _stage_stats(item["runs"]), "cpu_per_wall": _cpu_per_wall(item["cpu_ms"], item["runs"])}
+            for item in run_in_subprocess(worlds, repeats, None)}
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
@@ -234,13 +253,18 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     with CoreProcess() as core, (_single_thread_worker(frames) if peer else nullcontext()) as worker:
         for frame in frames:
             _warm_up(core, frame)
+        cpu0 = _process_cpu_s(core.pid)
         measured = _interleave(core, worker, frames, rounds, block)
+        core_cpu_s = _process_cpu_s(core.pid) - cpu0
+        trips_s = sum(sum(acc.sati_trips) for acc in measured) / 1e3
+        result["sati_core_cpu_per_wall"] = round(core_cpu_s / trips_s, 2)
         for frame, acc in zip(frames, measured):
             assert acc.last_seg is not None
             scene: dict[str, Any] = {"name": frame.name, "true_objects": frame.true_objects,
                                      "sati": _sati_summary(frame, acc.sati_runs, acc.sati_trips, acc.last_seg)}
             if peer:
-                scene["open3d"] = {"threads_1": {"stages_ms": _stage_stats(acc.peer_runs), "frames": len(acc.peer_runs)},
+                scene["open3d"] = {"threads_1": {"stages_ms": _stage_stats(acc.peer_runs), "frames": len(acc.peer_runs),
+                                                 "cpu_per_wall": _cpu_per_wall(acc.peer_cpu_ms, acc.peer_runs)},
                                    **_peer_boxes(frame, acc.peer_boxes)}
                 scene["speedup_median"] = _speedups(acc)
             result["scenes"].append(scene)
@@ -282,6 +306,7 @@ def format(result: dict[str, Any]) -> str:
     head = f"{'scene':<19}{'SATI ms med/p95':>18}{'round trip':>12}{'2-core fps':>12}{'kd-tree clust':>15}" \
            f"{'O3D 1T ms':>11}{'O3D all ms':>11}{'speedup':>9}{'per round':>10}{'objects S/O3D/true':>20}"
     lines.append(head)
+    cores_line = f"cores used (CPU time / wall time): SATI's core process {result.get('sati_core_cpu_per_wall', float('nan')):.2f}"
     for s in result["scenes"]:
         sati = s["sati"]["stages_ms"]["total"]
         o3d = s.get("open3d", {})
@@ -295,6 +320,10 @@ def format(result: dict[str, Any]) -> str:
             f"{s.get('sati_kdtree_clustering', {}).get('clustering_ms', {}).get('median', float('nan')):>15.1f}"
             f"{o1:>11.1f}{oa:>11.1f}{speed:>8.1f}x{per_round:>9.1f}x{s['sati']['objects']:>10}/{o3d.get('objects', '-')}/{s['true_objects']}"
         )
+    peer_cores = [(s["name"], s["open3d"]["threads_1"]["cpu_per_wall"]) for s in result["scenes"] if "open3d" in s]
+    if peer_cores:
+        cores_line += ", Open3D 1 thread " + ", ".join(f"{n} {v:.2f}" for n, v in peer_cores)
+    lines.append(cores_line)
     lines.append("")
     lines.append("SATI stage medians (ms): " + "; ".join(
         f"{s['name']}: " + ", ".join(f"{k} {v['median']:.1f}" for k, v in s["sati"]["stages_ms"].items())

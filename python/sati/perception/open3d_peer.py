@@ -2,10 +2,11 @@
 ``segment_plane``, ``cluster_dbscan`` on the points above the plane, and an oriented box
 (``get_oriented_bounding_box``) per cluster.
 
-It runs in a worker subprocess so that its thread count can be fixed (Open3D reads
-OMP_NUM_THREADS when it loads): either once over every frame (`run_in_subprocess`) or as a
-persistent worker that runs one frame per request (`Open3dWorker`), so that the benchmark can
-measure it between SATI's frames, under the same conditions.
+It runs in a worker subprocess so that its thread count can be fixed before Open3D starts any
+thread (`_worker_env`, `_limit_threads`): either once over every frame (`run_in_subprocess`) or
+as a persistent worker that runs one frame per request (`Open3dWorker`), so that the benchmark
+can measure it between SATI's frames, under the same conditions. Each frame also reports the
+worker's CPU time, so that a run shows how many cores the peer really used.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any, Never, Self
+from typing import IO, Any, NamedTuple, Never, Self
 
 import numpy as np
 
@@ -74,16 +75,51 @@ def run_pipeline(points_world: np.ndarray, params: Open3dParams) -> tuple[dict[s
     return ms, boxes
 
 
+class PeerFrame(NamedTuple):
+    """One frame of the peer: `run_pipeline`'s stage times (ms) and boxes, and the worker
+    process's CPU time over it (ms, every thread: about the total with one thread, up to the
+    number of cores times it with all)."""
+
+    ms: dict[str, float]
+    boxes: list[dict[str, Any]]
+    cpu_ms: float
+
+
+def _timed_frame(points_world: np.ndarray, params: Open3dParams) -> PeerFrame:
+    cpu0 = time.process_time()
+    ms, boxes = run_pipeline(points_world, params)
+    return PeerFrame(ms, boxes, (time.process_time() - cpu0) * 1e3)
+
+
+#: The worker's thread limit (unset: Open3D's default, every core).
+_THREADS_VAR = "SATI_OPEN3D_THREADS"
+
+
+def _limit_threads() -> None:
+    """Applies the worker's thread limit to Open3D. From 0.19 on Open3D runs its parallel loops
+    (segment_plane, cluster_dbscan) with TBB, which ignores OMP_NUM_THREADS: a "1 thread" worker
+    used both cores of a 2-core machine (CPU time 1.7 x wall) until the limit was also set here."""
+    threads = os.environ.get(_THREADS_VAR)
+    if not threads:
+        return
+    import open3d as o3d
+
+    if hasattr(o3d.utility, "set_max_threads"):  # 0.19+; older builds use OpenMP and its variable
+        o3d.utility.set_max_threads(int(threads))
+
+
 def _worker(path: str, repeats: int) -> None:
     """Subprocess entry: frames from an .npz, results as JSON on stdout."""
+    _limit_threads()
     frames, params = _load_frames(path)
     out = []
     for name, frame in frames.items():
-        runs = []
+        runs, cpu = [], []
         for _ in range(repeats):
-            ms, boxes = run_pipeline(frame, params)
+            ms, boxes, cpu_ms = _timed_frame(frame, params)
             runs.append(ms)
-        out.append({"name": name, "runs": runs, "boxes": boxes})
+            cpu.append(cpu_ms)
+        out.append({"name": name, "runs": runs, "cpu_ms": cpu, "boxes": boxes})
     json.dump(out, sys.stdout)
 
 
@@ -101,9 +137,12 @@ def _load_frames(path: str) -> tuple[dict[str, np.ndarray], Open3dParams]:
 
 
 def _worker_env(threads: int | None) -> dict[str, str]:
+    """The worker's environment: with a thread limit, for Open3D (`_limit_threads`, and OpenMP
+    in older builds) and for numpy's BLAS (the peer's height test is a matrix product)."""
     env = dict(os.environ)
     if threads is not None:
-        env["OMP_NUM_THREADS"] = str(threads)
+        for var in (_THREADS_VAR, "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+            env[var] = str(threads)
     return env
 
 
@@ -112,7 +151,10 @@ def run_in_subprocess(frames: dict[str, np.ndarray], repeats: int, threads: int 
     """Runs the peer on every frame (world-frame (n, 3) points) in a fresh interpreter.
 
     Args:
-        threads: OMP_NUM_THREADS for Open3D, or None for its default (all cores).
+        threads: Open3D's thread limit, or None for its default (all cores).
+
+    Returns:
+        Per frame: its name, the stage times (ms) and CPU time (ms) of each repeat, the boxes.
 
     Raises:
         RuntimeError: the worker failed (Open3D missing: install the ``bench`` extra).
@@ -132,6 +174,7 @@ def run_in_subprocess(frames: dict[str, np.ndarray], repeats: int, threads: int 
 def _serve(path: str) -> None:
     """Persistent worker entry: frames from an .npz, then one scene name per stdin line and one
     JSON line per frame ({"name", "ms", "boxes"} or {"error"}) on the original stdout."""
+    _limit_threads()
     import open3d  # noqa: F401  (loaded before "ready", so that no frame is charged for it)
 
     replies = os.fdopen(os.dup(1), "w")
@@ -148,8 +191,8 @@ def _serve(path: str) -> None:
         if name not in frames:
             reply({"error": f"no frame named {name!r} (it has {', '.join(frames)})"})
             continue
-        ms, boxes = run_pipeline(frames[name], params)
-        reply({"name": name, "ms": ms, "boxes": boxes})
+        frame = _timed_frame(frames[name], params)
+        reply({"name": name, "ms": frame.ms, "boxes": frame.boxes, "cpu_ms": frame.cpu_ms})
 
 
 class Open3dWorker:
@@ -166,7 +209,7 @@ class Open3dWorker:
 
         Args:
             frames: scene name -> world-frame (n, 3) points.
-            threads: OMP_NUM_THREADS for Open3D, or None for its default (all cores).
+            threads: Open3D's thread limit, or None for its default (all cores).
             start_timeout: seconds to wait for the worker to load Open3D and the frames.
             frame_timeout: seconds to wait for one frame's reply.
 
@@ -194,8 +237,9 @@ class Open3dWorker:
         """The worker's process id."""
         return self._proc.pid
 
-    def run(self, name: str) -> tuple[dict[str, float], list[dict[str, Any]]]:
-        """One frame of the scene `name`: its stage times (ms) and boxes, as `run_pipeline` gives them.
+    def run(self, name: str) -> PeerFrame:
+        """One frame of the scene `name`: its stage times (ms) and boxes, as `run_pipeline` gives
+        them, and the worker's CPU time over it.
 
         Raises:
             RuntimeError: the worker has no such scene, died or did not answer in time (it is
@@ -210,7 +254,7 @@ class Open3dWorker:
         reply = self._next_reply(self._frame_timeout, f"frame of {name}")
         if "error" in reply:
             raise RuntimeError(f"the Open3D worker refused the frame: {reply['error']}")
-        return reply["ms"], reply["boxes"]
+        return PeerFrame(reply["ms"], reply["boxes"], float(reply["cpu_ms"]))
 
     def close(self) -> None:
         """Stops the worker (end of input, then a kill if it does not leave) and removes its files."""
