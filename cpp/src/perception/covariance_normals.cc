@@ -7,6 +7,9 @@
 #include <vector>
 
 #include <Eigen/Core>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "covariance_windows.h"
 #include "cpu_features.h"
@@ -19,38 +22,59 @@ using internal::Integral;
 
 /* PCL's depth-change map (0 at a jump larger than factor (|z| + 1) 2 to the right or below,
    or next to a missing return) turned into its chamfer distance map, with PCL's exact passes
-   (they read one element past a row's end, the next row's first, as PCL does). */
+   (they read one element past a row's end, the next row's first, as PCL does). Each pass
+   takes a pixel's minimum over the row before it (or after it) four pixels at a time, then
+   the chain along the row: a minimum of the same sums, in another order (exact). */
 void DistanceMap(const pcl::PointCloud<pcl::PointXYZ>& cloud, float factor, std::vector<float>& dist) {
   const std::size_t w = cloud.width, h = cloud.height, size = w * h;
-  std::vector<std::uint8_t> change(size, 255);
+  /* Reused across calls: no allocation and no page faults per frame. */
+  thread_local std::vector<std::uint8_t> change;
+  change.assign(size, 255);
+  std::uint8_t* const mark = change.data();
+  const pcl::PointXYZ* const points = cloud.points.data();
   for (std::size_t ri = 0; ri + 1 < h; ++ri)
     for (std::size_t ci = 0; ci + 1 < w; ++ci) {
       const std::size_t index = ri * w + ci;
-      const float depth = cloud.points[index].z, right = cloud.points[index + 1].z, down = cloud.points[index + w].z;
+      const float depth = points[index].z, right = points[index + 1].z, down = points[index + w].z;
       const float jump = factor * (std::abs(depth) + 1.0f) * 2.0f;
-      if (std::fabs(depth - right) > jump || !std::isfinite(depth) || !std::isfinite(right))
-        change[index] = change[index + 1] = 0;
-      if (std::fabs(depth - down) > jump || !std::isfinite(depth) || !std::isfinite(down))
-        change[index] = change[index + w] = 0;
+      /* Without a branch (a jump is rare, a missing return not): 0 clears, 255 keeps. */
+      const bool here = !std::isfinite(depth);
+      const bool to_right = (std::fabs(depth - right) > jump) | here | !std::isfinite(right);
+      const bool to_down = (std::fabs(depth - down) > jump) | here | !std::isfinite(down);
+      const auto keep_right = static_cast<std::uint8_t>(to_right ? 0 : 255);
+      const auto keep_down = static_cast<std::uint8_t>(to_down ? 0 : 255);
+      mark[index] &= static_cast<std::uint8_t>(keep_right & keep_down);
+      mark[index + 1] &= keep_right;
+      mark[index + w] &= keep_down;
     }
   dist.resize(size);
-  for (std::size_t i = 0; i < size; ++i) dist[i] = change[i] == 0 ? 0.0f : static_cast<float>(w + h);
+  const float far = static_cast<float>(w + h);
+  for (std::size_t i = 0; i < size; ++i) dist[i] = mark[i] == 0 ? 0.0f : far;
   float* d = dist.data();
-  for (std::size_t ri = 1; ri < h; ++ri) {
-    const float* prev = d + (ri - 1) * w;
-    float* cur = d + ri * w;
-    for (std::size_t ci = 1; ci < w; ++ci) {
-      const float m = std::min(std::min(prev[ci - 1] + 1.4f, prev[ci] + 1.0f), std::min(cur[ci - 1] + 1.0f, prev[ci + 1] + 1.4f));
-      if (m < cur[ci]) cur[ci] = m;
+  /* cur[c] = min(cur[c], other[c - 1] + 1.4, other[c] + 1, other[c + 1] + 1.4) for c in [c0, c1). */
+  auto from_row = [](float* cur, const float* other, std::size_t c0, std::size_t c1) {
+    std::size_t c = c0;
+#if defined(__SSE2__)
+    const __m128 one = _mm_set1_ps(1.0f), diagonal = _mm_set1_ps(1.4f);
+    for (; c + 4 <= c1; c += 4) {
+      const __m128 m = _mm_min_ps(_mm_min_ps(_mm_add_ps(_mm_loadu_ps(other + c - 1), diagonal),
+                                             _mm_add_ps(_mm_loadu_ps(other + c), one)),
+                                  _mm_add_ps(_mm_loadu_ps(other + c + 1), diagonal));
+      _mm_storeu_ps(cur + c, _mm_min_ps(m, _mm_loadu_ps(cur + c)));
     }
+#endif
+    for (; c < c1; ++c)
+      cur[c] = std::min(cur[c], std::min(std::min(other[c - 1] + 1.4f, other[c] + 1.0f), other[c + 1] + 1.4f));
+  };
+  for (std::size_t ri = 1; ri < h; ++ri) {
+    float* cur = d + ri * w;
+    from_row(cur, cur - w, 1, w);  // reads the row before's c + 1 = w: this row's first (kept)
+    for (std::size_t ci = 1; ci < w; ++ci) cur[ci] = std::min(cur[ci], cur[ci - 1] + 1.0f);
   }
   for (std::ptrdiff_t ri = static_cast<std::ptrdiff_t>(h) - 2; ri >= 0; --ri) {
-    const float* next = d + (ri + 1) * static_cast<std::ptrdiff_t>(w);
     float* cur = d + ri * static_cast<std::ptrdiff_t>(w);
-    for (std::ptrdiff_t ci = static_cast<std::ptrdiff_t>(w) - 2; ci >= 0; --ci) {
-      const float m = std::min(std::min(next[ci - 1] + 1.4f, next[ci] + 1.0f), std::min(cur[ci + 1] + 1.0f, next[ci + 1] + 1.4f));
-      if (m < cur[ci]) cur[ci] = m;
-    }
+    from_row(cur, cur + w, 0, w - 1);  // reads the next row's c - 1 = -1: this row's last (kept)
+    for (std::ptrdiff_t ci = static_cast<std::ptrdiff_t>(w) - 2; ci >= 0; --ci) cur[ci] = std::min(cur[ci], cur[ci + 1] + 1.0f);
   }
 }
 
