@@ -306,7 +306,6 @@ def format(result: dict[str, Any]) -> str:
     head = f"{'scene':<19}{'SATI ms med/p95':>18}{'round trip':>12}{'2-core fps':>12}{'kd-tree clust':>15}" \
            f"{'O3D 1T ms':>11}{'O3D all ms':>11}{'speedup':>9}{'per round':>10}{'objects S/O3D/true':>20}"
     lines.append(head)
-    cores_line = f"cores used (CPU time / wall time): SATI's core process {result.get('sati_core_cpu_per_wall', float('nan')):.2f}"
     for s in result["scenes"]:
         sati = s["sati"]["stages_ms"]["total"]
         o3d = s.get("open3d", {})
@@ -320,10 +319,11 @@ def format(result: dict[str, Any]) -> str:
             f"{s.get('sati_kdtree_clustering', {}).get('clustering_ms', {}).get('median', float('nan')):>15.1f}"
             f"{o1:>11.1f}{oa:>11.1f}{speed:>8.1f}x{per_round:>9.1f}x{s['sati']['objects']:>10}/{o3d.get('objects', '-')}/{s['true_objects']}"
         )
+    cores = f"cores used (CPU time / wall time): SATI's core process {result.get('sati_core_cpu_per_wall', float('nan')):.2f}"
     peer_cores = [(s["name"], s["open3d"]["threads_1"]["cpu_per_wall"]) for s in result["scenes"] if "open3d" in s]
     if peer_cores:
-        cores_line += ", Open3D 1 thread " + ", ".join(f"{n} {v:.2f}" for n, v in peer_cores)
-    lines.append(cores_line)
+        cores += ", Open3D 1 thread " + ", ".join(f"{n} {v:.2f}" for n, v in peer_cores)
+    lines.append(cores)
     lines.append("")
     lines.append("SATI stage medians (ms): " + "; ".join(
         f"{s['name']}: " + ", ".join(f"{k} {v['median']:.1f}" for k, v in s["sati"]["stages_ms"].items())

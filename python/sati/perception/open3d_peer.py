@@ -173,7 +173,7 @@ def run_in_subprocess(frames: dict[str, np.ndarray], repeats: int, threads: int 
 
 def _serve(path: str) -> None:
     """Persistent worker entry: frames from an .npz, then one scene name per stdin line and one
-    JSON line per frame ({"name", "ms", "boxes"} or {"error"}) on the original stdout."""
+    JSON line per frame ({"name", "ms", "boxes", "cpu_ms"} or {"error"}) on the original stdout."""
     _limit_threads()
     import open3d  # noqa: F401  (loaded before "ready", so that no frame is charged for it)
 
